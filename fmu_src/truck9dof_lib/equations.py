@@ -1,0 +1,316 @@
+"""Equations of motion of the 9-DoF pitch-roll 4x2 truck (derivation: docs/model.md).
+
+Everything is written in road-aligned axes (x forward, y left, z normal to the road plane) with
+ISO 8855 signs: roll positive = right side down, pitch positive = nose down. Positions are
+deviations from the design configuration: level body on a flat road without crossfall, where the
+springs and tyres carry the lever-rule static loads. Crossfall and eccentricity then act as
+disturbances whose static response is solved for, not assumed.
+
+The model is linear in its states except for tyre lift-off (a tyre cannot pull), which the
+integrator adds through `TruckEquations.tyre_force_input`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+# State vector layout. Positions are followed by the generalised velocities (the lateral
+# position of the truck is not a state: no force depends on it) and the two lateral tyre-force
+# relaxation states.
+POSITIONS = ("z_s", "pitch", "roll", "z_uf", "roll_uf", "z_ur", "roll_ur")
+VELOCITIES = ("vz_s", "vpitch", "vroll", "vy", "vz_uf", "vroll_uf", "vz_ur", "vroll_ur")
+RELAXATION = ("Fyd_f", "Fyd_r")
+STATES = POSITIONS + VELOCITIES + RELAXATION
+N_STATES = len(STATES)
+N_POS, N_VEL = len(POSITIONS), len(VELOCITIES)
+
+# Road inputs: heights under the four wheels [m], front left/right then rear left/right.
+ROAD_INPUTS = ("road_fl", "road_fr", "road_rl", "road_rr")
+TYRES = ("fl", "fr", "rl", "rr")
+# Diagnostic outputs after the four tyre forces, in this order.
+DIAGNOSTICS = ("roll_s", "pitch_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
+
+LEFT, RIGHT = +1.0, -1.0
+
+
+@dataclass(frozen=True)
+class Axle:
+    """Geometry and force elements of one axle, in the units of docs/model.md."""
+
+    x: float  # longitudinal position relative to the sprung CoG, + forward [m]
+    share: float  # lever-rule share of the sprung weight carried [1]
+    m_u: float  # axle mass [kg]
+    I_u: float  # axle roll inertia about its CoG [kg m2]
+    half_track: float  # T [m]
+    half_spring_track: float  # S [m]
+    k: float  # spring stiffness per side [N/m]
+    c: float  # damper per side [N s/m]
+    k_t: float  # tyre stiffness per tyre [N/m]
+    k_arb: float  # anti-roll bar [N m/rad]
+    h_rc: float  # roll-centre height [m]
+    h_u: float  # axle CoG height [m]
+    relax: float  # lateral relaxation length [m]
+
+
+class TruckEquations:
+    """Affine equations of motion dx/dt = A x + B u + c, with tyre contact forces exposed.
+
+    The class evaluates the force elements one by one (so that the physics reads as in the
+    derivation) and extracts the matrices from that single evaluation path.
+    """
+
+    def __init__(self, values: Mapping[str, float]) -> None:
+        v = dict(values)
+        self.values = v
+        self.speed = v["speed"]
+        g = v["g"]
+        psi = math.atan(v["crossfall"])
+        self.g_normal = g * math.cos(psi)  # gravity along -z [m/s2]
+        self.g_lateral = g * math.sin(psi)  # gravity along +y (toward the low, left side)
+        self.m_s = v["m_s"]
+        self.e = v["eccentricity"]
+        self.h_s = v["h_s"]
+        wheelbase = v["a"] + v["b"]
+        self.wheelbase = wheelbase
+        self.axles = (
+            self._axle(v, "f", x=v["a"], share=v["b"] / wheelbase),
+            self._axle(v, "r", x=-v["b"], share=v["a"] / wheelbase),
+        )
+        f, r = self.axles
+        self.h_pitch_axis = (f.share * f.h_rc + r.share * r.h_rc)  # pitch axis height [m]
+        self.I_sr, self.I_sp = v["I_sr"], v["I_sp"]
+        self.mass_matrix = self._mass_matrix()
+        self._mass_inverse = np.linalg.inv(self.mass_matrix)
+        self.A, self.B, self.c = self._affine_system()
+        self.tyre_force_input = self._tyre_force_input()
+        self.Cz, self.Dz, self.fz0 = self._affine_outputs(self.tyre_forces)
+        self.Cy, self.Dy, self.y0 = self._affine_outputs(self.diagnostics)
+
+    @staticmethod
+    def _axle(v: Mapping[str, float], side: str, x: float, share: float) -> Axle:
+        return Axle(
+            x=x,
+            share=share,
+            m_u=v[f"m_u{side}"],
+            I_u=v[f"I_u{side}"],
+            half_track=v[f"track_{side}"] / 2.0,
+            half_spring_track=v[f"spring_track_{side}"] / 2.0,
+            k=v[f"k_{side}"],
+            c=v[f"c_{side}"],
+            k_t=v[f"k_t_{side}"],
+            k_arb=v[f"k_arb_{side}"],
+            h_rc=v[f"h_rc_{side}"],
+            h_u=v[f"h_u_{side}"],
+            relax=v[f"relax_{side}"],
+        )
+
+    # ----- static loads of the design configuration -------------------------------------------
+    def design_spring_load(self, axle: Axle) -> float:
+        """Sprung weight carried by the axle's two springs in the design configuration [N]."""
+        return self.m_s * self.values["g"] * axle.share
+
+    def design_tyre_load(self, axle: Axle) -> float:
+        """Weight carried by the axle's two tyres in the design configuration [N]."""
+        return self.design_spring_load(axle) + axle.m_u * self.values["g"]
+
+    def static_lateral_reaction(self, axle: Axle) -> float:
+        """Steady lateral contact force reacting crossfall gravity on this axle [N, + = left].
+
+        The body's lateral weight component reaches the axles through the roll centres by the
+        lever rule; the axle adds its own. The tyres push uphill (to the right), hence the sign.
+        """
+        return -(self.m_s * axle.share + axle.m_u) * self.g_lateral
+
+    def cornering_stiffness(self, axle: Axle) -> float:
+        """Axle cornering stiffness C_c * F_z at the static axle load [N/rad]."""
+        return self.values["C_c"] * self.design_tyre_load(axle) * self.g_normal / self.values["g"]
+
+    # ----- kinematics and force elements ------------------------------------------------------
+    def _axle_states(self, x: np.ndarray, i: int) -> tuple[float, float, float, float]:
+        """(heave, roll, heave rate, roll rate) of axle i."""
+        return x[3 + 2 * i], x[4 + 2 * i], x[11 + 2 * i], x[12 + 2 * i]
+
+    def spring_damper_forces(self, x: np.ndarray, i: int) -> tuple[float, float]:
+        """Suspension forces (left, right) of axle i, pushing the body up [N]."""
+        axle = self.axles[i]
+        z_s, pitch, roll = x[0], x[1], x[2]
+        vz_s, vpitch, vroll = x[7], x[8], x[9]
+        z_u, roll_u, vz_u, vroll_u = self._axle_states(x, i)
+        preload = self.design_spring_load(axle) / 2.0
+        forces = []
+        for side in (LEFT, RIGHT):
+            s = side * axle.half_spring_track
+            # Compression = axle seat displacement minus body point displacement (CoG-relative).
+            compression = z_u + s * roll_u - (z_s + (s - self.e) * roll - axle.x * pitch)
+            rate = vz_u + s * vroll_u - (vz_s + (s - self.e) * vroll - axle.x * vpitch)
+            forces.append(preload + axle.k * compression + axle.c * rate)
+        return forces[0], forces[1]
+
+    def tyre_forces_linear(self, x: np.ndarray, u: np.ndarray, i: int) -> tuple[float, float]:
+        """Tyre vertical forces (left, right) of axle i if the tyres could pull [N]."""
+        axle = self.axles[i]
+        z_u, roll_u, _, _ = self._axle_states(x, i)
+        preload = self.design_tyre_load(axle) / 2.0
+        return tuple(
+            preload + axle.k_t * (u[2 * i + j] - z_u - side * axle.half_track * roll_u)
+            for j, side in enumerate((LEFT, RIGHT))
+        )
+
+    def anti_roll_moment(self, x: np.ndarray, i: int) -> float:
+        """Anti-roll bar moment acting on the axle, + = positive roll [N m]."""
+        return self.axles[i].k_arb * (x[2] - self._axle_states(x, i)[1])
+
+    def lateral_tyre_force(self, x: np.ndarray, i: int) -> float:
+        """Total lateral tyre force of axle i: static crossfall reaction + dynamic state [N]."""
+        return self.static_lateral_reaction(self.axles[i]) + x[15 + i]
+
+    # ----- equations of motion ----------------------------------------------------------------
+    def _mass_matrix(self) -> np.ndarray:
+        """Mass matrix after eliminating the roll-centre joint forces (docs/model.md, sec. 4)."""
+        m = np.zeros((N_VEL, N_VEL))
+        m[0, 0] = self.m_s
+        m[1, 1] = self.I_sp + self.m_s * (self.h_s - self.h_pitch_axis) ** 2
+        m[2, 2] = self.I_sr
+        m[3, 3] = self.m_s
+        for i, axle in enumerate(self.axles):
+            hp, d = self.h_s - axle.h_rc, axle.h_rc - axle.h_u
+            r = 5 + 2 * i  # axle roll row
+            # Lateral acceleration of the axle CoG: a_y + hp * roll'' + d * roll_u''.
+            lever = np.zeros(N_VEL)
+            lever[3], lever[2], lever[r] = 1.0, hp, d
+            m[3] += axle.m_u * lever
+            m[2] += axle.m_u * hp * lever
+            m[r] += axle.m_u * d * lever
+            m[r, r] += axle.I_u
+            m[4 + 2 * i, 4 + 2 * i] = axle.m_u
+        return m
+
+    def generalised_forces(
+        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Right-hand side f of M a = f, acceleration order as VELOCITIES [N, N m]."""
+        f = np.zeros(N_VEL)
+        roll, pitch = x[2], x[1]
+        g_n, g_y = self.g_normal, self.g_lateral
+        f[0] = -self.m_s * g_n
+        f[1] = self.m_s * g_n * (self.h_s - self.h_pitch_axis) * pitch
+        f[3] = self.m_s * g_y
+        for i, axle in enumerate(self.axles):
+            s_left, s_right = self.spring_damper_forces(x, i)
+            t_left, t_right = self.tyre_forces_linear(x, u, i)
+            if tyre_force_extra is not None:
+                t_left += tyre_force_extra[2 * i]
+                t_right += tyre_force_extra[2 * i + 1]
+            roll_u = self._axle_states(x, i)[1]
+            m_arb = self.anti_roll_moment(x, i)
+            f_y = self.lateral_tyre_force(x, i)
+            hp, d = self.h_s - axle.h_rc, axle.h_rc - axle.h_u
+            springs, spring_diff = s_left + s_right, s_left - s_right
+            w_s = self.design_spring_load(axle)
+            f[0] += springs
+            f[1] -= axle.x * springs
+            # Body roll about its CoG: spring couple, eccentric offset of the spring lines, the
+            # lateral shift of those lines as the body rolls about the roll centre (gravity's
+            # overturning moment), the joint force at the roll centre, and the anti-roll bar.
+            f[2] += (
+                axle.half_spring_track * spring_diff
+                - self.e * springs
+                + hp * w_s * roll
+                + hp * (f_y + axle.m_u * g_y)
+                - m_arb
+            )
+            f[3] += f_y + axle.m_u * g_y
+            f[4 + 2 * i] = t_left + t_right - springs - axle.m_u * g_n
+            f[5 + 2 * i] = (
+                axle.half_track * (t_left - t_right)
+                - axle.half_spring_track * spring_diff
+                + d * w_s * roll_u
+                + axle.h_rc * f_y
+                + d * axle.m_u * g_y
+                + m_arb
+            )
+        return f
+
+    def derivatives(
+        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
+    ) -> np.ndarray:
+        """dx/dt, evaluated element by element (slow; the integrator uses the matrices)."""
+        dx = np.empty(N_STATES)
+        dx[:N_POS] = x[[7, 8, 9, 11, 12, 13, 14]]
+        dx[N_POS : N_POS + N_VEL] = self._mass_inverse @ self.generalised_forces(
+            x, u, tyre_force_extra
+        )
+        for i, axle in enumerate(self.axles):
+            hp = self.h_s - axle.h_rc
+            contact_lateral_velocity = x[10] + hp * x[9] + axle.h_rc * x[12 + 2 * i]
+            # First-order relaxation (Eqs. 27-30): (L/V) dF/dt + F = -C_alpha * v_y / V.
+            dx[15 + i] = (
+                -self.cornering_stiffness(axle) * contact_lateral_velocity - self.speed * x[15 + i]
+            ) / axle.relax
+        return dx
+
+    # ----- outputs -----------------------------------------------------------------------------
+    def tyre_forces(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Unclipped vertical tyre forces fl, fr, rl, rr [N]."""
+        return np.array([*self.tyre_forces_linear(x, u, 0), *self.tyre_forces_linear(x, u, 1)])
+
+    def diagnostics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The DIAGNOSTICS outputs [rad, N, N m]."""
+        return np.array(
+            [
+                x[2],
+                x[1],
+                x[4],
+                x[6],
+                self.lateral_tyre_force(x, 0),
+                self.lateral_tyre_force(x, 1),
+                self.anti_roll_moment(x, 0),
+                self.anti_roll_moment(x, 1),
+            ]
+        )
+
+    # ----- matrix extraction -------------------------------------------------------------------
+    def _affine_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, c of dx/dt = A x + B u + c, read off the element-wise evaluation (exact: affine)."""
+        x0, u0 = np.zeros(N_STATES), np.zeros(len(ROAD_INPUTS))
+        c = self.derivatives(x0, u0)
+        a = np.column_stack([self.derivatives(e, u0) - c for e in np.eye(N_STATES)])
+        b = np.column_stack([self.derivatives(x0, e) - c for e in np.eye(len(ROAD_INPUTS))])
+        return a, b, c
+
+    def _tyre_force_input(self) -> np.ndarray:
+        """E such that an extra tyre force vector dF adds E @ dF to dx/dt."""
+        x0, u0 = np.zeros(N_STATES), np.zeros(len(ROAD_INPUTS))
+        base = self.derivatives(x0, u0)
+        return np.column_stack([self.derivatives(x0, u0, e) - base for e in np.eye(len(TYRES))])
+
+    def _affine_outputs(self, output) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        x0, u0 = np.zeros(N_STATES), np.zeros(len(ROAD_INPUTS))
+        y0 = output(x0, u0)
+        cy = np.column_stack([output(e, u0) - y0 for e in np.eye(N_STATES)])
+        dy = np.column_stack([output(x0, e) - y0 for e in np.eye(len(ROAD_INPUTS))])
+        return cy, dy, y0
+
+    # ----- static equilibrium and stability ---------------------------------------------------
+    def static_state(self, road: np.ndarray) -> np.ndarray:
+        """The state at rest on constant road heights under the four wheels."""
+        return np.linalg.solve(self.A, -(self.B @ road + self.c))
+
+    def roll_stability_margin(self) -> tuple[float, float]:
+        """(roll stiffness, overturning stiffness) about the roll axis [N m/rad].
+
+        Roll stiffness: suspension and anti-roll bar of both axles, each in series with its
+        tyres. Overturning stiffness: gravity acting on the sprung CoG above the roll axis.
+        """
+        stiffness = 0.0
+        overturning = 0.0
+        for axle in self.axles:
+            suspension = 2.0 * axle.k * axle.half_spring_track**2 + axle.k_arb
+            tyres = 2.0 * axle.k_t * axle.half_track**2
+            stiffness += suspension * tyres / (suspension + tyres)
+            overturning += self.design_spring_load(axle) * (self.h_s - axle.h_rc)
+        return stiffness, overturning * self.g_normal / self.values["g"]

@@ -1,0 +1,99 @@
+"""The truck's parameter set: names, SI units, Table C.1 defaults and the checks they must pass.
+
+This table is the single source of truth for the Truck9DoF parameters. The FMU registers one
+FMI parameter per entry, the model reads them by name, and the harness reads the defaults back
+from the FMU's modelDescription.xml.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+#: Lateral tyre characteristic of Table B.1: 1 104.3 N of lateral force at 1 deg of slip and
+#: 7 358 N of vertical load. The table is linear in load and slip, so one coefficient describes it.
+CORNERING_COEFFICIENT_PER_RAD = 1104.3 / 7358.0 * 180.0 / math.pi
+
+#: The dissertation's crossfall range is 0-5 %; beyond 15 % the small-angle model is not credible.
+MAX_ABS_CROSSFALL = 0.15
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One FMU parameter: its FMI name, default, SI unit and meaning."""
+
+    name: str
+    default: float
+    unit: str
+    description: str
+    must_be_positive: bool = False
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("speed", 80.0 / 3.6, "m/s", "forward speed", True),
+    ParameterSpec("crossfall", 0.0, "1", "road crossfall, positive = left side lower (0.02 = 2 %)"),
+    ParameterSpec("m_s", 12500.0, "kg", "sprung mass", True),
+    ParameterSpec("m_uf", 706.0, "kg", "front unsprung mass (axle)", True),
+    ParameterSpec("m_ur", 1000.0, "kg", "rear unsprung mass (axle)", True),
+    ParameterSpec("a", 1.95, "m", "front axle to sprung-mass CoG, longitudinal", True),
+    ParameterSpec("b", 1.55, "m", "rear axle to sprung-mass CoG, longitudinal", True),
+    ParameterSpec("h_s", 2.0, "m", "sprung-mass CoG height above the road", True),
+    ParameterSpec("h_rc_f", 0.6, "m", "front roll-centre height above the road", True),
+    ParameterSpec("h_rc_r", 0.6, "m", "rear roll-centre height above the road", True),
+    ParameterSpec("h_u_f", 0.5, "m", "front axle CoG height above the road", True),
+    ParameterSpec("h_u_r", 0.5, "m", "rear axle CoG height above the road", True),
+    ParameterSpec("track_f", 2.0, "m", "front tyre track, full width", True),
+    ParameterSpec("track_r", 2.0, "m", "rear tyre track, full width", True),
+    ParameterSpec("spring_track_f", 1.2, "m", "front spring track, full width", True),
+    ParameterSpec("spring_track_r", 1.2, "m", "rear spring track, full width", True),
+    ParameterSpec("k_f", 200000.0, "N/m", "front suspension spring stiffness, per side", True),
+    ParameterSpec("k_r", 400000.0, "N/m", "rear suspension spring stiffness, per side", True),
+    ParameterSpec("c_f", 5000.0, "N.s/m", "front damper coefficient, per side"),
+    ParameterSpec("c_r", 10000.0, "N.s/m", "rear damper coefficient, per side"),
+    ParameterSpec("k_t_f", 1.0e6, "N/m", "front tyre vertical stiffness, per tyre", True),
+    ParameterSpec("k_t_r", 1.0e6, "N/m", "rear tyre vertical stiffness, per tyre", True),
+    ParameterSpec("I_sr", 24201.0, "kg.m2", "sprung-mass roll inertia about its CoG", True),
+    ParameterSpec("I_sp", 34917.0, "kg.m2", "sprung-mass pitch inertia about its CoG", True),
+    ParameterSpec("I_uf", 572.0, "kg.m2", "front axle roll inertia about its CoG", True),
+    ParameterSpec("I_ur", 810.0, "kg.m2", "rear axle roll inertia about its CoG", True),
+    ParameterSpec("relax_f", 1.0, "m", "front tyre lateral relaxation length", True),
+    ParameterSpec("relax_r", 1.0, "m", "rear tyre lateral relaxation length", True),
+    ParameterSpec(
+        "C_c", CORNERING_COEFFICIENT_PER_RAD, "1/rad", "cornering coefficient (Table B.1)", True
+    ),
+    ParameterSpec("k_arb_f", 0.0, "N.m/rad", "front anti-roll bar stiffness"),
+    ParameterSpec("k_arb_r", 0.0, "N.m/rad", "rear anti-roll bar stiffness"),
+    ParameterSpec("eccentricity", 0.0, "m", "lateral offset of the sprung-mass CoG, + = left"),
+    ParameterSpec("g", 9.81, "m/s2", "gravitational acceleration", True),
+)
+
+#: Parameters that may be zero (no damper, no anti-roll bar) but never negative.
+NON_NEGATIVE = ("c_f", "c_r", "k_arb_f", "k_arb_r")
+
+DEFAULTS: dict[str, float] = {p.name: p.default for p in PARAMETERS}
+
+
+class ParameterError(ValueError):
+    """A parameter set the model cannot run with; the message names the parameter."""
+
+
+def parameter_problems(values: Mapping[str, float]) -> list[str]:
+    """Every reason the parameter set is unusable, each naming the parameter at fault."""
+    problems = []
+    for spec in PARAMETERS:
+        value = values[spec.name]
+        if not math.isfinite(value):
+            problems.append(f"parameter '{spec.name}' must be finite, got {value}")
+        elif spec.must_be_positive and value <= 0.0:
+            problems.append(f"parameter '{spec.name}' must be > 0 {spec.unit}, got {value}")
+        elif spec.name in NON_NEGATIVE and value < 0.0:
+            problems.append(f"parameter '{spec.name}' must be >= 0 {spec.unit}, got {value}")
+    if problems:
+        return problems
+    if abs(values["crossfall"]) > MAX_ABS_CROSSFALL:
+        problems.append(
+            f"parameter 'crossfall' = {values['crossfall']} is beyond +-{MAX_ABS_CROSSFALL}"
+            " (15 %), outside the small-angle model's range"
+        )
+    return problems

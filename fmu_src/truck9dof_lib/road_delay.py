@@ -1,0 +1,64 @@
+"""The wheelbase delay: the rear axle sees the front axle's road heights L/V seconds later.
+
+FMI co-simulation holds an input constant over each communication step, so the front road
+input is piecewise constant. The rear input is the same staircase shifted by the delay; this
+class stores the staircase and cuts any window of it into its constant pieces.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class DelayLine:
+    """Piecewise-constant history of (left, right) road heights, read back with a delay."""
+
+    def __init__(self, delay_s: float, initial: tuple[float, float]) -> None:
+        self.delay_s = delay_s
+        # Piece k holds values[k] from starts[k] until starts[k + 1]. Before the start of the
+        # simulation the road is taken to have been at its initial height.
+        self._starts: list[float] = [-math.inf]
+        self._values: list[tuple[float, float]] = [initial]
+        self._cursor = 0
+
+    def push(self, time_s: float, left: float, right: float) -> None:
+        """Record that the front axle sees (left, right) from time_s on."""
+        if time_s <= self._starts[-1]:
+            # A repeated step from the same time (e.g. after a discarded step) replaces it.
+            while len(self._starts) > 1 and self._starts[-1] >= time_s:
+                self._starts.pop()
+                self._values.pop()
+            self._cursor = min(self._cursor, len(self._starts) - 1)
+        self._starts.append(time_s)
+        self._values.append((left, right))
+
+    def pieces(self, time_s: float, step_s: float) -> list[tuple[float, float, float]]:
+        """The delayed signal over [time_s, time_s + step_s] as (offset_end_s, left, right).
+
+        Offsets are measured from time_s; the last piece always ends at step_s.
+        """
+        start = time_s - self.delay_s
+        end = start + step_s
+        starts = self._starts
+        cursor = self._cursor
+        while cursor + 1 < len(starts) and starts[cursor + 1] <= start:
+            cursor += 1
+        self._cursor = cursor
+        tolerance = 1e-9 * step_s
+        out = []
+        k = cursor
+        while k + 1 < len(starts) and starts[k + 1] < end - tolerance:
+            boundary = starts[k + 1] - start
+            if boundary > tolerance:
+                out.append((boundary, *self._values[k]))
+            k += 1
+        out.append((step_s, *self._values[k]))
+        if cursor > 4096:
+            self._forget(cursor)
+        return out
+
+    def _forget(self, cursor: int) -> None:
+        """Drop pieces that the delayed window has passed, keeping the list short."""
+        del self._starts[:cursor]
+        del self._values[:cursor]
+        self._cursor = 0

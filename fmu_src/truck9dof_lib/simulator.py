@@ -1,0 +1,169 @@
+"""Time stepping of the truck: exact for the linear model, sub-stepped near tyre lift-off.
+
+While all four tyres press on the road the model is linear and time-invariant, and FMI holds
+the road inputs constant over a communication step (the rear input is that staircase delayed
+by the wheelbase). The step is then integrated exactly with the matrix exponential: the result
+does not depend on the communication step at all. When a tyre force comes within
+`LIFTOFF_MARGIN` of zero anywhere near the step, the step is redone with fixed RK4 sub-steps of
+at most `LIFTOFF_SUBSTEP_S`, where a tyre that would pull carries 0 N instead.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+from scipy.linalg import expm
+
+from .equations import N_STATES, TruckEquations
+from .parameters import ParameterError, parameter_problems
+from .road_delay import DelayLine
+
+#: Fraction of the smallest static tyre load below which a step is re-integrated with lift-off.
+LIFTOFF_MARGIN = 0.05
+#: RK4 sub-step used near lift-off [s]; the fastest mode (axle roll hop, ~10 Hz) needs far less.
+LIFTOFF_SUBSTEP_S = 1.0e-4
+
+
+class Truck9DoFSimulator:
+    """The truck driven by front road heights; outputs are tyre forces and diagnostics."""
+
+    def __init__(self, values: Mapping[str, float]) -> None:
+        problems = parameter_problems(values)
+        if problems:
+            raise ParameterError("; ".join(problems))
+        self.eq = TruckEquations(values)
+        roll_stiffness, overturning = self.eq.roll_stability_margin()
+        unstable = np.max(np.linalg.eigvals(self.eq.A).real) > 1e-9
+        if overturning >= roll_stiffness or unstable:
+            raise ParameterError(
+                "roll-unstable set-up: gravity's overturning stiffness m_s*g*(h_s - h_rc) ="
+                f" {overturning:.4g} N m/rad exceeds the roll stiffness {roll_stiffness:.4g}"
+                " N m/rad of springs (k_f, k_r, spring_track_f/r), anti-roll bars (k_arb_f/r)"
+                " and tyres (k_t_f/r, track_f/r); lower h_s or stiffen the suspension"
+            )
+        eq = self.eq
+        self.delay_s = eq.wheelbase / eq.speed
+        # Deviation coordinates about the rest state on a level road: d' = A d + B u.
+        self._x_rest = eq.static_state(np.zeros(4))
+        self._fz_rest = eq.Cz @ self._x_rest + eq.fz0
+        self._y_rest = eq.Cy @ self._x_rest + eq.y0
+        self._margin_n = LIFTOFF_MARGIN * float(np.min(self._fz_rest))
+        self._fast_cache: dict[tuple[float, float], np.ndarray] = {}
+        self._gamma_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        # Output map: [Fz(4), diagnostics(8)] = H d + D u + rest values.
+        self._H = np.vstack([eq.Cz, eq.Cy])
+        self._D = np.vstack([eq.Dz, eq.Dy])
+        self._out_rest = np.concatenate([self._fz_rest, self._y_rest])
+        self.liftoff_time_s = 0.0
+
+    # ----- initial state ------------------------------------------------------------------------
+    def start(self, time_s: float, left: float, right: float) -> None:
+        """Put the truck at rest on the initial road heights (all four wheels see them)."""
+        road = np.array([left, right, left, right])
+        self._d = self.eq.static_state(road) - self._x_rest
+        self._delay = DelayLine(self.delay_s, (left, right))
+        self._time_s = time_s
+        self.liftoff_time_s = 0.0
+        self.outputs = self._outputs(self._d, road)
+
+    def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
+        out = self._H @ d + self._D @ road + self._out_rest
+        np.maximum(out[:4], 0.0, out=out[:4])
+        return out
+
+    # ----- exact discretisation -------------------------------------------------------------
+    def _gammas(self, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, Gamma) for a constant input held for duration_s: exp(A t), int exp(A s) ds B."""
+        key = round(duration_s, 10)
+        cached = self._gamma_cache.get(key)
+        if cached is None:
+            n, m = N_STATES, self.eq.B.shape[1]
+            augmented = np.zeros((n + m, n + m))
+            augmented[:n, :n] = self.eq.A * duration_s
+            augmented[:n, n:] = self.eq.B * duration_s
+            e = expm(augmented)
+            cached = (e[:n, :n], e[:n, n:])
+            if len(self._gamma_cache) > 256:
+                self._gamma_cache.clear()
+            self._gamma_cache[key] = cached
+        return cached
+
+    def _fast_matrix(self, step_s: float, split_s: float) -> np.ndarray:
+        """One matrix for the usual step: [d_new; outputs - rest] = G @ [d, u_f, u_rear_a, u_rear_b].
+
+        The rear input is u_rear_a on [0, split_s) and u_rear_b on [split_s, step_s].
+        """
+        key = (step_s, split_s)
+        g = self._fast_cache.get(key)
+        if g is None:
+            phi, gamma = self._gammas(step_s)
+            _, gamma_tail = self._gammas(step_s - split_s)
+            front, rear = gamma[:, :2], gamma[:, 2:]
+            rear_tail = gamma_tail[:, 2:]
+            state = np.hstack([phi, front, rear - rear_tail, rear_tail])
+            feed = np.zeros((self._H.shape[0], state.shape[1]))
+            feed[:, N_STATES : N_STATES + 2] = self._D[:, :2]
+            feed[:, N_STATES + 4 :] = self._D[:, 2:]
+            g = np.vstack([state, self._H @ state + feed])
+            if len(self._fast_cache) > 64:
+                self._fast_cache.clear()
+            self._fast_cache[key] = g
+        return g
+
+    # ----- stepping -------------------------------------------------------------------------------
+    def step(self, time_s: float, step_s: float, left: float, right: float) -> None:
+        """Advance from time_s to time_s + step_s with the front heights held at (left, right)."""
+        self._delay.push(time_s, left, right)
+        pieces = self._delay.pieces(time_s, step_s)
+        if len(pieces) <= 2:
+            split_s, rear_a = (pieces[0][0], pieces[0][1:]) if len(pieces) == 2 else (0.0, (0, 0))
+            # Timing quantised to 0.1 ns so that the cached matrices are found again.
+            step_key, split_s = round(step_s, 10), round(split_s, 10)
+            rear_b = pieces[-1][1:]
+            z = np.concatenate([self._d, (left, right), rear_a, rear_b])
+            result = self._fast_matrix(step_key, split_s) @ z
+            out = result[N_STATES:] + self._out_rest
+            if min(out[0], out[1], out[2], out[3]) > self._margin_n and (
+                min(self.outputs[:4]) > self._margin_n
+            ):
+                self._d = result[:N_STATES]
+                self.outputs = out
+                self._time_s = time_s + step_s
+                return
+        self._step_with_liftoff(step_s, left, right, pieces)
+        self._time_s = time_s + step_s
+
+    def _step_with_liftoff(
+        self, step_s: float, left: float, right: float, pieces: list[tuple[float, float, float]]
+    ) -> None:
+        """RK4 over each constant-input piece, with unilateral tyre contact."""
+        eq = self.eq
+        a, b, e_tyre = eq.A, eq.B, eq.tyre_force_input
+        cz, dz, fz_rest = eq.Cz, eq.Dz, self._fz_rest
+
+        def rate(d: np.ndarray, road: np.ndarray) -> np.ndarray:
+            fz = cz @ d + dz @ road + fz_rest
+            pull = np.minimum(fz, 0.0)  # the part of the linear force a real tyre cannot give
+            return a @ d + b @ road - e_tyre @ pull
+
+        d = self._d
+        begin = 0.0
+        road = np.zeros(4)
+        for end, rear_left, rear_right in pieces:
+            road[:] = (left, right, rear_left, rear_right)
+            duration = end - begin
+            n = max(1, math.ceil(duration / LIFTOFF_SUBSTEP_S - 1e-9))
+            h = duration / n
+            for _ in range(n):
+                if np.min(cz @ d + dz @ road + fz_rest) < 0.0:
+                    self.liftoff_time_s += h
+                k1 = rate(d, road)
+                k2 = rate(d + 0.5 * h * k1, road)
+                k3 = rate(d + 0.5 * h * k2, road)
+                k4 = rate(d + h * k3, road)
+                d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            begin = end
+        self._d = d
+        self.outputs = self._outputs(d, road)
