@@ -1,0 +1,1 @@
+"""Road-damage harness: roads, vehicle FMUs through fmpy, damage criteria, validation."""

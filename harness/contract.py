@@ -1,0 +1,62 @@
+"""The interface contract every vehicle FMU of the project follows (README, "Interface contract").
+
+The harness checks an FMU against it before driving it, and names whatever is missing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fmpy.model_description import ModelDescription
+
+ROAD_INPUTS = ("road_left", "road_right")
+TYRE_FORCES = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
+REQUIRED_PARAMETERS = ("speed", "crossfall")
+#: Outputs a vehicle FMU may offer for the validation plots; the harness uses those present.
+DIAGNOSTICS = ("roll_s", "pitch_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
+LIFTOFF = "liftoff_time"
+
+
+class ContractError(ValueError):
+    """The FMU does not follow the interface contract; the message says how."""
+
+
+@dataclass(frozen=True)
+class ContractCheck:
+    """Which optional parts of the contract an FMU offers."""
+
+    diagnostics: tuple[str, ...]
+    has_liftoff: bool
+    parameters: tuple[str, ...]
+
+
+def check_contract(md: ModelDescription, source: str) -> ContractCheck:
+    """Check a model description against the contract; raise ContractError naming every gap."""
+    problems = []
+    if md.fmiVersion != "2.0":
+        problems.append(f"FMI version is {md.fmiVersion}, the contract needs 2.0")
+    if md.coSimulation is None:
+        problems.append("it has no CoSimulation interface")
+    by_name = {v.name: v for v in md.modelVariables}
+
+    def need(names: tuple[str, ...], causality: str) -> None:
+        for name in names:
+            variable = by_name.get(name)
+            if variable is None:
+                problems.append(f"missing {causality} '{name}'")
+            elif variable.causality != causality:
+                problems.append(f"'{name}' is a {variable.causality}, the contract needs {causality}")
+            elif variable.type != "Real":
+                problems.append(f"'{name}' is {variable.type}, the contract needs Real")
+
+    need(ROAD_INPUTS, "input")
+    need(TYRE_FORCES, "output")
+    need(REQUIRED_PARAMETERS, "parameter")
+    if problems:
+        raise ContractError(f"{source} breaks the interface contract: " + "; ".join(problems))
+    outputs = {v.name for v in md.modelVariables if v.causality == "output"}
+    return ContractCheck(
+        diagnostics=tuple(n for n in DIAGNOSTICS if n in outputs),
+        has_liftoff=LIFTOFF in outputs,
+        parameters=tuple(v.name for v in md.modelVariables if v.causality == "parameter"),
+    )
