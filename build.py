@@ -77,8 +77,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     for name in args.names or sources:
         path = build(name, sources[name], args.dest)
-        print(f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
-              f"  sha256 {sha256(path)[:16]}")
+        print(
+            f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
+            f"  sha256 {sha256(path)[:16]}"
+        )
     return 0
 
 

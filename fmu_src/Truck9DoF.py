@@ -52,7 +52,9 @@ class Truck9DoF(Fmi2Slave):
 
         self.road_left = 0.0
         self.road_right = 0.0
-        self._register("road_left", "m", "road height under the front left wheel", Fmi2Causality.input)
+        self._register(
+            "road_left", "m", "road height under the front left wheel", Fmi2Causality.input
+        )
         self._register(
             "road_right", "m", "road height under the front right wheel", Fmi2Causality.input
         )
@@ -77,7 +79,9 @@ class Truck9DoF(Fmi2Slave):
             self._register(name, unit, text, Fmi2Causality.output)
         self.liftoff_time = 0.0
         self._register(
-            "liftoff_time", "s", "time during which at least one wheel was off the road",
+            "liftoff_time",
+            "s",
+            "time during which at least one wheel was off the road",
             Fmi2Causality.output,
         )
         self._output_names = TYRE_OUTPUTS + tuple(n for n, _, _ in DIAGNOSTIC_OUTPUTS)
@@ -129,7 +133,7 @@ class Truck9DoF(Fmi2Slave):
         if not (math.isfinite(left) and math.isfinite(right)):
             left = right = 0.0
             self.log("non-finite initial road height replaced by 0 m", Fmi2Status.warning)
-        self._sim.start(0.0, left, right)
+        self._sim.start(left, right)
         self._publish()
         self._initialised = True
 

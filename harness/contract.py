@@ -45,7 +45,9 @@ def check_contract(md: ModelDescription, source: str) -> ContractCheck:
             if variable is None:
                 problems.append(f"missing {causality} '{name}'")
             elif variable.causality != causality:
-                problems.append(f"'{name}' is a {variable.causality}, the contract needs {causality}")
+                problems.append(
+                    f"'{name}' is a {variable.causality}, the contract needs {causality}"
+                )
             elif variable.type != "Real":
                 problems.append(f"'{name}' is {variable.type}, the contract needs Real")
 

@@ -7,14 +7,15 @@ go through pre-allocated ctypes arrays, which halves fmpy's per-call overhead.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import math
 import shutil
 import tempfile
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -69,9 +70,7 @@ class FmuRunner:
             raise FmuRunError(f"{path} is not a readable FMU: {error}") from error
         self.contract = check_contract(self.md, str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.output_names = tuple(
-            v.name for v in self.md.modelVariables if v.causality == "output"
-        )
+        self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
         if self.sha256 not in self._extracted:
             target = tempfile.mkdtemp(prefix=f"fmu_{path.stem}_")
             self._extracted[self.sha256] = extract(str(path), unzipdir=target)
@@ -121,8 +120,11 @@ class FmuRunner:
         if unknown:
             raise ValueError(f"{self.path.name} has no output named {', '.join(unknown)}")
         parameters = dict(parameters or {})
-        unknown = [n for n in parameters if self.variables.get(n) is None
-                   or self.variables[n].causality != "parameter"]
+        unknown = [
+            n
+            for n in parameters
+            if self.variables.get(n) is None or self.variables[n].causality != "parameter"
+        ]
         if unknown:
             raise ValueError(f"{self.path.name} has no parameter named {', '.join(unknown)}")
 
@@ -153,7 +155,9 @@ class FmuRunner:
             fmu.setupExperiment(startTime=0.0)
             fmu.enterInitializationMode()
             if parameters:
-                fmu.setReal([self._vr(k) for k in parameters], [float(v) for v in parameters.values()])
+                fmu.setReal(
+                    [self._vr(k) for k in parameters], [float(v) for v in parameters.values()]
+                )
             fmu.setReal([self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1])], [left[0], right[0]])
             try:
                 fmu.exitInitializationMode()
@@ -165,10 +169,8 @@ class FmuRunner:
             self._loop(fmu, left, right, step_s, names, samples, log)
         finally:
             if instantiated:
-                try:
+                with contextlib.suppress(Exception):  # already failing: free it regardless
                     fmu.terminate()
-                except Exception:
-                    pass
             fmu.freeInstance()
             fmu.freeLibrary()
         bad = ~np.isfinite(samples)
@@ -177,7 +179,9 @@ class FmuRunner:
             raise FmuRunError(
                 f"{self.path.name} returned a non-finite {names[col]} at t = {row * step_s:.6g} s"
             )
-        return RunResult(time_s=np.arange(n + 1) * step_s, outputs=dict(zip(names, samples.T)), log=log)
+        return RunResult(
+            time_s=np.arange(n + 1) * step_s, outputs=dict(zip(names, samples.T)), log=log
+        )
 
     def _loop(self, fmu, left, right, step_s, names, samples, log) -> None:
         """The hot loop: raw fmi2 calls on pre-allocated arrays."""

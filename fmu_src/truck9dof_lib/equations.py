@@ -13,8 +13,8 @@ integrator adds through `TruckEquations.tyre_force_input`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -81,7 +81,7 @@ class TruckEquations:
             self._axle(v, "r", x=-v["b"], share=v["a"] / wheelbase),
         )
         f, r = self.axles
-        self.h_pitch_axis = (f.share * f.h_rc + r.share * r.h_rc)  # pitch axis height [m]
+        self.h_pitch_axis = f.share * f.h_rc + r.share * r.h_rc  # pitch axis height [m]
         self.I_sr, self.I_sp = v["I_sr"], v["I_sp"]
         self.mass_matrix = self._mass_matrix()
         self._mass_inverse = np.linalg.inv(self.mass_matrix)
@@ -275,7 +275,7 @@ class TruckEquations:
 
     # ----- matrix extraction -------------------------------------------------------------------
     def _affine_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A, B, c of dx/dt = A x + B u + c, read off the element-wise evaluation (exact: affine)."""
+        """A, B, c of dx/dt = A x + B u + c, read off the element-wise evaluation (affine)."""
         x0, u0 = np.zeros(N_STATES), np.zeros(len(ROAD_INPUTS))
         c = self.derivatives(x0, u0)
         a = np.column_stack([self.derivatives(e, u0) - c for e in np.eye(N_STATES)])

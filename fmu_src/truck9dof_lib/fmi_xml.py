@@ -66,5 +66,5 @@ def make_reproducible(root: Element, sources: list[Path]) -> None:
     for path in sorted(sources):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
-    root.set("guid", "{%s}" % uuid.UUID(digest.hexdigest()[:32]))
+    root.set("guid", f"{{{uuid.UUID(digest.hexdigest()[:32])}}}")
     root.attrib.pop("generationDateAndTime", None)

@@ -8,8 +8,8 @@ from the FMU's modelDescription.xml.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 #: Lateral tyre characteristic of Table B.1: 1 104.3 N of lateral force at 1 deg of slip and
 #: 7 358 N of vertical load. The table is linear in load and slip, so one coefficient describes it.

@@ -11,7 +11,7 @@ at most `LIFTOFF_SUBSTEP_S`, where a tyre that would pull carries 0 N instead.
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 from scipy.linalg import expm
@@ -59,14 +59,21 @@ class Truck9DoFSimulator:
         self.liftoff_time_s = 0.0
 
     # ----- initial state ------------------------------------------------------------------------
-    def start(self, time_s: float, left: float, right: float) -> None:
+    def start(self, left: float, right: float) -> None:
         """Put the truck at rest on the initial road heights (all four wheels see them)."""
         road = np.array([left, right, left, right])
-        self._d = self.eq.static_state(road) - self._x_rest
+        # z = [deviation state, u_front, u_rear_a, u_rear_b, 1]: the fast step's operand.
+        self._z = np.zeros(N_STATES + 7)
+        self._z[:N_STATES] = self.eq.static_state(road) - self._x_rest
+        self._z[-1] = 1.0
         self._delay = DelayLine(self.delay_s, (left, right))
-        self._time_s = time_s
+        self._last_step, self._last_split = math.nan, math.nan
         self.liftoff_time_s = 0.0
-        self.outputs = self._outputs(self._d, road)
+        self._set_outputs(self._outputs(self._z[:N_STATES], road))
+
+    def _set_outputs(self, outputs: np.ndarray) -> None:
+        self.outputs = outputs
+        self._min_force = float(np.min(outputs[:4]))
 
     def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
         out = self._H @ d + self._D @ road + self._out_rest
@@ -91,21 +98,23 @@ class Truck9DoFSimulator:
         return cached
 
     def _fast_matrix(self, step_s: float, split_s: float) -> np.ndarray:
-        """One matrix for the usual step: [d_new; outputs - rest] = G @ [d, u_f, u_rear_a, u_rear_b].
+        """One matrix for the usual step: [d_new; outputs] = G @ [d, u_f, u_rear_a, u_rear_b, 1].
 
-        The rear input is u_rear_a on [0, split_s) and u_rear_b on [split_s, step_s].
+        The rear input is u_rear_a on [0, split_s) and u_rear_b on [split_s, step_s]; the
+        trailing 1 carries the outputs' rest values.
         """
-        key = (step_s, split_s)
+        key = (round(step_s, 10), round(split_s, 10))  # 0.1 ns: the same matrix is found again
         g = self._fast_cache.get(key)
         if g is None:
-            phi, gamma = self._gammas(step_s)
-            _, gamma_tail = self._gammas(step_s - split_s)
+            phi, gamma = self._gammas(key[0])
+            _, gamma_tail = self._gammas(key[0] - key[1])
             front, rear = gamma[:, :2], gamma[:, 2:]
             rear_tail = gamma_tail[:, 2:]
-            state = np.hstack([phi, front, rear - rear_tail, rear_tail])
+            state = np.hstack([phi, front, rear - rear_tail, rear_tail, np.zeros((N_STATES, 1))])
             feed = np.zeros((self._H.shape[0], state.shape[1]))
             feed[:, N_STATES : N_STATES + 2] = self._D[:, :2]
-            feed[:, N_STATES + 4 :] = self._D[:, 2:]
+            feed[:, N_STATES + 4 : N_STATES + 6] = self._D[:, 2:]
+            feed[:, -1] = self._out_rest
             g = np.vstack([state, self._H @ state + feed])
             if len(self._fast_cache) > 64:
                 self._fast_cache.clear()
@@ -114,26 +123,33 @@ class Truck9DoFSimulator:
 
     # ----- stepping -------------------------------------------------------------------------------
     def step(self, time_s: float, step_s: float, left: float, right: float) -> None:
-        """Advance from time_s to time_s + step_s with the front heights held at (left, right)."""
+        """Advance from time_s to time_s + step_s with the front heights held at (left, right).
+
+        The usual case costs one matrix-vector product; the matrix is looked up only when the
+        step size or the position of the delayed input's switch within the step changes.
+        """
         self._delay.push(time_s, left, right)
         pieces = self._delay.pieces(time_s, step_s)
-        if len(pieces) <= 2:
-            split_s, rear_a = (pieces[0][0], pieces[0][1:]) if len(pieces) == 2 else (0.0, (0, 0))
-            # Timing quantised to 0.1 ns so that the cached matrices are found again.
-            step_key, split_s = round(step_s, 10), round(split_s, 10)
-            rear_b = pieces[-1][1:]
-            z = np.concatenate([self._d, (left, right), rear_a, rear_b])
-            result = self._fast_matrix(step_key, split_s) @ z
-            out = result[N_STATES:] + self._out_rest
-            if min(out[0], out[1], out[2], out[3]) > self._margin_n and (
-                min(self.outputs[:4]) > self._margin_n
-            ):
-                self._d = result[:N_STATES]
-                self.outputs = out
-                self._time_s = time_s + step_s
+        if len(pieces) <= 2 and self._min_force > self._margin_n:
+            if len(pieces) == 2:
+                (split_s, a_left, a_right), (_, b_left, b_right) = pieces
+            else:
+                split_s, (_, b_left, b_right) = 0.0, pieces[0]
+                a_left = a_right = 0.0
+            if step_s != self._last_step or abs(split_s - self._last_split) > 1e-10:
+                self._g = self._fast_matrix(step_s, split_s)
+                self._last_step, self._last_split = step_s, split_s
+            z = self._z
+            z[N_STATES : N_STATES + 6] = (left, right, a_left, a_right, b_left, b_right)
+            result = np.dot(self._g, z)
+            fl, fr, rl, rr = result[N_STATES : N_STATES + 4].tolist()
+            lowest = min(fl, fr, rl, rr)
+            if lowest > self._margin_n:
+                z[:N_STATES] = result[:N_STATES]
+                self.outputs = result[N_STATES:]
+                self._min_force = lowest
                 return
         self._step_with_liftoff(step_s, left, right, pieces)
-        self._time_s = time_s + step_s
 
     def _step_with_liftoff(
         self, step_s: float, left: float, right: float, pieces: list[tuple[float, float, float]]
@@ -148,7 +164,7 @@ class Truck9DoFSimulator:
             pull = np.minimum(fz, 0.0)  # the part of the linear force a real tyre cannot give
             return a @ d + b @ road - e_tyre @ pull
 
-        d = self._d
+        d = self._z[:N_STATES].copy()
         begin = 0.0
         road = np.zeros(4)
         for end, rear_left, rear_right in pieces:
@@ -165,5 +181,5 @@ class Truck9DoFSimulator:
                 k4 = rate(d + h * k3, road)
                 d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             begin = end
-        self._d = d
-        self.outputs = self._outputs(d, road)
+        self._z[:N_STATES] = d
+        self._set_outputs(self._outputs(d, road))

@@ -1,0 +1,43 @@
+"""Short demo drive: Truck9DoF over a 20 mm bump under the left wheels on a 2 % crossfall.
+
+It prints the four tyre forces along the way, so that a new user sees the FMU work end to end.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .fmu_runner import FmuRunner, communication_step
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from .cli import DEFAULT_FMU
+
+    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
+    parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
+    parser.add_argument("--crossfall", type=float, default=0.02, help="crossfall [1]")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    runner = FmuRunner(args.fmu)
+    speed = 80 / 3.6
+    spacing = 0.01
+    x = np.arange(0.0, 60.0, spacing)
+    bump = np.where((x > 20.0) & (x < 20.5), 0.02 * np.sin(np.pi * (x - 20.0) / 0.5) ** 2, 0.0)
+    result = runner.run(
+        bump,
+        np.zeros_like(x),
+        communication_step(spacing, speed),
+        {"speed": speed, "crossfall": args.crossfall},
+    )
+    print(f"{args.fmu.name} (sha256 {runner.sha256[:12]}), 80 km/h, crossfall {args.crossfall:.1%}")
+    print(f"{'x [m]':>8} {'Fz_fl':>9} {'Fz_fr':>9} {'Fz_rl':>9} {'Fz_rr':>9}  [N]")
+    for i in range(0, len(x) + 1, 250):
+        forces = [result.outputs[k][i] for k in ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")]
+        print(f"{i * spacing:8.1f} " + " ".join(f"{f:9.0f}" for f in forces))
+    args.out.mkdir(parents=True, exist_ok=True)
+    return 0
