@@ -73,3 +73,15 @@ def test_runs_under_libcosim_like_under_fmpy(truck_fmu, truck_runner):
     # libcosim applies the override at the step it was made, fmpy one step later at most.
     assert cosim == pytest.approx(ours, rel=2e-3)
     assert cosim[0] > cosim[1]
+
+
+def test_fmpy_example_of_the_readme_runs(truck_fmu):
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "examples" / "run_with_fmpy.py"), str(truck_fmu)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    forces = [float(v) for v in done.stdout.split(":")[-1].split()]
+    assert forces[0] > forces[1] > 0  # the left wheel on the 10 mm step carries more
