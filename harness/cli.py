@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from . import demo
+from .road import commands as road_commands
 
 DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
 
@@ -15,10 +16,23 @@ class UsageError(ValueError):
     """Bad command-line input: reported in one line, exit code 2."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Argument errors as one line on stderr and exit code 2 (no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message}\n")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m harness", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
+    parser = OneLineParser(prog="python -m harness", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     demo.add_arguments(commands.add_parser("demo", help=demo.__doc__.splitlines()[0]))
+    road_commands.add_profile_arguments(
+        commands.add_parser("profile", help="generate a dual-track ISO 8608 road profile")
+    )
+    road_commands.add_report_arguments(
+        commands.add_parser("road-report", help="Table 2.1 and the spectra of generated roads")
+    )
     args = parser.parse_args(argv)
     try:
         return args.handler(args)

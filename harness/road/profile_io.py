@@ -1,0 +1,213 @@
+"""Read and write dual-track profiles: plain CSV (x,left,right in m) and the ERD format.
+
+ERD is the text format of UMTRI's RoadRuf that ProVAL and inertial profilers exchange:
+line 1 `ERDFILEV2.00`; line 2 the storage line `NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0`;
+keyword lines (TITLE, SHORTNAM, UNITSNAM, XUNITS, ...); `END`; then NSCAN rows of NCHAN numbers.
+Only the text form is read (binary ERD keeps its data in a separate .bin file).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .generator import RoadProfile
+
+UNIT_SCALE = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "in": 0.0254, "ft": 0.3048, "mils": 2.54e-5}
+
+
+class ProfileFileError(ValueError):
+    """A profile file that cannot be used; the message names the file and the problem."""
+
+
+def read_profile(path: str | Path) -> RoadProfile:
+    """Read a .csv or .erd dual-track profile; heights and stations come back in metres."""
+    path = Path(path)
+    if not path.is_file():
+        raise ProfileFileError(f"{path}: no such file")
+    if path.suffix.lower() == ".erd":
+        return _read_erd(path)
+    return _read_csv(path)
+
+
+def write_profile(profile: RoadProfile, path: str | Path) -> Path:
+    """Write by extension: .erd, otherwise CSV with columns x,left,right [m]."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix.lower() == ".erd":
+            _write_erd(profile, path)
+        else:
+            _write_csv(profile, path)
+    except OSError as error:
+        raise ProfileFileError(f"{path}: cannot write ({error.strerror or error})") from error
+    return path
+
+
+# ----- CSV ---------------------------------------------------------------------------------------
+def _write_csv(profile: RoadProfile, path: Path) -> None:
+    header = "# " + json.dumps(profile.metadata, sort_keys=True) + "\n" if profile.metadata else ""
+    table = pd.DataFrame({"x": profile.x, "left": profile.left, "right": profile.right})
+    with path.open("w", encoding="utf-8", newline="") as handle:
+        handle.write(header)
+        table.to_csv(handle, index=False, float_format="%.9g")
+
+
+def _read_csv(path: Path) -> RoadProfile:
+    metadata = {}
+    with path.open(encoding="utf-8", errors="replace") as handle:
+        first = handle.readline()
+    if first.startswith("# {"):
+        try:
+            metadata = json.loads(first[2:])
+        except json.JSONDecodeError:
+            metadata = {}
+    try:
+        table = pd.read_csv(path, comment="#", skip_blank_lines=True, dtype=str)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+        raise ProfileFileError(f"{path}: not a readable CSV ({error})") from error
+    table.columns = [c.strip().lower() for c in table.columns]
+    missing = [c for c in ("x", "left", "right") if c not in table.columns]
+    if missing:
+        raise ProfileFileError(f"{path}: needs columns x,left,right; missing {', '.join(missing)}")
+    columns = {}
+    for name in ("x", "left", "right"):
+        text = table[name].str.strip()
+        values = pd.to_numeric(text, errors="coerce")
+        bad = values.isna() & text.notna() & (text != "")
+        if bad.any():
+            row = int(np.argmax(bad.to_numpy()))
+            raise ProfileFileError(
+                f"{path}: non-numeric value {table[name].iloc[row]!r} in column '{name}'"
+                f" at data row {row + 1}"
+            )
+        columns[name] = values.to_numpy(dtype=float)
+    lengths = {k: int(np.count_nonzero(np.isfinite(v))) for k, v in columns.items()}
+    if len(set(lengths.values())) != 1:
+        raise ProfileFileError(
+            f"{path}: unequal track lengths: x has {lengths['x']} values, left"
+            f" {lengths['left']}, right {lengths['right']}"
+        )
+    metadata.setdefault("source", str(path))
+    return _checked(columns["x"], columns["left"], columns["right"], metadata, path)
+
+
+# ----- ERD ---------------------------------------------------------------------------------------
+def _write_erd(profile: RoadProfile, path: Path) -> None:
+    lines = [
+        "ERDFILEV2.00",
+        f"{2:5d},{profile.x.size:9d},{1:7d},{-1:7d},{-1:7d},{profile.spacing_m:12.6f},"
+        f"{profile.x[0]:12.4f}",
+        f"TITLE   {profile.metadata.get('title', 'dual-track road profile')}",
+        "SHORTNAMLeft    Right",
+        "LONGNAMELeft wheel path elevation  Right wheel path elevation",
+        "UNITSNAMm       m",
+        "GENNAME Distance",
+        "XUNITS  m",
+        "COMMENT " + json.dumps(profile.metadata, sort_keys=True),
+        "END",
+    ]
+    body = "\n".join(f"{a: .9e} {b: .9e}" for a, b in zip(profile.left, profile.right))
+    path.write_text("\n".join(lines) + "\n" + body + "\n", encoding="ascii")
+
+
+def _read_erd(path: Path) -> RoadProfile:
+    try:
+        text = path.read_text(encoding="ascii", errors="strict")
+    except UnicodeDecodeError as error:
+        raise ProfileFileError(f"{path}: not a text ERD file ({error})") from error
+    lines = text.splitlines()
+    if len(lines) < 3 or not lines[0].strip().upper().startswith("ERDFILEV"):
+        raise ProfileFileError(f"{path}: first line must be 'ERDFILEV2.00'")
+    try:
+        storage = [float(v) for v in re.split(r"[,\s]+", lines[1].strip()) if v]
+        n_channels, n_scans, spacing = int(storage[0]), int(storage[1]), storage[5]
+        start = storage[6] if len(storage) > 6 else 0.0
+    except (ValueError, IndexError) as error:
+        raise ProfileFileError(
+            f"{path}: line 2 must be 'NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0'"
+        ) from error
+    try:
+        end = next(i for i, line in enumerate(lines) if line.strip().upper() == "END")
+    except StopIteration as error:
+        raise ProfileFileError(f"{path}: no END line closes the header") from error
+    keywords = {line[:8].strip().upper(): line[8:] for line in lines[2:end] if line.strip()}
+    if n_channels < 2:
+        raise ProfileFileError(f"{path}: {n_channels} channel(s); a dual-track profile needs 2")
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ProfileFileError(f"{path}: sample interval DX must be > 0, got {spacing}")
+    tokens = " ".join(lines[end + 1 :]).replace(",", " ").split()
+    try:
+        values = np.array([float(t) for t in tokens])
+    except ValueError as error:
+        raise ProfileFileError(f"{path}: non-numeric value in the data ({error})") from error
+    if values.size != n_channels * n_scans:
+        raise ProfileFileError(
+            f"{path}: unequal or truncated tracks: {values.size} numbers where the header"
+            f" promises {n_scans} samples x {n_channels} channels"
+        )
+    data = values.reshape(n_scans, n_channels)
+    names = keywords.get("SHORTNAM", "").split()
+    left_col, right_col = _track_columns(names)
+    units = keywords.get("UNITSNAM", "").split()
+    scale = [_unit_scale(units[i] if i < len(units) else "m", path) for i in range(n_channels)]
+    x_scale = _unit_scale(
+        keywords.get("XUNITS", "m").split()[0] if keywords.get("XUNITS") else "m", path
+    )
+    x = (start + spacing * np.arange(n_scans)) * x_scale
+    metadata = {"source": str(path), "title": keywords.get("TITLE", "").strip()}
+    return _checked(
+        x,
+        data[:, left_col] * scale[left_col],
+        data[:, right_col] * scale[right_col],
+        metadata,
+        path,
+    )
+
+
+def _track_columns(names: list[str]) -> tuple[int, int]:
+    lowered = [n.lower() for n in names]
+    left = next((i for i, n in enumerate(lowered) if n.startswith("l")), 0)
+    right = next((i for i, n in enumerate(lowered) if n.startswith("r")), 1)
+    return left, right
+
+
+def _unit_scale(unit: str, path: Path) -> float:
+    try:
+        return UNIT_SCALE[unit.strip().lower()]
+    except KeyError as error:
+        raise ProfileFileError(
+            f"{path}: unknown unit {unit!r}; known: {', '.join(UNIT_SCALE)}"
+        ) from error
+
+
+# ----- shared checks -------------------------------------------------------------------------
+def _checked(x, left, right, metadata, path) -> RoadProfile:
+    if x.size < 2:
+        raise ProfileFileError(f"{path}: a profile needs at least 2 samples, got {x.size}")
+    for name, track in (("x", x), ("left", left), ("right", right)):
+        if not np.all(np.isfinite(track)):
+            row = int(np.argmax(~np.isfinite(track)))
+            raise ProfileFileError(f"{path}: missing or non-finite {name} at sample {row + 1}")
+    steps = np.diff(x)
+    spacing = float(np.median(steps))
+    if spacing <= 0:
+        raise ProfileFileError(f"{path}: stations must increase")
+    worst = int(np.argmax(np.abs(steps - spacing)))
+    if abs(steps[worst] - spacing) > 1e-3 * spacing:
+        raise ProfileFileError(
+            f"{path}: non-uniform spacing: step {steps[worst]:.6g} m at x = {x[worst]:.6g} m"
+            f" where the rest are {spacing:.6g} m"
+        )
+    metadata = dict(metadata, spacing_m=spacing)
+    return RoadProfile(
+        x=np.asarray(x, float),
+        left=np.asarray(left, float),
+        right=np.asarray(right, float),
+        metadata=metadata,
+    )

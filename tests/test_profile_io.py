@@ -1,0 +1,94 @@
+"""Profile files: CSV and ERD round trips, real-world ERD variants, malformed files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.road.generator import RoadSpec, generate
+from harness.road.profile_io import ProfileFileError, read_profile, write_profile
+
+
+@pytest.fixture(scope="module")
+def profile():
+    return generate(RoadSpec(iri=3.0, seed=2, length_m=100.0))
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".erd"])
+def test_round_trip(profile, tmp_path, suffix):
+    back = read_profile(write_profile(profile, tmp_path / f"road{suffix}"))
+    assert back.x == pytest.approx(profile.x, abs=1e-6)
+    assert back.left == pytest.approx(profile.left, rel=1e-8, abs=1e-12)
+    assert back.right == pytest.approx(profile.right, rel=1e-8, abs=1e-12)
+    assert back.spacing_m == pytest.approx(0.01)
+
+
+def test_erd_from_a_profiler_with_three_channels_in_mm(tmp_path):
+    rows = "\n".join(f" {i * 0.1:.3f}, {i * 0.2:.3f}, {i * 0.3:.3f}" for i in range(50))
+    path = tmp_path / "ltpp.erd"
+    path.write_text(
+        "ERDFILEV2.00\n      3,     50,     -1,      1,      5,       0.0250,     -1,\n"
+        "TITLE   LTPP-like section\nSHORTNAMLeft    Centre  Right\nUNITSNAMmm      mm      mm\n"
+        f"XUNITS  m\nEND\n{rows}\n"
+    )
+    back = read_profile(path)
+    assert back.spacing_m == pytest.approx(0.025)
+    assert back.left[10] == pytest.approx(1.0e-3)  # 1.0 mm
+    assert back.right[10] == pytest.approx(3.0e-3)  # the channel named Right, not the second
+
+
+def _csv(tmp_path, text: str):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("x,left,right\n0,0,0\n0.01,0.001\n0.02,0,0\n", "unequal track lengths"),
+        ("x,left,right\n0,0,0\n0.01,0,0\n0.05,0,0\n0.06,0,0\n", "non-uniform spacing"),
+        ("x,left,right\n0,0,0\n0.01,abc,0\n0.02,0,0\n", "non-numeric value 'abc' in column 'left'"),
+        ("x,left\n0,0\n0.01,0\n", "missing right"),
+        ("x,left,right\n0,0,0\n", "at least 2 samples"),
+        ("x,left,right\n0.02,0,0\n0.01,0,0\n0,0,0\n", "stations must increase"),
+    ],
+)
+def test_malformed_csv_is_refused_with_the_reason(tmp_path, text, message):
+    with pytest.raises(ProfileFileError, match=message):
+        read_profile(_csv(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("ERDFILEV2.00\n 2, 3, 1, -1, -1, 0.01, 0\nEND\n 0 0\n 0 0\n 0\n", "unequal or truncated"),
+        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nEND\n 0 x\n 0 0\n", "non-numeric"),
+        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\n 0 0\n 0 0\n", "no END"),
+        ("PROFILE\n 2, 2\nEND\n", "first line"),
+        ("ERDFILEV2.00\n 1, 2, 1, -1, -1, 0.01, 0\nEND\n 0\n 0\n", "needs 2"),
+        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0, 0\nEND\n 0 0\n 0 0\n", "DX must be > 0"),
+        (
+            "ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nUNITSNAMfurlong furlong\nEND\n 0 0\n 0 0\n",
+            "unknown unit",
+        ),
+    ],
+)
+def test_malformed_erd_is_refused_with_the_reason(tmp_path, text, message):
+    path = tmp_path / "bad.erd"
+    path.write_text(text)
+    with pytest.raises(ProfileFileError, match=message):
+        read_profile(path)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ProfileFileError, match="no such file"):
+        read_profile(tmp_path / "nope.csv")
+
+
+def test_measured_profile_drives_the_truck(tmp_path, truck_runner, profile):
+    """A profile read back from ERD is what the harness feeds the FMU."""
+    back = read_profile(write_profile(profile, tmp_path / "road.erd"))
+    step = back.spacing_m / (80 / 3.6)
+    out = truck_runner.run(back.left, back.right, step).outputs
+    assert np.std(out["Fz_fl"]) > 100
