@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import demo
+from . import demo, study_commands
 from .road import commands as road_commands
 
 DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
@@ -32,6 +32,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     road_commands.add_report_arguments(
         commands.add_parser("road-report", help="Table 2.1 and the spectra of generated roads")
+    )
+    study_commands.add_reproduce_arguments(
+        commands.add_parser("reproduce", help="the dissertation's study: tables, figures, comparison")
+    )
+    study_commands.add_sweep_arguments(
+        commands.add_parser("sweep", help="any grid of speeds, IRIs, crossfalls, seeds, overrides")
+    )
+    study_commands.add_seed_spread_arguments(
+        commands.add_parser("seed-spread", help="measure the seed spread behind the IRI > 4 tolerances")
     )
     args = parser.parse_args(argv)
     try:

@@ -45,6 +45,7 @@ class RoadSpec:
     coherence_cutoff_per_m: float = 0.5
     lead_in_m: float = LEAD_IN_M
     relation: str = "calibrated"  # or "source": Eq. 7 as the dissertation used it
+    run_out_m: float = 0.0  # road past the test section (periodic continuation) [m]
 
     def check(self) -> None:
         if not (math.isfinite(self.iri) and self.iri > 0):
@@ -70,6 +71,9 @@ class RoadSpec:
         lead = self.lead_in_m / self.spacing_m
         if self.lead_in_m < 0 or abs(lead - round(lead)) > 1e-6:
             raise RoadSpecError(f"lead-in {self.lead_in_m} m must be >= 0 and fit the spacing")
+        run_out = self.run_out_m / self.spacing_m
+        if self.run_out_m < 0 or abs(run_out - round(run_out)) > 1e-6:
+            raise RoadSpecError(f"run-out {self.run_out_m} m must be >= 0 and fit the spacing")
         if not self.track_spacing_m > 0:
             raise RoadSpecError(f"track spacing must be > 0 m, got {self.track_spacing_m}")
         if self.relation not in RELATIONS:
@@ -99,8 +103,9 @@ class RoadProfile:
         return float(self.x[1] - self.x[0])
 
     def test_section(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x, left, right) without the lead-in."""
-        keep = self.x >= -1e-9
+        """(x, left, right) without the lead-in and the run-out."""
+        end = self.metadata.get("length_m", np.inf)
+        keep = (self.x >= -1e-9) & (self.x <= end + 1e-9)
         return self.x[keep], self.left[keep], self.right[keep]
 
 
@@ -133,7 +138,7 @@ def generate(spec: RoadSpec) -> RoadProfile:
     right_coefficients = amplitude * (
         coherency * np.exp(1j * phi) + np.sqrt(1.0 - coherency**2) * np.exp(1j * theta)
     )
-    points = int(round(spec.length_m / spec.spacing_m)) + 1
+    points = int(round((spec.length_m + spec.run_out_m) / spec.spacing_m)) + 1
     x = spec.spacing_m * np.arange(points)
     left = superpose(left_coefficients, n[0], spec.frequency_step, spec.spacing_m, points)
     right = superpose(right_coefficients, n[0], spec.frequency_step, spec.spacing_m, points)
@@ -150,6 +155,7 @@ def generate(spec: RoadSpec) -> RoadProfile:
         "track_spacing_m": spec.track_spacing_m,
         "coherence_cutoff_per_m": spec.coherence_cutoff_per_m,
         "lead_in_m": spec.lead_in_m,
+        "run_out_m": spec.run_out_m,
     }
     return RoadProfile(
         x=np.concatenate([spec.spacing_m * (np.arange(lead) - lead), x]),

@@ -1,0 +1,159 @@
+"""One run of the study: a vehicle FMU on one road at one operating point, and its criteria.
+
+`run_one` is what every worker executes, whether in a local process pool or on a Dask
+cluster; it returns a plain dict (one row of results.csv plus provenance).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from .criteria import align_to_stations, criteria
+from .fmu_runner import FmuRunner, communication_step
+from .road.generator import RoadSpec, generate
+
+#: Columns of results.csv, in order (issue 4's schema); provenance columns follow.
+RESULT_COLUMNS = (
+    ["speed_kmh", "iri", "crossfall_pct", "seed", "study", "variant", "overrides"]
+    + [f"mean_{t}" for t in ("fl", "fr", "rl", "rr")]
+    + [f"dlc_{t}" for t in ("fl", "fr", "rl", "rr")]
+    + [f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")]
+    + [f"pd_A{p}_{k}" for p in (1, 4) for k in ("mean", "p95", "p99")]
+    + ["liftoff_s", "wall_s", "fmu_sha256"]
+)
+PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "relation", "road_sha256", "key"]
+TYRE_FORCES = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One operating point. Overrides are FMU parameter names -> SI values."""
+
+    speed_kmh: float
+    iri: float
+    crossfall_pct: float
+    seed: int = 0
+    study: str = "base"
+    variant: str = "base"
+    overrides: tuple[tuple[str, float], ...] = ()
+    relation: str = "source"
+    length_m: float = 1000.0
+    spacing_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("speed_kmh", "iri", "length_m", "spacing_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be > 0, got {value}")
+        if not math.isfinite(self.crossfall_pct):
+            raise ValueError(f"crossfall_pct must be finite, got {self.crossfall_pct}")
+
+    def parameters(self) -> dict[str, float]:
+        """FMU parameters of this run, SI units."""
+        return {"speed": self.speed_kmh / 3.6, "crossfall": self.crossfall_pct / 100.0,
+                **dict(self.overrides)}
+
+    def key(self, fmu_sha256: str) -> str:
+        """Content hash of everything that determines the result: FMU, parameters, road."""
+        payload = {
+            "fmu": fmu_sha256,
+            "parameters": self.parameters(),
+            "road": {"iri": self.iri, "seed": self.seed, "relation": self.relation,
+                     "length_m": self.length_m, "spacing_m": self.spacing_m},
+        }
+        text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+@dataclass
+class RunFailure:
+    """A run that raised; kept out of the store so that a rerun retries it."""
+
+    spec: RunSpec
+    message: str
+    key: str = field(default="")
+
+
+_RUNNERS: dict[str, FmuRunner] = {}
+
+
+def _runner(fmu_path: str) -> FmuRunner:
+    """One FmuRunner (one extraction) per FMU per process."""
+    if fmu_path not in _RUNNERS:
+        _RUNNERS[fmu_path] = FmuRunner(fmu_path)
+    return _RUNNERS[fmu_path]
+
+
+@lru_cache(maxsize=16)
+def _road(iri: float, seed: int, relation: str, length_m: float, spacing_m: float,
+          run_out_m: float):
+    return generate(RoadSpec(iri=iri, seed=seed, relation=relation, length_m=length_m,
+                             spacing_m=spacing_m, run_out_m=run_out_m))
+
+
+def wheelbase_of(runner: FmuRunner, parameters: dict[str, float]) -> float:
+    """a + b of the vehicle (or its 'wheelbase' parameter), after overrides [m]."""
+    values = {**runner.defaults(), **parameters}
+    if "a" in values and "b" in values:
+        return values["a"] + values["b"]
+    if "wheelbase" in values:
+        return values["wheelbase"]
+    raise ValueError(
+        f"{runner.path.name}: the harness needs the wheelbase to align the rear axle; give the"
+        " FMU parameters 'a' and 'b' or 'wheelbase'"
+    )
+
+
+def run_one(fmu_path: str, spec: RunSpec) -> dict:
+    """Drive the FMU over the spec's road and return its results row (raises on failure)."""
+    start = time.perf_counter()
+    runner = _runner(str(fmu_path))
+    parameters = spec.parameters()
+    wheelbase = wheelbase_of(runner, parameters)
+    run_out = math.ceil((wheelbase + 0.5) / spec.spacing_m) * spec.spacing_m
+    road = _road(spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m,
+                 round(run_out, 9))
+    step = communication_step(spec.spacing_m, parameters["speed"])
+    outputs = TYRE_FORCES + (("liftoff_time",) if runner.contract.has_liftoff else ())
+    result = runner.run(road.left, road.right, step, parameters, outputs=outputs)
+    # Output k+1 is read after the step that began with the front axle on station k.
+    forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
+    section = align_to_stations(forces, road.x + spec.spacing_m, wheelbase, (0.0, spec.length_m))
+    row = {
+        "speed_kmh": spec.speed_kmh,
+        "iri": spec.iri,
+        "crossfall_pct": spec.crossfall_pct,
+        "seed": spec.seed,
+        "study": spec.study,
+        "variant": spec.variant,
+        "overrides": json.dumps(dict(spec.overrides), sort_keys=True),
+        **criteria(section),
+        "liftoff_s": float(result.outputs["liftoff_time"][-1]) if "liftoff_time" in outputs
+        else float("nan"),
+        "fmu_sha256": runner.sha256,
+        "relation": spec.relation,
+        "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
+        "key": spec.key(runner.sha256),
+    }
+    row["wall_s"] = round(time.perf_counter() - start, 3)
+    return row
+
+
+def spec_from_dict(data: dict) -> RunSpec:
+    data = dict(data)
+    data["overrides"] = tuple((k, float(v)) for k, v in data.get("overrides", ()))
+    return RunSpec(**data)
+
+
+def spec_to_dict(spec: RunSpec) -> dict:
+    return asdict(spec)
+
+
+def fmu_path_string(path: str | Path) -> str:
+    return str(Path(path).resolve())

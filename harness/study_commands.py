@@ -1,0 +1,160 @@
+"""`python -m harness reproduce`, `sweep` and `seed-spread`: the study from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
+from .figures import write_figures
+from .markdown import markdown_table
+from .runs import RunSpec
+from .study import full_study
+from .sweep import ResultStore, execute
+from .tables import long_form, write_base_tables, write_study_tables
+
+
+def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
+    from .cli import DEFAULT_FMU
+
+    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
+    parser.add_argument("--out", type=Path, required=out_required, help="output folder")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    parser.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
+    _common(parser)
+    parser.add_argument("--quick", action="store_true",
+                        help="80 km/h, IRI 0.5-4, all crossfalls, all parameter studies")
+    parser.add_argument("--seed", type=int, default=0, help="road seed (one road per IRI)")
+    parser.set_defaults(handler=run_reproduce)
+
+
+def _run(args, specs: list[RunSpec], store: ResultStore):
+    from .cli import UsageError
+
+    if not args.fmu.is_file():
+        raise UsageError(f"no FMU at {args.fmu}: build it with 'python build.py'")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    keys, failures = execute(args.fmu, specs, store, workers=args.workers,
+                             scheduler=args.scheduler, progress=not args.no_progress)
+    for failure in failures[:10]:
+        print(f"run failed: {failure.spec}: {failure.message}", file=sys.stderr)
+    if failures:
+        print(f"{len(failures)} of {len(specs)} runs failed; rerun to retry them",
+              file=sys.stderr)
+    return keys, failures
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    out = args.out
+    store = ResultStore(out)
+    specs = full_study(seed=args.seed, quick=args.quick)
+    keys, failures = _run(args, specs, store)
+    results = store.load(keys)
+    results.to_csv(out / "results.csv", index=False)
+    tables = write_base_tables(results, out / "tables") + write_study_tables(results, out / "tables")
+    comparison = compare(long_form(results))
+    comparison.to_csv(out / "comparison.csv", index=False)
+    figures = write_figures(results, comparison, out / "figures")
+    misses = comparison[~comparison.within]
+    summary = _summary(args, results, comparison, misses, len(tables) // 2, figures)
+    (out / "README.md").write_text(summary, encoding="utf-8")
+    print(summary)
+    if failures:
+        return 1
+    return 1 if len(misses) else 0
+
+
+def _summary(args, results, comparison, misses, n_tables, figures) -> str:
+    by_table = comparison.groupby("table", sort=False).agg(
+        compared=("within", "size"), within=("within", "sum"),
+        worst=("difference", lambda d: d.abs().max()))
+    by_table = by_table.reset_index()
+    lines = [
+        f"# Reproduction of the dissertation's study{' (quick)' if args.quick else ''}",
+        "",
+        f"- {len(results)} runs, FMU sha256 {results.fmu_sha256.iloc[0][:16] if len(results) else '-'},"
+        f" road seed {args.seed}, IRI relation 'source' (Eq. 7, as the dissertation)",
+        f"- {n_tables} tables in `tables/` (E.1-E.19 base model, E.20-E.49 parameter studies),"
+        f" {len(figures)} figures in `figures/`",
+        f"- `comparison.csv`: {len(comparison)} published values compared,"
+        f" {int(comparison.within.sum())} within tolerance, {len(misses)} outside",
+        "",
+        markdown_table(by_table, "{:.4g}"),
+    ]
+    if len(misses):
+        lines += ["Outside tolerance (first 20):", "",
+                  markdown_table(misses.head(20), "{:.4g}")]
+    return "\n".join(lines) + "\n"
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    _common(parser)
+    parser.add_argument("--speeds", default="80", help="km/h, comma separated")
+    parser.add_argument("--iris", default="2", help="m/km, comma separated")
+    parser.add_argument("--crossfalls", default="0", help="%%, comma separated")
+    parser.add_argument("--seeds", default="0", help="road seeds, comma separated")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="FMU parameter override in SI units (repeatable)")
+    parser.add_argument("--relation", choices=("source", "calibrated"), default="calibrated")
+    parser.add_argument("--length", type=float, default=1000.0, help="test section [m]")
+    parser.set_defaults(handler=run_sweep)
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    from .cli import UsageError
+
+    def numbers(text: str, name: str) -> list[float]:
+        try:
+            return [float(v) for v in text.split(",") if v.strip()]
+        except ValueError as error:
+            raise UsageError(f"--{name}: not a comma-separated list of numbers: {text!r}") from error
+
+    overrides = {}
+    for item in args.set:
+        name, _, value = item.partition("=")
+        try:
+            overrides[name.strip()] = float(value)
+        except ValueError as error:
+            raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
+    try:
+        specs = [
+            RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=int(s), study="sweep",
+                    variant=json.dumps(overrides, sort_keys=True) if overrides else "base",
+                    overrides=tuple(sorted(overrides.items())), relation=args.relation,
+                    length_m=args.length)
+            for v in numbers(args.speeds, "speeds") for i in numbers(args.iris, "iris")
+            for c in numbers(args.crossfalls, "crossfalls") for s in numbers(args.seeds, "seeds")
+        ]
+    except ValueError as error:
+        raise UsageError(str(error)) from error
+    store = ResultStore(args.out)
+    keys, failures = _run(args, specs, store)
+    path = store.directory / "results.csv"
+    store.load(keys).to_csv(path, index=False)
+    print(f"{len(keys) - len(failures)} runs in {path}")
+    return 1 if failures else 0
+
+
+def add_seed_spread_arguments(parser: argparse.ArgumentParser) -> None:
+    _common(parser, out_required=False)
+    parser.set_defaults(handler=run_seed_spread)
+
+
+def run_seed_spread(args: argparse.Namespace) -> int:
+    """Measure the seed-to-seed spread that sets the tolerances above IRI 4."""
+    store = ResultStore(args.out or Path("out") / "seed_spread")
+    keys, failures = _run(args, spread_specs(), store)
+    if failures:
+        return 1
+    spread = seed_spread(store.load(keys))
+    spread.to_csv(SEED_SPREAD, index=False)
+    print(markdown_table(spread, "{:.4g}"))
+    print(f"wrote {SEED_SPREAD}")
+    return 0
