@@ -18,7 +18,9 @@ build: $(VENV)/.installed
 	$(PY) build.py
 
 run: build
-	$(PY) -m harness demo --out $(OUT)
+	$(PY) -m harness reproduce --quick --out $(OUT)/reproduce
+	$(PY) -m harness validate --out $(OUT)/validation
+	@echo "main job done: $(OUT)/reproduce/README.md and $(OUT)/validation/report.html"
 
 test: build
 	$(PY) -m pytest -q

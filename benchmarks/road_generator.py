@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from harness.road.generator import RoadSpec, generate, superpose_direct  # noqa: E402
-from harness.road.spectrum import isotropic_coherency, iso8608_psd  # noqa: E402
+from harness.road.spectrum import iso8608_psd, isotropic_coherency  # noqa: E402
 
 
 def naive(spec: RoadSpec, stride: int) -> float:
@@ -46,8 +46,7 @@ def main() -> int:
     slow = naive(spec, 1 if args.full else 20)
     print("one dual-track kilometre at 10 mm (plus 50 m lead-in)")
     print(f"  FFT generator (best of {args.repeats}): {fft * 1e3:8.1f} ms   (target < 100 ms)")
-    print(f"  naive double loop{'' if args.full else ' (1/20 of stations, scaled)'}: "
-          f"{slow:8.1f} s")
+    print(f"  naive double loop{'' if args.full else ' (1/20 of stations, scaled)'}: {slow:8.1f} s")
     print(f"  speed-up: {slow / fft:,.0f}x")
     return 0
 

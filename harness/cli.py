@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from . import demo, study_commands
+from .reference import make_reference, validate
 from .road import commands as road_commands
 
 DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
@@ -34,13 +35,23 @@ def main(argv: list[str] | None = None) -> int:
         commands.add_parser("road-report", help="Table 2.1 and the spectra of generated roads")
     )
     study_commands.add_reproduce_arguments(
-        commands.add_parser("reproduce", help="the dissertation's study: tables, figures, comparison")
+        commands.add_parser(
+            "reproduce", help="the dissertation's study: tables, figures, comparison"
+        )
     )
     study_commands.add_sweep_arguments(
         commands.add_parser("sweep", help="any grid of speeds, IRIs, crossfalls, seeds, overrides")
     )
+    validate.add_arguments(
+        commands.add_parser("validate", help="check a vehicle FMU against the reference traces")
+    )
+    make_reference.add_arguments(
+        commands.add_parser("make-reference", help="regenerate the Exudyn reference traces")
+    )
     study_commands.add_seed_spread_arguments(
-        commands.add_parser("seed-spread", help="measure the seed spread behind the IRI > 4 tolerances")
+        commands.add_parser(
+            "seed-spread", help="measure the seed spread behind the IRI > 4 tolerances"
+        )
     )
     args = parser.parse_args(argv)
     try:

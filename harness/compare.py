@@ -3,7 +3,8 @@
 Tolerances for IRI up to 4 are fixed (issue 4): mean forces 0.3 %, DLC 8 %, normalised
 percentiles 4 %, percentage differences 3 points; the E.19 ratio 10 %. Above IRI 4 the published
 values and ours come from different road realisations, whose statistical spread grows with the
-roughness. `seed_spread()` measures that spread over seeds; the tolerance there is
+roughness. Half a unit of the published last digit is added throughout (the source rounds).
+`seed_spread()` measures that spread over seeds; the tolerance there is
 max(fixed, 2.8 sigma): the difference of two independent realisations has a standard deviation
 of sqrt(2) sigma, and 2.8 sigma ~ 1.96 sqrt(2) sigma covers 95 % of it.
 """
@@ -30,6 +31,10 @@ FIXED = {
 }
 COVERAGE = 2.8
 FIXED_UP_TO_IRI = 4.0
+#: Decimals printed in the source's tables: a published value is only known to half a unit of
+#: its last digit (a DLC of "0.010" is anything from 0.0095 to 0.0105), which is added to the
+#: tolerance.
+PUBLISHED_DECIMALS = {"mean_force": 0, "dlc": 3, "normalised": 3, "pd": 2, "ratio": 2}
 
 
 def tolerances(spread: pd.DataFrame | None = None) -> pd.DataFrame:
@@ -55,34 +60,56 @@ def tolerances(spread: pd.DataFrame | None = None) -> pd.DataFrame:
 def compare(ours_long: pd.DataFrame, spread: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every published E.1-E.19 value that our results cover, beside ours."""
     published = pd.read_csv(PUBLISHED)
-    merged = published.merge(ours_long, on=["table", "group", "speed_kmh", "crossfall_pct", "iri"],
-                             suffixes=("_published", "_ours"))
+    merged = published.merge(
+        ours_long,
+        on=["table", "group", "speed_kmh", "crossfall_pct", "iri"],
+        suffixes=("_published", "_ours"),
+    )
     # E.19 at zero crossfall divides two percentage differences that are only noise.
     merged = merged[~((merged.table == "E.19") & (merged.crossfall_pct == 0))]
     merged = merged.merge(tolerances(spread), on=["family", "iri"])
     difference = merged.value_ours - merged.value_published
-    relative = difference / merged.value_published.abs().where(merged.value_published != 0)
-    merged["difference"] = np.where(merged.kind == "rel", relative, difference)
-    merged["within"] = merged["difference"].abs() <= merged["tolerance"] + 1e-12
-    columns = ["table", "group", "speed_kmh", "crossfall_pct", "iri", "value_published",
-               "value_ours", "kind", "tolerance", "difference", "within"]
+    scale = merged.value_published.abs()
+    rounding = 0.5 * 10.0 ** -merged.family.map(PUBLISHED_DECIMALS)
+    merged["difference"] = np.where(merged.kind == "rel", difference / scale, difference)
+    allowed = np.where(merged.kind == "rel", merged.tolerance * scale, merged.tolerance) + rounding
+    merged["within"] = difference.abs() <= allowed + 1e-12
+    columns = [
+        "table",
+        "group",
+        "speed_kmh",
+        "crossfall_pct",
+        "iri",
+        "value_published",
+        "value_ours",
+        "kind",
+        "tolerance",
+        "difference",
+        "within",
+    ]
     order = merged.table.str[2:].astype(int)
-    return merged.assign(_order=order).sort_values(
-        ["_order", "group", "speed_kmh", "crossfall_pct", "iri"]
-    )[columns].reset_index(drop=True)
+    return (
+        merged.assign(_order=order)
+        .sort_values(["_order", "group", "speed_kmh", "crossfall_pct", "iri"])[columns]
+        .reset_index(drop=True)
+    )
 
 
 # ----- measuring the spread over seeds ------------------------------------------------------
-SPREAD_SPEEDS = (40, 80, 120)
+SPREAD_SPEEDS = (40, 60, 80, 100, 120)
 SPREAD_IRIS = (2, 4, 6, 8, 10)
 SPREAD_CROSSFALLS = (0, 5)
 SPREAD_SEEDS = tuple(range(5))
 
 
 def spread_specs() -> list[RunSpec]:
-    return [RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=s, study="seed_spread")
-            for v in SPREAD_SPEEDS for i in SPREAD_IRIS for c in SPREAD_CROSSFALLS
-            for s in SPREAD_SEEDS]
+    return [
+        RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=s, study="seed_spread")
+        for v in SPREAD_SPEEDS
+        for i in SPREAD_IRIS
+        for c in SPREAD_CROSSFALLS
+        for s in SPREAD_SEEDS
+    ]
 
 
 def seed_spread(results: pd.DataFrame) -> pd.DataFrame:
@@ -99,7 +126,9 @@ def seed_spread(results: pd.DataFrame) -> pd.DataFrame:
     families = {
         "mean_force": [c for c in table if c.startswith("mean_")],
         "dlc": [c for c in table if c.startswith("dlc_")],
-        "normalised": [f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")],
+        "normalised": [
+            f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")
+        ],
         "pd": [c for c in table if c.startswith("pd_")],
         "ratio": ["ratio"],
     }
@@ -116,6 +145,7 @@ def seed_spread(results: pd.DataFrame) -> pd.DataFrame:
                 if FIXED[family][0] == "rel":
                     std = std / values.mean().abs()
                 sigmas.append(float(std.max()))
-            rows.append({"family": family, "iri": iri, "sigma": max(sigmas),
-                         "seeds": len(SPREAD_SEEDS)})
+            rows.append(
+                {"family": family, "iri": iri, "sigma": max(sigmas), "seeds": len(SPREAD_SEEDS)}
+            )
     return pd.DataFrame(rows)

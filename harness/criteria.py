@@ -101,7 +101,10 @@ def criteria(section: SectionForces) -> dict[str, float]:
         mean = float(np.mean(force))
         out[f"mean_{tyre}"] = mean
         out[f"dlc_{tyre}"] = float(np.std(force)) / mean  # Eq. 2
-    sides = {"L": (section.front_left, section.rear_left), "R": (section.front_right, section.rear_right)}
+    sides = {
+        "L": (section.front_left, section.rear_left),
+        "R": (section.front_right, section.rear_right),
+    }
     stats: dict[str, dict[str, float]] = {}
     for power, static in ((1, STATIC_A1_N), (4, STATIC_A4_N4)):
         for side, (front, rear) in sides.items():

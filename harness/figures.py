@@ -22,8 +22,11 @@ def _save(fig, path: Path) -> Path:
 
 
 def _base(results: pd.DataFrame) -> pd.DataFrame:
-    return results[results.study == "base"].groupby(
-        ["speed_kmh", "iri", "crossfall_pct"], as_index=False).mean(numeric_only=True)
+    return (
+        results[results.study == "base"]
+        .groupby(["speed_kmh", "iri", "crossfall_pct"], as_index=False)
+        .mean(numeric_only=True)
+    )
 
 
 def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: Path) -> list[Path]:
@@ -37,14 +40,22 @@ def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: P
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for tyre in ("fl", "fr", "rl", "rr"):
         axes[0].plot(one.crossfall_pct, one[f"mean_{tyre}"] / 1e3, "o-", label=tyre.upper())
-    axes[0].set(xlabel="crossfall [%]", ylabel="mean tyre force [kN]",
-                title=f"Mean tyre forces, 80 km/h, IRI {ref_iri:g} (cf. Fig. 3.1)")
-    axes[1].plot(one.crossfall_pct, percentage_difference(one.mean_fl, one.mean_fr), "o-",
-                 label="front")
-    axes[1].plot(one.crossfall_pct, percentage_difference(one.mean_rl, one.mean_rr), "s-",
-                 label="rear")
-    axes[1].set(xlabel="crossfall [%]", ylabel="left/right difference [%]",
-                title="Left/right difference of mean forces (cf. Fig. 3.2)")
+    axes[0].set(
+        xlabel="crossfall [%]",
+        ylabel="mean tyre force [kN]",
+        title=f"Mean tyre forces, 80 km/h, IRI {ref_iri:g} (cf. Fig. 3.1)",
+    )
+    axes[1].plot(
+        one.crossfall_pct, percentage_difference(one.mean_fl, one.mean_fr), "o-", label="front"
+    )
+    axes[1].plot(
+        one.crossfall_pct, percentage_difference(one.mean_rl, one.mean_rr), "s-", label="rear"
+    )
+    axes[1].set(
+        xlabel="crossfall [%]",
+        ylabel="left/right difference [%]",
+        title="Left/right difference of mean forces (cf. Fig. 3.2)",
+    )
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend()
@@ -55,8 +66,12 @@ def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: P
     for speed, group in flat.groupby("speed_kmh"):
         axes[0].plot(group.iri, group.dlc_fl, "o-", label=f"{speed:g} km/h")
         axes[1].plot(group.iri, group.dlc_rl, "o-", label=f"{speed:g} km/h")
-    axes[0].set(title="DLC front left, 0 % crossfall (cf. Fig. 3.4)", xlabel="IRI [m/km]", ylabel="DLC")
-    axes[1].set(title="DLC rear left, 0 % crossfall (cf. Fig. 3.5)", xlabel="IRI [m/km]", ylabel="DLC")
+    axes[0].set(
+        title="DLC front left, 0 % crossfall (cf. Fig. 3.4)", xlabel="IRI [m/km]", ylabel="DLC"
+    )
+    axes[1].set(
+        title="DLC rear left, 0 % crossfall (cf. Fig. 3.5)", xlabel="IRI [m/km]", ylabel="DLC"
+    )
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend()
@@ -87,8 +102,13 @@ def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: P
             rows = rows[rows.iri == ref_iri].sort_values("crossfall_pct")
             for variant, group in rows.groupby("variant", sort=False):
                 line = ax.plot(group.crossfall_pct, group.A4_L_p95, "o-", label=f"{variant} L")
-                ax.plot(group.crossfall_pct, group.A4_R_p95, "s--", color=line[0].get_color(),
-                        label=f"{variant} R")
+                ax.plot(
+                    group.crossfall_pct,
+                    group.A4_R_p95,
+                    "s--",
+                    color=line[0].get_color(),
+                    label=f"{variant} R",
+                )
             ax.set(title=study.replace("_", " "), xlabel="crossfall [%]")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
@@ -105,9 +125,16 @@ def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: P
             if not part.empty:
                 lo, hi = part.value_published.min(), part.value_published.max()
                 ax.plot([lo, hi], [lo, hi], "k-", lw=0.6)
-            ax.set(xlabel="published", ylabel="ours",
-                   title=("forces, DLC, normalised aggregates" if kind == "rel"
-                          else "left/right differences [%]") + " (red: outside tolerance)")
+            ax.set(
+                xlabel="published",
+                ylabel="ours",
+                title=(
+                    "forces, DLC, normalised aggregates"
+                    if kind == "rel"
+                    else "left/right differences [%]"
+                )
+                + " (red: outside tolerance)",
+            )
             ax.grid(alpha=0.3)
         written.append(_save(fig, out / "fig_comparison.png"))
     return written

@@ -56,16 +56,24 @@ class RunSpec:
 
     def parameters(self) -> dict[str, float]:
         """FMU parameters of this run, SI units."""
-        return {"speed": self.speed_kmh / 3.6, "crossfall": self.crossfall_pct / 100.0,
-                **dict(self.overrides)}
+        return {
+            "speed": self.speed_kmh / 3.6,
+            "crossfall": self.crossfall_pct / 100.0,
+            **dict(self.overrides),
+        }
 
     def key(self, fmu_sha256: str) -> str:
         """Content hash of everything that determines the result: FMU, parameters, road."""
         payload = {
             "fmu": fmu_sha256,
             "parameters": self.parameters(),
-            "road": {"iri": self.iri, "seed": self.seed, "relation": self.relation,
-                     "length_m": self.length_m, "spacing_m": self.spacing_m},
+            "road": {
+                "iri": self.iri,
+                "seed": self.seed,
+                "relation": self.relation,
+                "length_m": self.length_m,
+                "spacing_m": self.spacing_m,
+            },
         }
         text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:24]
@@ -91,10 +99,19 @@ def _runner(fmu_path: str) -> FmuRunner:
 
 
 @lru_cache(maxsize=16)
-def _road(iri: float, seed: int, relation: str, length_m: float, spacing_m: float,
-          run_out_m: float):
-    return generate(RoadSpec(iri=iri, seed=seed, relation=relation, length_m=length_m,
-                             spacing_m=spacing_m, run_out_m=run_out_m))
+def _road(
+    iri: float, seed: int, relation: str, length_m: float, spacing_m: float, run_out_m: float
+):
+    return generate(
+        RoadSpec(
+            iri=iri,
+            seed=seed,
+            relation=relation,
+            length_m=length_m,
+            spacing_m=spacing_m,
+            run_out_m=run_out_m,
+        )
+    )
 
 
 def wheelbase_of(runner: FmuRunner, parameters: dict[str, float]) -> float:
@@ -117,8 +134,9 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
     parameters = spec.parameters()
     wheelbase = wheelbase_of(runner, parameters)
     run_out = math.ceil((wheelbase + 0.5) / spec.spacing_m) * spec.spacing_m
-    road = _road(spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m,
-                 round(run_out, 9))
+    road = _road(
+        spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m, round(run_out, 9)
+    )
     step = communication_step(spec.spacing_m, parameters["speed"])
     outputs = TYRE_FORCES + (("liftoff_time",) if runner.contract.has_liftoff else ())
     result = runner.run(road.left, road.right, step, parameters, outputs=outputs)
@@ -134,7 +152,8 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         "variant": spec.variant,
         "overrides": json.dumps(dict(spec.overrides), sort_keys=True),
         **criteria(section),
-        "liftoff_s": float(result.outputs["liftoff_time"][-1]) if "liftoff_time" in outputs
+        "liftoff_s": float(result.outputs["liftoff_time"][-1])
+        if "liftoff_time" in outputs
         else float("nan"),
         "fmu_sha256": runner.sha256,
         "relation": spec.relation,

@@ -43,7 +43,10 @@ PARAMETER_STUDIES: dict[str, list[tuple[str, dict[str, float]]]] = {
         ("1.0 m", {"spring_track_f": 1.0, "spring_track_r": 1.0}),
         ("1.4 m", {"spring_track_f": 1.4, "spring_track_r": 1.4}),
     ],
-    "eccentricity": [("50 mm left", {"eccentricity": 0.05}), ("150 mm left", {"eccentricity": 0.15})],
+    "eccentricity": [
+        ("50 mm left", {"eccentricity": 0.05}),
+        ("150 mm left", {"eccentricity": 0.15}),
+    ],
     "sprung_mass": [("7.5 t", {"m_s": 7500.0}), ("10 t", {"m_s": 10000.0})],
     "tyre_stiffness": [
         ("0.8 MN/m", {"k_t_f": 0.8e6, "k_t_r": 0.8e6}),
@@ -55,14 +58,25 @@ PARAMETER_STUDIES: dict[str, list[tuple[str, dict[str, float]]]] = {
 def base_grid(seed: int, quick: bool) -> list[RunSpec]:
     speeds = (STUDY_SPEED_KMH,) if quick else SPEEDS_KMH
     iris = STUDY_IRIS if quick else IRIS
-    return [RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=seed)
-            for v in speeds for i in iris for c in CROSSFALLS_PCT]
+    return [
+        RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=seed)
+        for v in speeds
+        for i in iris
+        for c in CROSSFALLS_PCT
+    ]
 
 
 def parameter_study_grid(seed: int) -> list[RunSpec]:
     return [
-        RunSpec(speed_kmh=STUDY_SPEED_KMH, iri=i, crossfall_pct=c, seed=seed, study=study,
-                variant=label, overrides=tuple(sorted(overrides.items())))
+        RunSpec(
+            speed_kmh=STUDY_SPEED_KMH,
+            iri=i,
+            crossfall_pct=c,
+            seed=seed,
+            study=study,
+            variant=label,
+            overrides=tuple(sorted(overrides.items())),
+        )
         for study, variants in PARAMETER_STUDIES.items()
         for label, overrides in variants
         for i in STUDY_IRIS

@@ -28,8 +28,11 @@ def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
 
 def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     _common(parser)
-    parser.add_argument("--quick", action="store_true",
-                        help="80 km/h, IRI 0.5-4, all crossfalls, all parameter studies")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="80 km/h, IRI 0.5-4, all crossfalls, all parameter studies",
+    )
     parser.add_argument("--seed", type=int, default=0, help="road seed (one road per IRI)")
     parser.set_defaults(handler=run_reproduce)
 
@@ -41,13 +44,18 @@ def _run(args, specs: list[RunSpec], store: ResultStore):
         raise UsageError(f"no FMU at {args.fmu}: build it with 'python build.py'")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    keys, failures = execute(args.fmu, specs, store, workers=args.workers,
-                             scheduler=args.scheduler, progress=not args.no_progress)
+    keys, failures = execute(
+        args.fmu,
+        specs,
+        store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
     for failure in failures[:10]:
         print(f"run failed: {failure.spec}: {failure.message}", file=sys.stderr)
     if failures:
-        print(f"{len(failures)} of {len(specs)} runs failed; rerun to retry them",
-              file=sys.stderr)
+        print(f"{len(failures)} of {len(specs)} runs failed; rerun to retry them", file=sys.stderr)
     return keys, failures
 
 
@@ -58,7 +66,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
     keys, failures = _run(args, specs, store)
     results = store.load(keys)
     results.to_csv(out / "results.csv", index=False)
-    tables = write_base_tables(results, out / "tables") + write_study_tables(results, out / "tables")
+    tables = write_base_tables(results, out / "tables") + write_study_tables(
+        results, out / "tables"
+    )
     comparison = compare(long_form(results))
     comparison.to_csv(out / "comparison.csv", index=False)
     figures = write_figures(results, comparison, out / "figures")
@@ -73,13 +83,16 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 def _summary(args, results, comparison, misses, n_tables, figures) -> str:
     by_table = comparison.groupby("table", sort=False).agg(
-        compared=("within", "size"), within=("within", "sum"),
-        worst=("difference", lambda d: d.abs().max()))
+        compared=("within", "size"),
+        within=("within", "sum"),
+        worst=("difference", lambda d: d.abs().max()),
+    )
     by_table = by_table.reset_index()
+    sha = results.fmu_sha256.iloc[0][:16] if len(results) else "-"
     lines = [
         f"# Reproduction of the dissertation's study{' (quick)' if args.quick else ''}",
         "",
-        f"- {len(results)} runs, FMU sha256 {results.fmu_sha256.iloc[0][:16] if len(results) else '-'},"
+        f"- {len(results)} runs, FMU sha256 {sha},"
         f" road seed {args.seed}, IRI relation 'source' (Eq. 7, as the dissertation)",
         f"- {n_tables} tables in `tables/` (E.1-E.19 base model, E.20-E.49 parameter studies),"
         f" {len(figures)} figures in `figures/`",
@@ -89,8 +102,7 @@ def _summary(args, results, comparison, misses, n_tables, figures) -> str:
         markdown_table(by_table, "{:.4g}"),
     ]
     if len(misses):
-        lines += ["Outside tolerance (first 20):", "",
-                  markdown_table(misses.head(20), "{:.4g}")]
+        lines += ["Outside tolerance (first 20):", "", markdown_table(misses.head(20), "{:.4g}")]
     return "\n".join(lines) + "\n"
 
 
@@ -100,8 +112,13 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iris", default="2", help="m/km, comma separated")
     parser.add_argument("--crossfalls", default="0", help="%%, comma separated")
     parser.add_argument("--seeds", default="0", help="road seeds, comma separated")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                        help="FMU parameter override in SI units (repeatable)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="FMU parameter override in SI units (repeatable)",
+    )
     parser.add_argument("--relation", choices=("source", "calibrated"), default="calibrated")
     parser.add_argument("--length", type=float, default=1000.0, help="test section [m]")
     parser.set_defaults(handler=run_sweep)
@@ -114,7 +131,9 @@ def run_sweep(args: argparse.Namespace) -> int:
         try:
             return [float(v) for v in text.split(",") if v.strip()]
         except ValueError as error:
-            raise UsageError(f"--{name}: not a comma-separated list of numbers: {text!r}") from error
+            raise UsageError(
+                f"--{name}: not a comma-separated list of numbers: {text!r}"
+            ) from error
 
     overrides = {}
     for item in args.set:
@@ -125,12 +144,21 @@ def run_sweep(args: argparse.Namespace) -> int:
             raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
     try:
         specs = [
-            RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=int(s), study="sweep",
-                    variant=json.dumps(overrides, sort_keys=True) if overrides else "base",
-                    overrides=tuple(sorted(overrides.items())), relation=args.relation,
-                    length_m=args.length)
-            for v in numbers(args.speeds, "speeds") for i in numbers(args.iris, "iris")
-            for c in numbers(args.crossfalls, "crossfalls") for s in numbers(args.seeds, "seeds")
+            RunSpec(
+                speed_kmh=v,
+                iri=i,
+                crossfall_pct=c,
+                seed=int(s),
+                study="sweep",
+                variant=json.dumps(overrides, sort_keys=True) if overrides else "base",
+                overrides=tuple(sorted(overrides.items())),
+                relation=args.relation,
+                length_m=args.length,
+            )
+            for v in numbers(args.speeds, "speeds")
+            for i in numbers(args.iris, "iris")
+            for c in numbers(args.crossfalls, "crossfalls")
+            for s in numbers(args.seeds, "seeds")
         ]
     except ValueError as error:
         raise UsageError(str(error)) from error

@@ -46,7 +46,8 @@ class ResultStore:
     def load(self, keys: Iterable[str] | None = None) -> pd.DataFrame:
         """All stored rows (or those of keys), schema columns first."""
         paths = (
-            [self.runs / f"{k}.json" for k in keys] if keys is not None
+            [self.runs / f"{k}.json" for k in keys]
+            if keys is not None
             else sorted(self.runs.glob("*.json"))
         )
         rows = [json.loads(p.read_text()) for p in paths if p.is_file()]
@@ -56,8 +57,9 @@ class ResultStore:
         ordered = [c for c in RESULT_COLUMNS + PROVENANCE_COLUMNS if c in table.columns]
         rest = [c for c in table.columns if c not in ordered]
         table = table[ordered + rest]
-        return table.sort_values(["study", "variant", "speed_kmh", "iri", "crossfall_pct",
-                                  "seed"]).reset_index(drop=True)
+        return table.sort_values(
+            ["study", "variant", "speed_kmh", "iri", "crossfall_pct", "seed"]
+        ).reset_index(drop=True)
 
     def write_csv(self, keys: Iterable[str] | None = None) -> Path:
         path = self.directory / "results.csv"
@@ -79,8 +81,14 @@ def execute(
     keys = [spec.key(sha) for spec in specs]
     todo = [(spec, key) for spec, key in zip(specs, keys) if not store.has(key)]
     failures: list[RunFailure] = []
-    bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit="run",
-               disable=not progress, file=sys.stderr, desc="runs")
+    bar = tqdm(
+        total=len(specs),
+        initial=len(specs) - len(todo),
+        unit="run",
+        disable=not progress,
+        file=sys.stderr,
+        desc="runs",
+    )
     if todo:
         if scheduler:
             results = _on_dask(str(fmu_path), todo, scheduler)
@@ -118,7 +126,8 @@ def _on_pool(fmu_path: str, todo, workers: int):
 
 def _on_dask(fmu_path: str, todo, scheduler: str):
     try:
-        from dask.distributed import Client, as_completed as dask_completed
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
     except ImportError as error:
         raise RuntimeError(
             "--scheduler needs dask.distributed: pip install '.[cluster]'"

@@ -19,3 +19,17 @@ def appendix_e(table: str) -> pd.DataFrame:
 def flat_road(seconds: float, step_s: float = STEP_80) -> tuple[np.ndarray, np.ndarray]:
     n = int(round(seconds / step_s))
     return np.zeros(n), np.zeros(n)
+
+
+def run_harness(*args: str, timeout: float = 1800):
+    """`python -m harness ARGS` from the project root, output captured."""
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "harness", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=timeout,
+    )

@@ -1,0 +1,1 @@
+"""Reference traces from an independent multibody model, and validation against them."""

@@ -1,0 +1,109 @@
+"""`python -m harness make-reference`: regenerate the reference traces with the Exudyn model."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from ..fmu_runner import FmuRunner
+from ..road.generator import RoadSpec, generate
+from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
+from .traces import TRACES, write_case, write_manifest
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..cli import DEFAULT_FMU
+
+    parser.add_argument("--out", type=Path, default=TRACES, help="trace folder")
+    parser.add_argument(
+        "--fmu",
+        type=Path,
+        default=DEFAULT_FMU,
+        help="FMU whose parameter defaults (Table C.1) describe the truck",
+    )
+    parser.add_argument("--cases", help="comma-separated case names (default: all)")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.set_defaults(handler=run)
+
+
+def case_road(case: Case, wheelbase_m: float):
+    run_out = math.ceil((wheelbase_m + 1.0) / ROAD_SPACING_M) * ROAD_SPACING_M
+    return generate(
+        RoadSpec(
+            iri=case.iri,
+            seed=case.seed,
+            relation="source",
+            length_m=SECTION_M,
+            spacing_m=ROAD_SPACING_M,
+            lead_in_m=LEAD_IN_M,
+            run_out_m=round(run_out, 9),
+        )
+    )
+
+
+def _make(case: Case, defaults: dict, out: Path) -> dict:
+    from .multibody import simulate
+
+    parameters = {**defaults, **case.parameters()}
+    road = case_road(case, parameters["a"] + parameters["b"])
+    step = ROAD_SPACING_M / parameters["speed"]
+    time = np.arange(road.x.size) * step
+    result = simulate(parameters, time, road.left, road.right, RECORD_EVERY_S)
+    write_case(
+        out, case.name, time, road.left, road.right, result.time_s, result.outputs, RECORD_EVERY_S
+    )
+    return {
+        "name": case.name,
+        "speed_kmh": case.speed_kmh,
+        "iri": case.iri,
+        "crossfall_pct": case.crossfall_pct,
+        "overrides": case.overrides,
+        "published": case.published,
+        "tables": list(case.tables),
+        "parameters": parameters,
+        "road": dict(road.metadata),
+        "input_step_s": step,
+        "lead_in_m": LEAD_IN_M,
+        "section_m": SECTION_M,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import UsageError
+
+    try:
+        import exudyn
+    except ImportError as error:
+        raise UsageError("make-reference needs Exudyn: pip install '.[reference]'") from error
+    chosen = [c for c in CASES if not args.cases or c.name in args.cases.split(",")]
+    if not chosen:
+        raise UsageError(f"no case named {args.cases}; known: {', '.join(c.name for c in CASES)}")
+    defaults = FmuRunner(args.fmu).defaults()
+    args.out.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(max_workers=args.workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(_make, case, defaults, args.out) for case in chosen]
+        metas = []
+        for case, future in zip(chosen, futures):
+            metas.append(future.result())
+            print(f"reference case {case.name} done", file=sys.stderr, flush=True)
+    previous = {}
+    manifest_path = args.out / "manifest.json"
+    if manifest_path.is_file() and args.cases:
+        import json
+
+        previous = {c["name"]: c for c in json.loads(manifest_path.read_text())["cases"]}
+    merged = {**previous, **{m["name"]: m for m in metas}}
+    ordered = [merged[c.name] for c in CASES if c.name in merged]
+    path = write_manifest(
+        args.out,
+        ordered,
+        {"tool": "exudyn", "version": exudyn.__version__, "solver": "TrapezoidalIndex2, 0.5 ms"},
+    )
+    print(f"wrote {len(metas)} cases and {path}")
+    return 0

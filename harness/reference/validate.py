@@ -1,0 +1,159 @@
+"""`python -m harness validate --fmu X.fmu --out DIR`: a vehicle FMU against the reference traces.
+
+Runs the FMU on every stored case's inputs, computes the metrics of Tables D.1-D.8, sets them
+beside the published Simulink-against-TruckSim values, writes DIR/report.md and report.html with
+trace plots, and exits non-zero when a metric exceeds its limit, the FMU breaks the contract or
+returns non-finite output.
+
+Limit of a cell: max(published value, floor). The Fig. D.17 case (300 mm eccentric load) has
+no published cell; it is reported against its floor for information and does not decide the
+exit code. The published values are one model against
+another on one road each; our pair of models differs in other details, so a floor stands under
+every cell. Two sound models of one truck agree on the static loads and differ in how their
+dynamic forces line up, so their disagreement is a fraction of the dynamic load:
+- tyre forces and first-power aggregates: 10 % of the reference DLC (in %), at least 1 %. A
+  model without the road's dynamics (constant static forces) errs by about 80 % of the DLC.
+- fourth-power aggregates: four times that (a relative force error e is about 4e in the fourth
+  power), at least 4 %.
+- DLC: 8 %, the tolerance on DLC of the study's comparison (harness/compare.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..contract import ContractError
+from ..fmu_runner import FmuRunError, FmuRunner
+from .cases import RECORD_EVERY_S
+from .metrics import ROWS, metrics, reference_dlc
+from .traces import TRACES, TraceError, held_inputs, load_case, load_manifest
+
+PUBLISHED = Path(__file__).resolve().parents[2] / "reference_data" / "appendix_d.csv"
+FLOOR_MINIMUM = {"force": 1.0, "A1": 1.0, "A4": 4.0, "dlc": 8.0}
+FLOOR_SHARE_OF_DLC = {"force": 0.10, "A1": 0.10, "A4": 0.40, "dlc": 0.0}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..cli import DEFAULT_FMU
+
+    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU to validate")
+    parser.add_argument("--out", type=Path, required=True, help="report folder")
+    parser.add_argument("--traces", type=Path, default=TRACES, help="reference trace folder")
+    parser.set_defaults(handler=run)
+
+
+def floor(metric: str, reference_dlc: float) -> float:
+    """The floor under a cell [%]: reference_dlc is that of the tyre, or the side's mean."""
+    kind = metric.split("_")[0]
+    return max(FLOOR_MINIMUM[kind], FLOOR_SHARE_OF_DLC[kind] * 100.0 * reference_dlc)
+
+
+def limit(metric: str, published: float, reference_dlc: float) -> float:
+    lowest = floor(metric, reference_dlc)
+    return max(abs(published), lowest) if np.isfinite(published) else lowest
+
+
+def _same_case(label: str) -> str:
+    """Appendix D spells its columns inconsistently ('80 km/h', '80km/h', '80 kmh')."""
+    return label.replace(" ", "").replace("kmh", "km/h").lower()
+
+
+def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
+    """Metrics of every case: one row per (case, metric), and the traces for the plots."""
+    manifest = load_manifest(traces)
+    runner = FmuRunner(fmu)
+    published = pd.read_csv(PUBLISHED)
+    rows, plots = [], {}
+    for meta in manifest["cases"]:
+        case = load_case(meta["name"], traces, manifest)
+        parameters = {
+            k: v
+            for k, v in case.parameters.items()
+            if k in ("speed", "crossfall") or k in case.meta.get("overrides", {})
+        }
+        missing = [k for k in parameters if k not in runner.contract.parameters]
+        if missing:
+            raise ContractError(
+                f"{fmu.name} has no parameter {', '.join(missing)}, which case {case.name} needs"
+            )
+        left, right, step = held_inputs(case)
+        names = [n for n in case.reference.columns if n != "time" and n in runner.output_names]
+        result = runner.run(left, right, step, parameters, outputs=names)
+        ref_time = case.reference.time.to_numpy()
+        ours = {n: np.interp(ref_time, result.time_s, result.outputs[n]) for n in names}
+        reference = {n: case.reference[n].to_numpy() for n in names}
+        speed = case.parameters["speed"]
+        wheelbase = case.parameters["a"] + case.parameters["b"]
+        geometry = (
+            speed,
+            wheelbase,
+            case.meta["lead_in_m"],
+            case.meta["section_m"],
+            RECORD_EVERY_S,
+        )
+        values = metrics(ref_time, ours, reference, *geometry)
+        dlc = reference_dlc(ref_time, reference, *geometry)
+        for metric, value in values.items():
+            flat_table, crossfall_table, row = ROWS[metric]
+            table = ""
+            if case.meta["tables"]:
+                table = flat_table if case.meta["tables"][0] == "D.1" else crossfall_table
+            match = published[
+                (published.table == table)
+                & (published.row == row)
+                & (published.case.map(_same_case) == _same_case(case.meta["published"]))
+            ]
+            value_published = float(match.value.iloc[0]) if len(match) else np.nan
+            key = metric.split("_")[1]
+            tyre_dlc = dlc[key] if len(key) == 2 else (dlc[f"f{key}"] + dlc[f"r{key}"]) / 2
+            rows.append(
+                {
+                    "case": case.name,
+                    "table": table or "Fig. D.17",
+                    "metric": metric,
+                    "ours": value,
+                    "published": value_published,
+                    "limit": limit(metric, value_published, tyre_dlc),
+                }
+            )
+        plots[case.name] = (ref_time, ours, reference, case)
+    table = pd.DataFrame(rows)
+    magnitude = table.ours.abs()
+    table["within"] = np.isfinite(table.ours) & (magnitude <= table["limit"])
+    # Fig. D.17 has no published cell to accept against: reported against its floor only.
+    table["accepted"] = table.table != "Fig. D.17"
+    return table, plots
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import UsageError
+    from .report import write_report
+
+    if not args.fmu.is_file():
+        raise UsageError(f"no FMU at {args.fmu}")
+    try:
+        table, plots = evaluate(args.fmu, args.traces)
+    except (ContractError, FmuRunError, TraceError) as error:
+        print(f"validation failed: {error}", file=sys.stderr)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(args.out / "metrics.csv", index=False)
+    report = write_report(table, plots, args.fmu, args.out)
+    failed = table[~table.within & table.accepted]
+    indicative = table[~table.within & ~table.accepted]
+    print(
+        f"wrote {report} and {report.with_suffix('.html')}: {int(table.accepted.sum())}"
+        f" metrics with published cells, {len(failed)} over their limit; Fig. D.17 case"
+        f" (indicative): {len(indicative)} over the floor"
+    )
+    for _, row in failed.head(10).iterrows():
+        print(
+            f"  {row.case} {row.metric}: {row.ours:.3g} % > limit {row['limit']:.3g} %",
+            file=sys.stderr,
+        )
+    return 1 if len(failed) else 0

@@ -1,0 +1,71 @@
+"""Damage criteria against their definitions (source Eqs. 2-5 and 35) on synthetic traces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.criteria import (
+    STATIC_A1_N,
+    STATIC_A4_N4,
+    align_to_stations,
+    contact_stress_damage,
+    criteria,
+    dafc,
+    percentage_difference,
+)
+
+
+def _traces(n=2000, dx=0.01, **constant):
+    x = np.arange(n) * dx - 5.0
+    return x, {f"Fz_{t}": np.full(n, constant.get(t, 30000.0)) for t in ("fl", "fr", "rl", "rr")}
+
+
+def test_static_normalisers_are_the_published_static_loads():
+    assert STATIC_A1_N == 30588 + 39029
+    assert pytest.approx(30588.0**4 + 39029.0**4, rel=2e-3) == STATIC_A4_N4
+
+
+def test_constant_forces_give_zero_dlc_and_exact_aggregates():
+    x, forces = _traces(fl=30588.0, fr=30588.0, rl=39029.0, rr=39029.0)
+    c = criteria(align_to_stations(forces, x, 3.5, (0.0, 10.0)))
+    assert c["dlc_fl"] == 0.0 and c["mean_rr"] == 39029.0
+    for key in ("mean", "p95", "p99"):
+        assert c[f"A1_L_{key}"] == pytest.approx(1.0)
+        assert c[f"A4_R_{key}"] == pytest.approx((30588.0**4 + 39029.0**4) / 3.2e18)
+        assert c[f"pd_A1_{key}"] == 0.0
+
+
+def test_rear_trace_is_read_one_wheelbase_later():
+    """A pulse under the front at station 2 m and under the rear at the same station meet."""
+    x, forces = _traces()
+    forces["Fz_fl"][np.argmin(np.abs(x - 2.0))] += 1000.0
+    forces["Fz_rl"][np.argmin(np.abs(x - 5.5))] += 1000.0  # rear at 2 m when front at 5.5 m
+    section = align_to_stations(forces, x, 3.5, (0.0, 10.0))
+    total = section.front_left + section.rear_left
+    assert section.stations_m[np.argmax(total)] == pytest.approx(2.0)
+    assert total.max() == pytest.approx(62000.0)
+
+
+def test_dlc_is_std_over_mean_and_eq35_is_relative_to_the_mean():
+    x, forces = _traces()
+    forces["Fz_fl"] = 30000.0 + 3000.0 * np.sin(np.arange(x.size))
+    c = criteria(align_to_stations(forces, x, 3.5, (0.0, 10.0)))
+    keep = (x >= 0) & (x <= 10.0 + 1e-9)
+    assert c["dlc_fl"] == pytest.approx(
+        np.std(forces["Fz_fl"][keep]) / np.mean(forces["Fz_fl"][keep])
+    )
+    assert percentage_difference(110.0, 90.0) == pytest.approx(20.0)
+
+
+def test_dafc_and_contact_stress_follow_eqs_4_and_5():
+    a4 = np.array([1.0, 3.0]) * 1e18
+    assert dafc(a4, static_a4=2e18) == pytest.approx(1.65 * 1e18 / 2e18 + 1)
+    d = contact_stress_damage(np.array([2e4]), np.array([4e4]), 1, (0.05, 0.1))
+    assert d[0] == pytest.approx(2e4 / 0.05 + 4e4 / 0.1)
+
+
+def test_a_run_too_short_for_the_rear_axle_is_refused():
+    x, forces = _traces(n=1200)
+    with pytest.raises(ValueError, match="rear axle needs the road"):
+        align_to_stations(forces, x, 3.5, (0.0, 5.0))
