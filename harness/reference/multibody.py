@@ -161,8 +161,12 @@ def simulate(
     position = exu.OutputVariableType.Position
     velocity = exu.OutputVariableType.Velocity
 
+    # Exudyn's static solver runs its own load-step time; the rest state belongs to t = 0.
+    solving_statics = {"on": True}
+
     def vertical_force(tyre: dict, t: float, lift: float) -> float:
         """Unilateral point tyre: lift = wheel-centre rise from its design height [m]."""
+        t = 0.0 if solving_statics["on"] else t
         height = road_at(t - tyre["delay"])[tyre["index"]]
         return max(0.0, tyre["preload"] + tyre["k"] * (height - lift))
 
@@ -263,6 +267,7 @@ def simulate(
     static = exu.SimulationSettings()
     static.staticSolver.verboseMode = 0
     mbs.SolveStatic(static)
+    solving_statics["on"] = False
     mbs.SetObjectParameter(lateral_hold, "activeConnector", False)
     current = mbs.systemData.GetSystemState(exu.ConfigurationType.Current)
     mbs.systemData.SetSystemState(current, exu.ConfigurationType.Initial)
