@@ -60,6 +60,9 @@ def tolerances(spread: pd.DataFrame | None = None) -> pd.DataFrame:
 def compare(ours_long: pd.DataFrame, spread: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every published E.1-E.19 value that our results cover, beside ours."""
     published = pd.read_csv(PUBLISHED)
+    keys = ["speed_kmh", "crossfall_pct", "iri"]
+    published[keys] = published[keys].astype(float)
+    ours_long = ours_long.astype({k: float for k in keys})
     merged = published.merge(
         ours_long,
         on=["table", "group", "speed_kmh", "crossfall_pct", "iri"],

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..contract import DIAGNOSTICS, TYRE_FORCES
+
 SPRING_LENGTH_M = 0.5
 STEP_S = 5e-4
 
@@ -196,20 +198,7 @@ def simulate(
         )
 
     record_times = np.arange(0.0, t_in[-1] + 1e-9, record_every_s)
-    names = (
-        "Fz_fl",
-        "Fz_fr",
-        "Fz_rl",
-        "Fz_rr",
-        "roll_s",
-        "pitch_s",
-        "roll_uf",
-        "roll_ur",
-        "Fy_f",
-        "Fy_r",
-        "M_arb_f",
-        "M_arb_r",
-    )
+    names = TYRE_FORCES + DIAGNOSTICS
     recorded = {name: [] for name in names}
     state = {"next": 0, "last_t": 0.0}
 
@@ -266,6 +255,7 @@ def simulate(
     mbs.Assemble()
     static = exu.SimulationSettings()
     static.staticSolver.verboseMode = 0
+    static.solutionSettings.writeSolutionToFile = False  # no solution/ folder in the cwd
     mbs.SolveStatic(static)
     solving_statics["on"] = False
     mbs.SetObjectParameter(lateral_hold, "activeConnector", False)
