@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import demo, study_commands
+from . import demo, drive, study_commands
 from .reference import make_reference, validate
 from .road import commands as road_commands
 
@@ -41,6 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     study_commands.add_sweep_arguments(
         commands.add_parser("sweep", help="any grid of speeds, IRIs, crossfalls, seeds, overrides")
+    )
+    drive.add_arguments(
+        commands.add_parser("drive", help="a vehicle FMU over a measured profile (CSV or ERD)")
     )
     validate.add_arguments(
         commands.add_parser("validate", help="check a vehicle FMU against the reference traces")

@@ -92,3 +92,31 @@ def test_measured_profile_drives_the_truck(tmp_path, truck_runner, profile):
     step = back.spacing_m / (80 / 3.6)
     out = truck_runner.run(back.left, back.right, step).outputs
     assert np.std(out["Fz_fl"]) > 100
+
+
+def test_drive_command_runs_a_measured_profile(tmp_path, truck_fmu):
+    """`harness drive` on an ERD file: criteria written, the low (left) side loaded more."""
+    import pandas as pd
+    from helpers import run_harness
+
+    road = tmp_path / "measured.erd"
+    write_profile(generate(RoadSpec(iri=2.0, seed=4, length_m=200.0)), road)
+    out = tmp_path / "row.csv"
+    done = run_harness(
+        "drive",
+        "--road",
+        str(road),
+        "--fmu",
+        str(truck_fmu),
+        "--crossfall",
+        "3",
+        "--out",
+        str(out),
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    row = pd.read_csv(out).iloc[0]
+    assert row.section_start_m == 0.0 and row.section_end_m == pytest.approx(196.49, abs=0.02)
+    assert row.mean_fl > row.mean_fr and row.pd_A4_p95 > 40
+    bad = run_harness("drive", "--road", str(tmp_path / "none.erd"), timeout=120)
+    assert bad.returncode == 2 and "no such file" in bad.stderr
