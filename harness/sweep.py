@@ -88,6 +88,7 @@ def execute(
         disable=not progress,
         file=sys.stderr,
         desc="runs",
+        mininterval=0.1 if sys.stderr.isatty() else 30.0,  # in logs: a line per 30 s
     )
     if todo:
         if scheduler:
