@@ -70,13 +70,20 @@ class Truck9DoF(Fmi2Slave):
                 )
             )
             self.units[spec.name] = spec.unit
-        for name in TYRE_OUTPUTS:
-            setattr(self, name, 0.0)
+        # Output values live in one list that do_step replaces whole (one assignment per step
+        # instead of twelve); each output variable reads its slot.
+        self._values = [0.0] * (len(TYRE_OUTPUTS) + len(DIAGNOSTIC_OUTPUTS))
+        for index, name in enumerate(TYRE_OUTPUTS):
             side = {"f": "front", "r": "rear"}[name[3]] + (" left" if name[4] == "l" else " right")
-            self._register(name, "N", f"{side} vertical tyre force, >= 0", Fmi2Causality.output)
-        for name, unit, text in DIAGNOSTIC_OUTPUTS:
-            setattr(self, name, 0.0)
-            self._register(name, unit, text, Fmi2Causality.output)
+            self._register(
+                name,
+                "N",
+                f"{side} vertical tyre force, >= 0",
+                Fmi2Causality.output,
+                getter=self._slot(index),
+            )
+        for index, (name, unit, text) in enumerate(DIAGNOSTIC_OUTPUTS, start=len(TYRE_OUTPUTS)):
+            self._register(name, unit, text, Fmi2Causality.output, getter=self._slot(index))
         self.liftoff_time = 0.0
         self._register(
             "liftoff_time",
@@ -84,9 +91,10 @@ class Truck9DoF(Fmi2Slave):
             "time during which at least one wheel was off the road",
             Fmi2Causality.output,
         )
-        self._output_names = TYRE_OUTPUTS + tuple(n for n, _, _ in DIAGNOSTIC_OUTPUTS)
 
-    def _register(self, name: str, unit: str, description: str, causality: Fmi2Causality) -> None:
+    def _register(
+        self, name: str, unit: str, description: str, causality: Fmi2Causality, getter=None
+    ) -> None:
         output = causality == Fmi2Causality.output
         self.register_variable(
             Real(
@@ -95,9 +103,13 @@ class Truck9DoF(Fmi2Slave):
                 variability=Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated if output else None,
                 description=description,
+                getter=getter,
             )
         )
         self.units[name] = unit
+
+    def _slot(self, index: int):
+        return lambda: self._values[index]
 
     def _parameter_setter(self, name: str):
         def setter(value: float) -> None:
@@ -154,26 +166,12 @@ class Truck9DoF(Fmi2Slave):
             return False
         sim = self._sim
         sim.step(current_time, step_size, left, right)
-        (
-            self.Fz_fl,
-            self.Fz_fr,
-            self.Fz_rl,
-            self.Fz_rr,
-            self.roll_s,
-            self.pitch_s,
-            self.roll_uf,
-            self.roll_ur,
-            self.Fy_f,
-            self.Fy_r,
-            self.M_arb_f,
-            self.M_arb_r,
-        ) = sim.outputs.tolist()
+        self._values = sim.output_values
         self.liftoff_time = sim.liftoff_time_s
         return True
 
     def _publish(self) -> None:
-        for name, value in zip(self._output_names, self._sim.outputs.tolist()):
-            setattr(self, name, value)
+        self._values = self._sim.output_values
         self.liftoff_time = self._sim.liftoff_time_s
 
 

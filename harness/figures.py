@@ -117,24 +117,37 @@ def write_figures(results: pd.DataFrame, comparison: pd.DataFrame | None, out: P
         written.append(_save(fig, out / "fig_parameter_studies.png"))
 
     if comparison is not None and not comparison.empty:
-        fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-        for kind, ax in zip(("rel", "abs"), axes):
-            part = comparison[comparison.kind == kind]
-            colours = part.within.map({True: "tab:green", False: "tab:red"})
-            ax.scatter(part.value_published, part.value_ours, s=6, c=colours)
-            if not part.empty:
-                lo, hi = part.value_published.min(), part.value_published.max()
-                ax.plot([lo, hi], [lo, hi], "k-", lw=0.6)
-            ax.set(
-                xlabel="published",
-                ylabel="ours",
-                title=(
-                    "forces, DLC, normalised aggregates"
-                    if kind == "rel"
-                    else "left/right differences [%]"
-                )
-                + " (red: outside tolerance)",
-            )
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+        colours = comparison.within.map({True: "tab:green", False: "tab:red"})
+        relative = comparison.kind == "rel"
+        ax = axes[0]
+        ax.scatter(
+            comparison.table.str[2:].astype(int)[relative]
+            + 0.8 * (comparison.iri[relative] / 10.0 - 0.5),
+            100 * comparison.difference[relative],
+            s=5,
+            c=colours[relative],
+        )
+        ax.set(
+            xlabel="Appendix E table (spread within a table: IRI 0.5 to 10)",
+            ylabel="ours / published - 1 [%]",
+            title="forces, DLC, normalised aggregates (red: outside tolerance)",
+        )
+        ax = axes[1]
+        ax.scatter(
+            comparison.value_published[~relative],
+            comparison.value_ours[~relative],
+            s=5,
+            c=colours[~relative],
+        )
+        lo, hi = comparison.value_published[~relative].agg(["min", "max"])
+        ax.plot([lo, hi], [lo, hi], "k-", lw=0.6)
+        ax.set(
+            xlabel="published [%]",
+            ylabel="ours [%]",
+            title="left/right differences (red: outside tolerance)",
+        )
+        for ax in axes:
             ax.grid(alpha=0.3)
         written.append(_save(fig, out / "fig_comparison.png"))
     return written

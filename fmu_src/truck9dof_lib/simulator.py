@@ -72,7 +72,8 @@ class Truck9DoFSimulator:
         self._set_outputs(self._outputs(self._z[:N_STATES], road))
 
     def _set_outputs(self, outputs: np.ndarray) -> None:
-        self.outputs = outputs
+        """outputs: the array; output_values: the same as a list of floats, for the FMU."""
+        self.outputs, self.output_values = outputs, outputs.tolist()
         self._min_force = float(np.min(outputs[:4]))
 
     def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
@@ -142,11 +143,11 @@ class Truck9DoFSimulator:
             z = self._z
             z[N_STATES : N_STATES + 6] = (left, right, a_left, a_right, b_left, b_right)
             result = np.dot(self._g, z)
-            fl, fr, rl, rr = result[N_STATES : N_STATES + 4].tolist()
-            lowest = min(fl, fr, rl, rr)
+            values = result[N_STATES:].tolist()
+            lowest = min(values[0], values[1], values[2], values[3])
             if lowest > self._margin_n:
                 z[:N_STATES] = result[:N_STATES]
-                self.outputs = result[N_STATES:]
+                self.outputs, self.output_values = result[N_STATES:], values
                 self._min_force = lowest
                 return
         self._step_with_liftoff(step_s, left, right, pieces)
