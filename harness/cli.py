@@ -17,6 +17,18 @@ class UsageError(ValueError):
     """Bad command-line input: reported in one line, exit code 2."""
 
 
+def parse_overrides(items: list[str]) -> dict[str, float]:
+    """--set NAME=VALUE arguments -> {FMU parameter name: SI value}."""
+    overrides = {}
+    for item in items:
+        name, _, value = item.partition("=")
+        try:
+            overrides[name.strip()] = float(value)
+        except ValueError as error:
+            raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
+    return overrides
+
+
 class OneLineParser(argparse.ArgumentParser):
     """Argument errors as one line on stderr and exit code 2 (no usage dump)."""
 

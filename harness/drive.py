@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import UsageError
+    from .cli import UsageError, parse_overrides
 
     if not args.speed > 0:
         raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
@@ -46,13 +46,7 @@ def run(args: argparse.Namespace) -> int:
         profile = read_profile(args.road)
     except ProfileFileError as error:
         raise UsageError(str(error)) from error
-    overrides = {}
-    for item in args.set:
-        name, _, value = item.partition("=")
-        try:
-            overrides[name.strip()] = float(value)
-        except ValueError as error:
-            raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
+    overrides = parse_overrides(args.set)
     runner = FmuRunner(args.fmu)
     parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0, **overrides}
     wheelbase = wheelbase_of(runner, parameters)

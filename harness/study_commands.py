@@ -125,7 +125,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    from .cli import UsageError
+    from .cli import UsageError, parse_overrides
 
     def numbers(text: str, name: str) -> list[float]:
         try:
@@ -135,13 +135,7 @@ def run_sweep(args: argparse.Namespace) -> int:
                 f"--{name}: not a comma-separated list of numbers: {text!r}"
             ) from error
 
-    overrides = {}
-    for item in args.set:
-        name, _, value = item.partition("=")
-        try:
-            overrides[name.strip()] = float(value)
-        except ValueError as error:
-            raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
+    overrides = parse_overrides(args.set)
     try:
         specs = [
             RunSpec(

@@ -16,6 +16,25 @@ from harness.fmu_runner import FmuRunError
 POSITIVE = [p.name for p in PARAMETERS if p.must_be_positive]
 
 
+def _initialised_instance(truck_fmu, name: str):
+    """An instance driven by hand through fmpy, just out of initialisation, and its refs."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(truck_fmu))
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(truck_fmu)),
+        modelIdentifier="Truck9DoF",
+        instanceName=name,
+    )
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 @pytest.mark.parametrize("track", ["left", "right"])
 def test_non_finite_road_is_discarded_with_a_message(truck_runner, bad, track):
@@ -27,21 +46,7 @@ def test_non_finite_road_is_discarded_with_a_message(truck_runner, bad, track):
 
 def test_outputs_stay_finite_after_a_discarded_step(truck_fmu):
     """Drive the FMU by hand: the discarded step leaves the last good outputs in place."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(truck_fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=extract(str(truck_fmu)),
-        modelIdentifier="Truck9DoF",
-        instanceName="nan",
-    )
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr = _initialised_instance(truck_fmu, "nan")
     fmu.doStep(0.0, 1e-3)
     before = fmu.getReal([vr["Fz_fl"], vr["roll_s"]])
     fmu.setReal([vr["road_left"]], [float("nan")])
@@ -78,21 +83,7 @@ def test_roll_unstable_set_up_is_refused(truck_runner, overrides):
 
 
 def test_fixed_parameter_cannot_change_after_initialisation(truck_fmu):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(truck_fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=extract(str(truck_fmu)),
-        modelIdentifier="Truck9DoF",
-        instanceName="fixed",
-    )
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr = _initialised_instance(truck_fmu, "fixed")
     fmu.setReal([vr["speed"]], [10.0])
     with pytest.raises(Exception, match="discard"):
         fmu.doStep(0.0, 1e-3)
