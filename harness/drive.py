@@ -13,10 +13,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from .contract import TYRE_FORCES
 from .criteria import align_to_stations, criteria
 from .fmu_runner import FmuRunner, communication_step
 from .road.profile_io import ProfileFileError, read_profile
-from .runs import TYRE_FORCES, wheelbase_of
+from .runs import wheelbase_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -11,7 +11,6 @@ import contextlib
 import ctypes
 import hashlib
 import math
-import shutil
 import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,7 +30,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from .contract import LIFTOFF, ROAD_INPUTS, TYRE_FORCES, check_contract
+from .contract import ROAD_INPUTS, check_contract
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
@@ -75,13 +74,6 @@ class FmuRunner:
             target = tempfile.mkdtemp(prefix=f"fmu_{path.stem}_")
             self._extracted[self.sha256] = extract(str(path), unzipdir=target)
         self.unzip_dir = self._extracted[self.sha256]
-
-    @classmethod
-    def forget_extractions(cls) -> None:
-        """Delete the extracted copies (tests, long-lived workers)."""
-        for directory in cls._extracted.values():
-            shutil.rmtree(directory, ignore_errors=True)
-        cls._extracted.clear()
 
     def defaults(self) -> dict[str, float]:
         """Parameter start values from modelDescription.xml."""
@@ -212,12 +204,6 @@ class FmuRunner:
 
 def _is_fatal(error: Exception) -> bool:
     return "fatal" in str(error).lower()
-
-
-def required_outputs(runner: FmuRunner) -> tuple[str, ...]:
-    """The tyre forces plus whatever diagnostics and lift-off time the FMU offers."""
-    extra = runner.contract.diagnostics + ((LIFTOFF,) if runner.contract.has_liftoff else ())
-    return TYRE_FORCES + extra
 
 
 def communication_step(spacing_m: float, speed_m_s: float) -> float:

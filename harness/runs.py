@@ -10,25 +10,24 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
 
-from .criteria import align_to_stations, criteria
+from .contract import LIFTOFF, TYRE_FORCES
+from .criteria import TYRES, align_to_stations, criteria
 from .fmu_runner import FmuRunner, communication_step
 from .road.generator import RoadSpec, generate
 
 #: Columns of results.csv, in order (issue 4's schema); provenance columns follow.
 RESULT_COLUMNS = (
     ["speed_kmh", "iri", "crossfall_pct", "seed", "study", "variant", "overrides"]
-    + [f"mean_{t}" for t in ("fl", "fr", "rl", "rr")]
-    + [f"dlc_{t}" for t in ("fl", "fr", "rl", "rr")]
+    + [f"mean_{t}" for t in TYRES]
+    + [f"dlc_{t}" for t in TYRES]
     + [f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")]
     + [f"pd_A{p}_{k}" for p in (1, 4) for k in ("mean", "p95", "p99")]
     + ["liftoff_s", "wall_s", "fmu_sha256"]
 )
 PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "relation", "road_sha256", "key"]
-TYRE_FORCES = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
 
 
 @dataclass(frozen=True)
@@ -138,7 +137,7 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m, round(run_out, 9)
     )
     step = communication_step(spec.spacing_m, parameters["speed"])
-    outputs = TYRE_FORCES + (("liftoff_time",) if runner.contract.has_liftoff else ())
+    outputs = TYRE_FORCES + ((LIFTOFF,) if runner.contract.has_liftoff else ())
     result = runner.run(road.left, road.right, step, parameters, outputs=outputs)
     # Output k+1 is read after the step that began with the front axle on station k.
     forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
@@ -152,9 +151,7 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         "variant": spec.variant,
         "overrides": json.dumps(dict(spec.overrides), sort_keys=True),
         **criteria(section),
-        "liftoff_s": float(result.outputs["liftoff_time"][-1])
-        if "liftoff_time" in outputs
-        else float("nan"),
+        "liftoff_s": float(result.outputs[LIFTOFF][-1]) if LIFTOFF in outputs else float("nan"),
         "fmu_sha256": runner.sha256,
         "relation": spec.relation,
         "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
@@ -162,17 +159,3 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
     }
     row["wall_s"] = round(time.perf_counter() - start, 3)
     return row
-
-
-def spec_from_dict(data: dict) -> RunSpec:
-    data = dict(data)
-    data["overrides"] = tuple((k, float(v)) for k, v in data.get("overrides", ()))
-    return RunSpec(**data)
-
-
-def spec_to_dict(spec: RunSpec) -> dict:
-    return asdict(spec)
-
-
-def fmu_path_string(path: str | Path) -> str:
-    return str(Path(path).resolve())
