@@ -13,11 +13,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from .contract import TYRE_FORCES
-from .criteria import align_to_stations, criteria
-from .fmu_runner import FmuRunner, communication_step
+from .criteria import criteria
+from .fmu_runner import FmuRunner
 from .road.profile_io import ProfileFileError, read_profile
-from .runs import wheelbase_of
+from .runs import drive_section, wheelbase_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,10 +54,16 @@ def run(args: argparse.Namespace) -> int:
     end = float(profile.x[-1]) - wheelbase - profile.spacing_m
     if end <= start:
         raise UsageError(f"{args.road}: the profile is shorter than the wheelbase")
-    step = communication_step(profile.spacing_m, parameters["speed"])
-    result = runner.run(profile.left, profile.right, step, parameters, outputs=TYRE_FORCES)
-    forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
-    section = align_to_stations(forces, profile.x + profile.spacing_m, wheelbase, (start, end))
+    section, _ = drive_section(
+        runner,
+        profile.x,
+        profile.left,
+        profile.right,
+        profile.spacing_m,
+        parameters,
+        wheelbase,
+        (start, end),
+    )
     row = {
         "road": str(args.road),
         "speed_kmh": args.speed,

@@ -126,6 +126,28 @@ def wheelbase_of(runner: FmuRunner, parameters: dict[str, float]) -> float:
     )
 
 
+def drive_section(
+    runner: FmuRunner,
+    x_m,
+    left_m,
+    right_m,
+    spacing_m: float,
+    parameters: dict[str, float],
+    wheelbase_m: float,
+    section_m: tuple[float, float],
+    outputs=TYRE_FORCES,
+):
+    """Drive the FMU over a sampled road; (tyre forces on the test section, the raw run).
+
+    One road sample per communication step. Output k+1 is read after the step that began with
+    the front axle on station k, so it belongs to station x_k + spacing.
+    """
+    step = communication_step(spacing_m, parameters["speed"])
+    result = runner.run(left_m, right_m, step, parameters, outputs=outputs)
+    forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
+    return align_to_stations(forces, x_m + spacing_m, wheelbase_m, section_m), result
+
+
 def run_one(fmu_path: str, spec: RunSpec) -> dict:
     """Drive the FMU over the spec's road and return its results row (raises on failure)."""
     start = time.perf_counter()
@@ -136,12 +158,18 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
     road = _road(
         spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m, round(run_out, 9)
     )
-    step = communication_step(spec.spacing_m, parameters["speed"])
     outputs = TYRE_FORCES + ((LIFTOFF,) if runner.contract.has_liftoff else ())
-    result = runner.run(road.left, road.right, step, parameters, outputs=outputs)
-    # Output k+1 is read after the step that began with the front axle on station k.
-    forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
-    section = align_to_stations(forces, road.x + spec.spacing_m, wheelbase, (0.0, spec.length_m))
+    section, result = drive_section(
+        runner,
+        road.x,
+        road.left,
+        road.right,
+        spec.spacing_m,
+        parameters,
+        wheelbase,
+        (0.0, spec.length_m),
+        outputs,
+    )
     row = {
         "speed_kmh": spec.speed_kmh,
         "iri": spec.iri,
