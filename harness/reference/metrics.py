@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-TYRES = ("fl", "fr", "rl", "rr")
+from ..criteria import TYRES
+
 MIN_REFERENCE_N = 1000.0
 
 
@@ -42,23 +43,18 @@ def section_traces(
     return at
 
 
-def metrics(
-    time_s,
-    ours: dict,
-    reference: dict,
-    speed: float,
-    wheelbase: float,
-    lead_in: float,
-    section: float,
-    sample_s: float,
-) -> dict[str, float]:
-    a = section_traces(time_s, ours, speed, wheelbase, lead_in, section, sample_s)
-    r = section_traces(time_s, reference, speed, wheelbase, lead_in, section, sample_s)
+def tyre_dlc(traces: dict[str, np.ndarray]) -> dict[str, float]:
+    """DLC (std / mean) of each tyre's section trace."""
+    return {t: float(np.std(traces[t]) / np.mean(traces[t])) for t in TYRES}
+
+
+def metrics(a: dict[str, np.ndarray], r: dict[str, np.ndarray]) -> dict[str, float]:
+    """All Table D metrics of the FMU's section traces a against the reference's r [%]."""
     out = {}
+    dlc, dlc_ref = tyre_dlc(a), tyre_dlc(r)
     for tyre in TYRES:
         out[f"force_{tyre}"] = average_absolute_error(a[tyre], r[tyre])
-        dlc, dlc_ref = (np.std(x[tyre]) / np.mean(x[tyre]) for x in (a, r))
-        out[f"dlc_{tyre}"] = 100.0 * (dlc - dlc_ref) / dlc_ref
+        out[f"dlc_{tyre}"] = 100.0 * (dlc[tyre] - dlc_ref[tyre]) / dlc_ref[tyre]
     for side in "lr":
         for power in (1, 4):
             ours_a = a[f"f{side}"] ** power + a[f"r{side}"] ** power
@@ -85,17 +81,3 @@ ROWS = {
     "dlc_rl": ("D.4", "D.8", "Rear left tyre"),
     "dlc_rr": ("D.4", "D.8", "Rear right tyre"),
 }
-
-
-def reference_dlc(
-    time_s,
-    reference: dict,
-    speed: float,
-    wheelbase: float,
-    lead_in: float,
-    section: float,
-    sample_s: float,
-) -> dict[str, float]:
-    """DLC of each reference tyre over the section (sets the validation floors)."""
-    r = section_traces(time_s, reference, speed, wheelbase, lead_in, section, sample_s)
-    return {t: float(np.std(r[t]) / np.mean(r[t])) for t in TYRES}

@@ -30,7 +30,7 @@ import pandas as pd
 from ..contract import ContractError
 from ..fmu_runner import FmuRunError, FmuRunner
 from .cases import RECORD_EVERY_S
-from .metrics import ROWS, metrics, reference_dlc
+from .metrics import ROWS, metrics, section_traces, tyre_dlc
 from .traces import TRACES, TraceError, held_inputs, load_case, load_manifest
 
 PUBLISHED = Path(__file__).resolve().parents[2] / "reference_data" / "appendix_d.csv"
@@ -96,8 +96,10 @@ def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
             case.meta["section_m"],
             RECORD_EVERY_S,
         )
-        values = metrics(ref_time, ours, reference, *geometry)
-        dlc = reference_dlc(ref_time, reference, *geometry)
+        section_ours = section_traces(ref_time, ours, *geometry)
+        section_reference = section_traces(ref_time, reference, *geometry)
+        values = metrics(section_ours, section_reference)
+        dlc = tyre_dlc(section_reference)
         for metric, value in values.items():
             flat_table, crossfall_table, row = ROWS[metric]
             table = ""
@@ -110,7 +112,7 @@ def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
             ]
             value_published = float(match.value.iloc[0]) if len(match) else np.nan
             key = metric.split("_")[1]
-            tyre_dlc = dlc[key] if len(key) == 2 else (dlc[f"f{key}"] + dlc[f"r{key}"]) / 2
+            cell_dlc = dlc[key] if len(key) == 2 else (dlc[f"f{key}"] + dlc[f"r{key}"]) / 2
             rows.append(
                 {
                     "case": case.name,
@@ -118,7 +120,7 @@ def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
                     "metric": metric,
                     "ours": value,
                     "published": value_published,
-                    "limit": limit(metric, value_published, tyre_dlc),
+                    "limit": limit(metric, value_published, cell_dlc),
                 }
             )
         plots[case.name] = (ref_time, ours, reference, case)
