@@ -17,6 +17,17 @@ class UsageError(ValueError):
     """Bad command-line input: reported in one line, exit code 2."""
 
 
+def add_override_argument(parser: argparse.ArgumentParser) -> None:
+    """--set NAME=VALUE, repeatable; read back with parse_overrides."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="FMU parameter override in SI units (repeatable)",
+    )
+
+
 def parse_overrides(items: list[str]) -> dict[str, float]:
     """--set NAME=VALUE arguments -> {FMU parameter name: SI value}."""
     overrides = {}

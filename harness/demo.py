@@ -17,7 +17,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from .cli import DEFAULT_FMU
 
     parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
-    parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     parser.add_argument("--crossfall", type=float, default=0.02, help="crossfall [1]")
     parser.set_defaults(handler=run)
 
@@ -39,5 +38,4 @@ def run(args: argparse.Namespace) -> int:
     for i in range(0, len(x) + 1, 250):
         forces = [result.outputs[k][i] for k in ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")]
         print(f"{i * spacing:8.1f} " + " ".join(f"{f:9.0f}" for f in forces))
-    args.out.mkdir(parents=True, exist_ok=True)
     return 0

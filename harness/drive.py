@@ -20,19 +20,13 @@ from .runs import drive_section, wheelbase_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .cli import DEFAULT_FMU
+    from .cli import DEFAULT_FMU, add_override_argument
 
     parser.add_argument("--road", type=Path, required=True, help="profile file (.csv or .erd)")
     parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
     parser.add_argument("--speed", type=float, default=80.0, help="km/h")
     parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="FMU parameter override in SI units (repeatable)",
-    )
+    add_override_argument(parser)
     parser.add_argument("--out", type=Path, help="CSV file for the criteria row")
     parser.set_defaults(handler=run)
 

@@ -107,18 +107,14 @@ def _summary(args, results, comparison, misses, n_tables, figures) -> str:
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    from .cli import add_override_argument
+
     _common(parser)
     parser.add_argument("--speeds", default="80", help="km/h, comma separated")
     parser.add_argument("--iris", default="2", help="m/km, comma separated")
     parser.add_argument("--crossfalls", default="0", help="%%, comma separated")
     parser.add_argument("--seeds", default="0", help="road seeds, comma separated")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="FMU parameter override in SI units (repeatable)",
-    )
+    add_override_argument(parser)
     parser.add_argument("--relation", choices=("source", "calibrated"), default="calibrated")
     parser.add_argument("--length", type=float, default=1000.0, help="test section [m]")
     parser.set_defaults(handler=run_sweep)
