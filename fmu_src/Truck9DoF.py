@@ -166,12 +166,12 @@ class Truck9DoF(Fmi2Slave):
             return False
         sim = self._sim
         sim.step(current_time, step_size, left, right)
-        self._values = sim.output_values
+        self._values = sim.outputs
         self.liftoff_time = sim.liftoff_time_s
         return True
 
     def _publish(self) -> None:
-        self._values = self._sim.output_values
+        self._values = self._sim.outputs
         self.liftoff_time = self._sim.liftoff_time_s
 
 

@@ -72,9 +72,9 @@ class Truck9DoFSimulator:
         self._set_outputs(self._outputs(self._z[:N_STATES], road))
 
     def _set_outputs(self, outputs: np.ndarray) -> None:
-        """outputs: the array; output_values: the same as a list of floats, for the FMU."""
-        self.outputs, self.output_values = outputs, outputs.tolist()
-        self._min_force = float(np.min(outputs[:4]))
+        """Publish [Fz(4), diagnostics(8)] as the list of floats the FMU hands out."""
+        self.outputs = outputs.tolist()
+        self._min_force = min(self.outputs[:4])
 
     def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
         out = self._H @ d + self._D @ road + self._out_rest
@@ -147,7 +147,7 @@ class Truck9DoFSimulator:
             lowest = min(values[0], values[1], values[2], values[3])
             if lowest > self._margin_n:
                 z[:N_STATES] = result[:N_STATES]
-                self.outputs, self.output_values = result[N_STATES:], values
+                self.outputs = values
                 self._min_force = lowest
                 return
         self._step_with_liftoff(step_s, left, right, pieces)
