@@ -65,7 +65,6 @@ def run_reproduce(args: argparse.Namespace) -> int:
     specs = full_study(seed=args.seed, quick=args.quick)
     keys, failures = _run(args, specs, store)
     results = store.load(keys)
-    results.to_csv(out / "results.csv", index=False)
     tables = write_base_tables(results, out / "tables") + write_study_tables(
         results, out / "tables"
     )
@@ -154,9 +153,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         raise UsageError(str(error)) from error
     store = ResultStore(args.out)
     keys, failures = _run(args, specs, store)
-    path = store.directory / "results.csv"
-    store.load(keys).to_csv(path, index=False)
-    print(f"{len(keys) - len(failures)} runs in {path}")
+    print(f"{len(keys) - len(failures)} runs in {store.directory / 'results.csv'}")
     return 1 if failures else 0
 
 

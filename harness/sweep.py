@@ -104,7 +104,7 @@ def execute(
                 failures.append(RunFailure(spec=spec, message=outcome, key=key))
             bar.update()
     bar.close()
-    store.write_csv()
+    store.write_csv(keys)  # results.csv: the runs of this sweep
     return keys, failures
 
 
