@@ -5,8 +5,24 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
+# OS packages: a C compiler and the Python headers for the FMUs' FMI layer (fmu_src/bridge),
+# valgrind for one test. Installed with apt-get when missing and we may (root on
+# Debian/Ubuntu); otherwise build.py and the test say what is missing.
+APT_PACKAGES := gcc valgrind
+HAS_PYTHON_H := $(shell $(PYTHON) -c "import os, sysconfig; print(int(os.path.isfile(os.path.join(sysconfig.get_paths()['include'], 'Python.h'))))")
 
-.PHONY: run test build lint benchmark clean
+.PHONY: run test build lint benchmark clean os-packages
+
+os-packages:
+	@missing=""; for p in $(APT_PACKAGES); do command -v $$p >/dev/null || missing="$$missing $$p"; done; \
+	[ "$(HAS_PYTHON_H)" = 1 ] || missing="$$missing python3-dev"; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing OS packages:$$missing"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null \
+	      || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; }; \
+	  else echo "missing OS packages:$$missing (install them, e.g. with apt-get)"; fi; \
+	fi
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +30,7 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $@
 
-build: $(VENV)/.installed
+build: os-packages $(VENV)/.installed
 	$(PY) build.py
 
 run: build

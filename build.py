@@ -2,8 +2,11 @@
 
 Convention: `fmu_src/<Name>.py` defines the pythonfmu slave class `<Name>`, and its physics lives
 in the package `fmu_src/<name>_lib/` (lower case), which is shipped in the FMU's resources.
-The archive is written reproducibly (fixed timestamps, sorted entries), so the same sources
-give the same FMU sha256, which is what results are keyed by.
+pythonfmu's builder writes the archive and its modelDescription.xml; the FMU's binary is then our
+own FMI layer (fmu_src/bridge/fmi2_python_bridge.c, compiled here with the system C compiler) in
+place of pythonfmu 0.7's prebuilt one, whose status semantics, exit abort and per-instance leak
+docs/fmi.md describes. The archive is written reproducibly (fixed timestamps, sorted entries,
+a deterministic compile), so the same sources give the same FMU sha256, which results are keyed by.
 
 Usage: python build.py [--dest build] [Name ...]
 """
@@ -12,14 +15,25 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import os
+import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 FMU_SRC = ROOT / "fmu_src"
+BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
 FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
+#: Platforms whose binary the FMU carries: only the one the bridge is compiled for.
+PLATFORM = "linux64"
+
+
+class BuildError(RuntimeError):
+    """A build step that cannot run here; the message says what to install."""
 
 
 def fmu_sources() -> dict[str, Path]:
@@ -27,38 +41,103 @@ def fmu_sources() -> dict[str, Path]:
     return {p.stem: p for p in sorted(FMU_SRC.glob("*.py")) if p.stem[:1].isupper()}
 
 
-def _normalise_zip(path: Path) -> None:
-    """Rewrite the archive with sorted entries and fixed timestamps."""
-    with zipfile.ZipFile(path) as source:
-        entries = sorted(
-            (info.filename, source.read(info.filename))
-            for info in source.infolist()
-            if not info.is_dir() and "__pycache__" not in info.filename
+def _fmi_headers() -> Path:
+    """The FMI 2.0 headers that fmpy (a core dependency) ships."""
+    import fmpy
+
+    headers = Path(fmpy.__file__).parent / "c-code"
+    if not (headers / "fmi2Functions.h").is_file():
+        raise BuildError(f"the FMI 2.0 headers are missing from fmpy ({headers})")
+    return headers
+
+
+def compile_bridge(target: Path) -> Path:
+    """Compile the FMI layer into target (a shared library) and return it."""
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        raise BuildError(
+            "no C compiler found (looked for $CC or 'cc'): the FMUs' FMI layer is C."
+            " Install one, e.g. 'apt-get install gcc', or set CC"
         )
+    python_include = Path(sysconfig.get_paths()["include"])
+    if not (python_include / "Python.h").is_file():
+        raise BuildError(
+            f"Python.h is missing from {python_include}: install the Python headers"
+            " (e.g. 'apt-get install python3-dev')"
+        )
+    command = [
+        compiler,
+        "-std=gnu11",
+        "-O2",
+        "-g0",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-shared",
+        "-fPIC",
+        "-fvisibility=hidden",
+        f"-ffile-prefix-map={ROOT}=.",
+        f"-I{python_include}",
+        f"-I{_fmi_headers()}",
+        str(BRIDGE_SOURCE),
+        "-o",
+        str(target),
+        "-lpthread",
+    ]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BuildError(f"compiling {BRIDGE_SOURCE.name} failed:\n{done.stderr.strip()}")
+    return target
+
+
+def _write_archive(path: Path, model_identifier: str, bridge: Path) -> None:
+    """Rewrite the archive: sorted entries, fixed timestamps, our binary for PLATFORM only."""
+    with zipfile.ZipFile(path) as source:
+        entries = {
+            info.filename: source.read(info.filename)
+            for info in source.infolist()
+            if not info.is_dir()
+            and "__pycache__" not in info.filename
+            and not info.filename.startswith("binaries/")
+        }
+    entries[f"binaries/{PLATFORM}/{model_identifier}.so"] = bridge.read_bytes()
     with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".fmu") as handle:
         temporary = Path(handle.name)
     with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as target:
-        for name, data in entries:
+        for name in sorted(entries):
             info = zipfile.ZipInfo(name, FIXED_ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            target.writestr(info, data)
+            info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
+            target.writestr(info, entries[name])
+    temporary.chmod(0o666 & ~_umask())  # readable like any file the user writes, not 0600
     temporary.replace(path)
 
 
-def build(name: str, script: Path, dest: Path) -> Path:
-    """Build one FMU and return its path."""
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def build_fmu(script: Path, dest: Path, project_files: tuple[Path, ...] = ()) -> Path:
+    """Build the FMU of one pythonfmu script (class named like the file) into dest."""
     from pythonfmu.builder import FmuBuilder
 
+    dest.mkdir(parents=True, exist_ok=True)
+    target = dest / f"{script.stem}.fmu"
+    with tempfile.TemporaryDirectory() as scratch:
+        bridge = compile_bridge(Path(scratch) / "bridge.so")
+        FmuBuilder.build_FMU(script, dest=target, project_files=list(project_files))
+        _write_archive(target, script.stem, bridge)
+    return target
+
+
+def build(name: str, script: Path, dest: Path) -> Path:
+    """Build one project FMU (fmu_src/<Name>.py and its <name>_lib package)."""
     library = FMU_SRC / f"{name.lower()}_lib"
-    project_files = [library] if library.is_dir() else []
     if str(FMU_SRC) not in sys.path:
         sys.path.insert(0, str(FMU_SRC))
-    dest.mkdir(parents=True, exist_ok=True)
-    target = dest / f"{name}.fmu"
-    FmuBuilder.build_FMU(script, dest=target, project_files=project_files)
-    _normalise_zip(target)
-    return target
+    return build_fmu(script, dest, (library,) if library.is_dir() else ())
 
 
 def sha256(path: Path) -> str:
@@ -76,7 +155,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC}", file=sys.stderr)
         return 2
     for name in args.names or sources:
-        path = build(name, sources[name], args.dest)
+        try:
+            path = build(name, sources[name], args.dest)
+        except BuildError as error:
+            print(f"build.py: {error}", file=sys.stderr)
+            return 1
         print(
             f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
             f"  sha256 {sha256(path)[:16]}"

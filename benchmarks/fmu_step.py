@@ -24,9 +24,7 @@ from harness.fmu_runner import FmuRunner  # noqa: E402
 
 
 def build_null(dest: Path) -> Path:
-    from pythonfmu.builder import FmuBuilder
-
-    return FmuBuilder.build_FMU(Path(__file__).parent / "fmus" / "NullTruck.py", dest=dest)
+    return build.build_fmu(Path(__file__).parent / "fmus" / "NullTruck.py", dest)
 
 
 def measure(steps: int, repeats: int) -> dict[str, float]:

@@ -1,22 +1,22 @@
 """Truck9DoF: the dissertation's 9-DoF pitch-roll 4x2 truck as an FMI 2.0 co-simulation slave.
 
 The interface contract (README, "Interface contract") is what every vehicle FMU of the project
-exposes. The physics lives in `truck9dof_lib`; this module maps it onto FMI variables, checks
-inputs and parameters, and never raises inside `do_step` (pythonfmu turns that into fmi2Fatal).
+exposes. The physics lives in `truck9dof_lib`; this module maps it onto FMI variables and checks
+what a master hands in. The FMU's binary (fmu_src/bridge) turns an exception raised here into
+fmi2Error with the exception's message logged, and leaves the instance usable; do_step returns
+False (fmi2Discard) for a step it refuses.
 """
 
 from __future__ import annotations
 
-import ctypes
-import math
 from pathlib import Path
 
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Real
-from truck9dof_lib.fmi_xml import add_units_and_initial_unknowns, make_reproducible
-from truck9dof_lib.parameters import DEFAULTS, PARAMETERS, ParameterError
-from truck9dof_lib.simulator import Truck9DoFSimulator
+from truck9dof_lib.fmi_xml import complete_model_description, make_reproducible
+from truck9dof_lib.parameters import DEFAULTS, PARAMETERS
+from truck9dof_lib.simulator import MAX_ROAD_HEIGHT_M, StepError, Truck9DoFSimulator
 
 TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
 DIAGNOSTIC_OUTPUTS = (
@@ -29,6 +29,15 @@ DIAGNOSTIC_OUTPUTS = (
     ("M_arb_f", "N.m", "front anti-roll bar moment"),
     ("M_arb_r", "N.m", "rear anti-roll bar moment"),
 )
+LIFTOFF_OUTPUT = ("liftoff_time", "s", "time during which at least one wheel was off the road")
+
+
+class FixedParameterError(ValueError):
+    """A master tried to change a fixed parameter after initialisation."""
+
+
+class CallOrderError(RuntimeError):
+    """An FMI call the current state of the instance does not allow."""
 
 
 class Truck9DoF(Fmi2Slave):
@@ -46,60 +55,46 @@ class Truck9DoF(Fmi2Slave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.units: dict[str, str] = {}
-        self._initialised = False
-        self._config_error = ""
+        self._stepping = False  # after fmi2ExitInitializationMode
+        # The simulator for the current parameters and initial road, built on demand before
+        # stepping starts (so outputs read in initialisation mode are the static loads).
         self._sim: Truck9DoFSimulator | None = None
 
         self.road_left = 0.0
         self.road_right = 0.0
-        self._register(
-            "road_left", "m", "road height under the front left wheel", Fmi2Causality.input
-        )
-        self._register(
-            "road_right", "m", "road height under the front right wheel", Fmi2Causality.input
-        )
+        self._register("road_left", "m", "road height under the front left wheel", "input")
+        self._register("road_right", "m", "road height under the front right wheel", "input")
+        self._input_vrs = list(self.vars)  # [road_left, road_right]
+        self._parameter_vrs: dict[int, str] = {}
         for spec in PARAMETERS:
             setattr(self, spec.name, spec.default)
+            vr = len(self.vars)
             self.register_variable(
                 Real(
                     spec.name,
                     causality=Fmi2Causality.parameter,
                     variability=Fmi2Variability.fixed,
                     description=spec.description,
-                    setter=self._parameter_setter(spec.name),
                 )
             )
             self.units[spec.name] = spec.unit
-        # Output values live in one list that do_step replaces whole (one assignment per step
-        # instead of twelve); each output variable reads its slot.
-        self._values = [0.0] * (len(TYRE_OUTPUTS) + len(DIAGNOSTIC_OUTPUTS))
-        for index, name in enumerate(TYRE_OUTPUTS):
-            side = {"f": "front", "r": "rear"}[name[3]] + (" left" if name[4] == "l" else " right")
-            self._register(
-                name,
-                "N",
-                f"{side} vertical tyre force, >= 0",
-                Fmi2Causality.output,
-                getter=self._slot(index),
-            )
-        for index, (name, unit, text) in enumerate(DIAGNOSTIC_OUTPUTS, start=len(TYRE_OUTPUTS)):
-            self._register(name, unit, text, Fmi2Causality.output, getter=self._slot(index))
-        self.liftoff_time = 0.0
-        self._register(
-            "liftoff_time",
-            "s",
-            "time during which at least one wheel was off the road",
-            Fmi2Causality.output,
-        )
+            self._parameter_vrs[vr] = spec.name
+        # Outputs live in one list that do_step replaces whole: [Fz(4), diagnostics(8), lift-off].
+        self._values = [0.0] * (len(TYRE_OUTPUTS) + len(DIAGNOSTIC_OUTPUTS) + 1)
+        self._output_slot: dict[int, int] = {}
+        outputs = [
+            (name, "N", f"{_wheel(name)} vertical tyre force, >= 0") for name in TYRE_OUTPUTS
+        ]
+        for slot, (name, unit, text) in enumerate([*outputs, *DIAGNOSTIC_OUTPUTS, LIFTOFF_OUTPUT]):
+            self._output_slot[len(self.vars)] = slot
+            self._register(name, unit, text, "output", getter=self._slot_getter(slot))
 
-    def _register(
-        self, name: str, unit: str, description: str, causality: Fmi2Causality, getter=None
-    ) -> None:
-        output = causality == Fmi2Causality.output
+    def _register(self, name: str, unit: str, description: str, causality: str, getter=None):
+        output = causality == "output"
         self.register_variable(
             Real(
                 name,
-                causality=causality,
+                causality=Fmi2Causality[causality],
                 variability=Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated if output else None,
                 description=description,
@@ -108,56 +103,83 @@ class Truck9DoF(Fmi2Slave):
         )
         self.units[name] = unit
 
-    def _slot(self, index: int):
-        return lambda: self._values[index]
+    def _slot_getter(self, slot: int):
+        def getter() -> float:
+            self._ensure_prepared()
+            return self._values[slot]
 
-    def _parameter_setter(self, name: str):
-        def setter(value: float) -> None:
-            if self._initialised:
-                # FMI 'fixed': pythonfmu does not enforce it, and changing e.g. the speed would
-                # silently break the wheelbase delay, so refuse and fail the next step.
-                self._config_error = (
-                    f"parameter '{name}' is fixed and cannot be changed after initialisation"
-                )
-                self.log(self._config_error, Fmi2Status.error)
-                return
-            setattr(self, name, float(value))
-
-        return setter
+        return getter
 
     def to_xml(self, model_options=None):
         root = super().to_xml(model_options or {})
-        add_units_and_initial_unknowns(root, self.units)
+        complete_model_description(root, self.units)
         here = Path(__file__).resolve().parent
         make_reproducible(root, [Path(__file__), *(here / "truck9dof_lib").glob("*.py")])
         return root
 
+    # ----- values in and out -------------------------------------------------------------------
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        if self._stepping and vrs == self._input_vrs:  # the per-step call: road heights only
+            self.road_left, self.road_right = values
+            return
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None:
+                raise KeyError(f"no variable with value reference {vr}")
+            if var.causality == Fmi2Causality.output:
+                raise ValueError(f"'{var.name}' is an output and cannot be set")
+            if self._stepping and vr in self._parameter_vrs:
+                raise FixedParameterError(
+                    f"parameter '{var.name}' is fixed and cannot be changed after"
+                    " initialisation; the instance goes on with its old value"
+                )
+        for vr, value in zip(vrs, values):
+            setattr(self, self.vars[vr].name, float(value))
+        if not self._stepping:
+            self._sim = None  # the set-up changed: the static state is computed anew
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        values, slots = self._values, self._output_slot
+        if self._stepping:
+            try:
+                return [values[slots[vr]] for vr in vrs]
+            except KeyError:
+                pass
+        return super().get_real(vrs)
+
     # ----- FMI life cycle -------------------------------------------------------------------
-    def exit_initialization_mode(self) -> None:
-        values = {name: getattr(self, name) for name in DEFAULTS}
-        try:
-            self._sim = Truck9DoFSimulator(values)
-        except ParameterError as error:
-            self.log(str(error), Fmi2Status.error)
-            _survive_pythonfmu_exception(self)
-            raise
+    def _ensure_prepared(self) -> None:
+        """Build the simulator for the current set-up, at rest on the initial road.
+
+        Raises ParameterError naming the parameter when the set-up is refused.
+        """
+        if self._stepping or self._sim is not None:
+            return
         left, right = self.road_left, self.road_right
-        if not (math.isfinite(left) and math.isfinite(right)):
-            left = right = 0.0
-            self.log("non-finite initial road height replaced by 0 m", Fmi2Status.warning)
-        self._sim.start(left, right)
-        self._publish()
-        self._initialised = True
+        for name, height in (("road_left", left), ("road_right", right)):
+            if not abs(height) <= MAX_ROAD_HEIGHT_M:
+                raise ValueError(
+                    f"initial {name} = {height} m is not a road height (finite, within"
+                    f" +-{MAX_ROAD_HEIGHT_M:g} m)"
+                )
+        sim = Truck9DoFSimulator({name: getattr(self, name) for name in DEFAULTS})
+        sim.start(left, right)
+        self._sim = sim
+        self._values = sim.outputs
+
+    def exit_initialization_mode(self) -> None:
+        self._ensure_prepared()
+        self._stepping = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if self._config_error:
-            self.log(self._config_error, Fmi2Status.error)
-            return False
+        if not self._stepping:
+            raise CallOrderError("fmi2DoStep before fmi2ExitInitializationMode")
         left, right = self.road_left, self.road_right
-        if not (math.isfinite(left) and math.isfinite(right)):
+        if not (abs(left) <= MAX_ROAD_HEIGHT_M and abs(right) <= MAX_ROAD_HEIGHT_M):
             self.log(
-                f"non-finite road input at t = {current_time} s (road_left = {left},"
-                f" road_right = {right}); step discarded, outputs hold their last values",
+                f"road input at t = {current_time} s is not a road height (road_left = {left},"
+                f" road_right = {right}; finite and within +-{MAX_ROAD_HEIGHT_M:g} m);"
+                " step discarded, outputs hold their last values",
                 Fmi2Status.error,
             )
             return False
@@ -165,23 +187,16 @@ class Truck9DoF(Fmi2Slave):
             self.log(f"communication step must be > 0 s, got {step_size}", Fmi2Status.error)
             return False
         sim = self._sim
-        sim.step(current_time, step_size, left, right)
+        try:
+            sim.step(current_time, step_size, left, right)
+        except StepError as error:
+            self.log(f"{error}; step discarded, outputs hold their last values", Fmi2Status.error)
+            return False
         self._values = sim.outputs
-        self.liftoff_time = sim.liftoff_time_s
         return True
 
-    def _publish(self) -> None:
-        self._values = self._sim.outputs
-        self.liftoff_time = self._sim.liftoff_time_s
 
-
-def _survive_pythonfmu_exception(slave: Fmi2Slave) -> None:
-    """Keep the process alive after a Python exception leaves pythonfmu's C++ wrapper.
-
-    pythonfmu 0.7 reports any exception as fmi2Fatal and releases the slave object, its class
-    and its log queue, then releases them a second time in fmi2FreeInstance. One extra
-    reference to each makes the double release safe, so a master can free the failed
-    instance and go on (tests/test_fmu_bad_input.py proves it in a subprocess).
-    """
-    for obj in (slave, type(slave), slave.log_queue):
-        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+def _wheel(name: str) -> str:
+    """'Fz_fl' -> 'front left'."""
+    axle = {"f": "front", "r": "rear"}[name[3]]
+    return f"{axle} {'left' if name[4] == 'l' else 'right'}"

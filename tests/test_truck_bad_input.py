@@ -1,75 +1,76 @@
-"""Bad input to Truck9DoF: clear errors naming the culprit, no NaN out, the process survives."""
+"""Bad input to Truck9DoF: FMI statuses a host can trust, messages naming the culprit, no NaN
+out with an OK status, and the instance (and process) survive."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
-from helpers import STEP_80
-from truck9dof_lib.parameters import PARAMETERS
+from conftest import ROOT
+from helpers import STEP_80, HandDriven
+from truck9dof_lib.parameters import DEFAULTS, PARAMETERS, ParameterError
+from truck9dof_lib.simulator import StepError, Truck9DoFSimulator
 
-from harness.fmu_runner import FmuRunError
+from harness.fmu_runner import FmuSetupError, RunInputError
 
 POSITIVE = [p.name for p in PARAMETERS if p.must_be_positive]
+OK, DISCARD, ERROR, FATAL = 0, 2, 3, 4
 
 
-def _initialised_instance(truck_fmu, name: str):
-    """An instance driven by hand through fmpy, just out of initialisation, and its refs."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(truck_fmu))
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=extract(str(truck_fmu)),
-        modelIdentifier="Truck9DoF",
-        instanceName=name,
-    )
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+@pytest.fixture
+def truck(truck_fmu):
+    instance = HandDriven(truck_fmu)
+    yield instance
+    instance.free()
 
 
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-@pytest.mark.parametrize("track", ["left", "right"])
-def test_non_finite_road_is_discarded_with_a_message(truck_runner, bad, track):
-    road = {"left": np.zeros(500), "right": np.zeros(500)}
-    road[track][200] = bad
-    with pytest.raises(FmuRunError, match=r"discard.*non-finite road input at t = 0\.09"):
-        truck_runner.run(road["left"], road["right"], STEP_80)
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 1e300, -2e4])
+@pytest.mark.parametrize("track", ["road_left", "road_right"])
+def test_a_road_that_is_no_height_is_discarded_and_outputs_hold(truck, bad, track):
+    assert truck.initialise() == OK
+    assert truck.status("doStep", 0.0, 1e-3) == OK
+    before = truck.get("Fz_fl", "Fz_rr", "roll_s")
+    truck.set(**{track: bad})
+    assert truck.status("doStep", 1e-3, 1e-3) == DISCARD
+    assert "is not a road height" in truck.log[-1] and track in truck.log[-1]
+    assert truck.get("Fz_fl", "Fz_rr", "roll_s") == before
+    truck.set(**{track: 0.0})
+    assert truck.status("doStep", 1e-3, 1e-3) == OK  # still usable
+    assert all(math.isfinite(v) for v in truck.get("Fz_fl", "Fz_rr"))
 
 
-def test_outputs_stay_finite_after_a_discarded_step(truck_fmu):
-    """Drive the FMU by hand: the discarded step leaves the last good outputs in place."""
-    fmu, vr = _initialised_instance(truck_fmu, "nan")
-    fmu.doStep(0.0, 1e-3)
-    before = fmu.getReal([vr["Fz_fl"], vr["roll_s"]])
-    fmu.setReal([vr["road_left"]], [float("nan")])
-    with pytest.raises(Exception, match="discard"):
-        fmu.doStep(1e-3, 1e-3)
-    assert fmu.getReal([vr["Fz_fl"], vr["roll_s"]]) == before
-    fmu.setReal([vr["road_left"]], [0.0])
-    fmu.doStep(1e-3, 1e-3)  # still usable
-    assert np.isfinite(fmu.getReal([vr["Fz_fl"]])).all()
-    fmu.terminate()
-    fmu.freeInstance()
+@pytest.mark.parametrize("bad", [np.nan, np.inf, 1e300])
+def test_the_runner_refuses_such_a_road_before_it_starts(truck_runner, bad):
+    road = np.zeros(500)
+    road[200] = bad
+    with pytest.raises(RunInputError, match="road_right sample 200 is .* road heights must be"):
+        truck_runner.run(np.zeros(500), road, STEP_80)
 
 
 @pytest.mark.parametrize("name", POSITIVE)
 @pytest.mark.parametrize("value", [0.0, -1.0])
 def test_non_positive_parameter_fails_initialisation_naming_it(truck_runner, name, value):
-    with pytest.raises(FmuRunError, match=rf"rejected its set-up.*parameter '{name}' must be > 0"):
+    with pytest.raises(
+        FmuSetupError, match=rf"rejected its set-up.*parameter '{name}' must be > 0"
+    ):
         truck_runner.run(np.zeros(10), np.zeros(10), STEP_80, {name: value})
+
+
+def test_a_refused_set_up_is_fmi2error_not_fatal_and_names_the_parameter(truck):
+    assert truck.initialise(m_s=-1.0) == ERROR
+    assert "parameter 'm_s' must be > 0 kg, got -1.0" in truck.log[-1]
+    assert not any("unknown error" in line or "[fatal]" in line for line in truck.log)
+    assert truck.status("doStep", 0.0, 1e-3) == ERROR  # no stepping without a set-up
 
 
 @pytest.mark.parametrize("crossfall", [0.151, -0.2, 1.0])
 def test_crossfall_beyond_15_percent_is_refused(truck_runner, crossfall):
-    with pytest.raises(FmuRunError, match="parameter 'crossfall'.*beyond"):
+    with pytest.raises(FmuSetupError, match="parameter 'crossfall'.*beyond"):
         truck_runner.run(np.zeros(10), np.zeros(10), STEP_80, {"crossfall": crossfall})
 
 
@@ -78,20 +79,73 @@ def test_crossfall_beyond_15_percent_is_refused(truck_runner, crossfall):
     [{"h_s": 4.0}, {"k_f": 2e4, "k_r": 4e4}, {"spring_track_f": 0.4, "spring_track_r": 0.4}],
 )
 def test_roll_unstable_set_up_is_refused(truck_runner, overrides):
-    with pytest.raises(FmuRunError, match="roll-unstable set-up.*overturning stiffness"):
+    with pytest.raises(FmuSetupError, match="roll-unstable set-up.*overturning stiffness"):
         truck_runner.run(np.zeros(10), np.zeros(10), STEP_80, overrides)
 
 
-def test_fixed_parameter_cannot_change_after_initialisation(truck_fmu):
-    fmu, vr = _initialised_instance(truck_fmu, "fixed")
-    fmu.setReal([vr["speed"]], [10.0])
-    with pytest.raises(Exception, match="discard"):
-        fmu.doStep(0.0, 1e-3)
-    fmu.freeInstance()
+@pytest.mark.parametrize("eccentricity", [0.9, -0.9, 300.0])
+def test_a_set_up_with_a_wheel_at_or_below_zero_newton_is_refused(truck, eccentricity):
+    """0.9 m of eccentric load used to start with two wheels at 0 N and 169 kN on the others
+    (139 kN of weight); 300 (mm typed as m) gave NaN outputs with doStep OK."""
+    assert truck.initialise(eccentricity=eccentricity) == ERROR
+    assert "cannot stand" in truck.log[-1] and "'eccentricity'" in truck.log[-1]
+
+
+def test_the_study_s_largest_eccentricity_still_stands(truck_runner):
+    """150 mm to the left (section 3.2): loads stay positive and the weight is carried."""
+    out = truck_runner.run(np.zeros(20), np.zeros(20), STEP_80, {"eccentricity": 0.15}).outputs
+    forces = [out[name][-1] for name in ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")]
+    assert min(forces) > 0
+    weight = (DEFAULTS["m_s"] + DEFAULTS["m_uf"] + DEFAULTS["m_ur"]) * DEFAULTS["g"]
+    assert sum(forces) == pytest.approx(weight, rel=1e-6)
+
+
+def test_the_static_check_is_about_loads_not_a_limit_on_eccentricity():
+    with pytest.raises(ParameterError, match="rear right tyre"):
+        Truck9DoFSimulator({**DEFAULTS, "eccentricity": 0.9})
+    Truck9DoFSimulator({**DEFAULTS, "eccentricity": 0.3})  # 300 mm: lightly loaded, standing
+
+
+def test_a_step_that_would_not_be_finite_leaves_the_state_as_it_was():
+    sim = Truck9DoFSimulator(DEFAULTS)
+    sim.start(0.0, 0.0)
+    sim.step(0.0, 1e-3, 0.0, 0.0)
+    before, state = list(sim.outputs), sim._z.copy()
+    sim._z[3] = np.inf  # what an overflow would leave
+    with pytest.raises(StepError, match="not finite"), np.errstate(all="ignore"):
+        sim.step(1e-3, 1e-3, 0.0, 0.0)
+    assert sim.outputs == before
+    assert np.isinf(sim._z[3]) and np.array_equal(sim._z[4:], state[4:])
+
+
+def test_extreme_admitted_roads_give_finite_outputs_and_no_numpy_warnings(truck_runner):
+    """A 10 km step under one wheel: absurd, but admitted; the host sees no RuntimeWarning."""
+    left = np.where(np.arange(400) > 100, 1e4, 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = truck_runner.run(left, -left, STEP_80).outputs
+    assert all(np.isfinite(out[name]).all() for name in out)
+    assert out["liftoff_time"][-1] > 0
+
+
+def test_a_fixed_parameter_set_after_initialisation_is_fmi2error_and_the_instance_goes_on(truck):
+    assert truck.initialise() == OK
+    assert truck.status("doStep", 0.0, 1e-3) == OK
+    assert truck.set(speed=10.0) == ERROR
+    assert "parameter 'speed' is fixed" in truck.log[-1]
+    assert truck.get("speed") == [pytest.approx(80 / 3.6)]
+    for k in range(1, 4):
+        assert truck.status("doStep", k * 1e-3, 1e-3) == OK
+    assert truck.get("Fz_fl")[0] == pytest.approx(30615.6, abs=0.1)
+
+
+def test_outputs_cannot_be_set(truck):
+    assert truck.set(Fz_fl=1.0) == ERROR
+    assert "'Fz_fl' is an output" in truck.log[-1]
 
 
 def test_process_survives_many_failed_initialisations(truck_fmu):
-    """pythonfmu releases a failed slave twice; the FMU guards against it. Prove no crash."""
+    """pythonfmu 0.7's binary released a failed slave twice; ours releases it once."""
     script = textwrap.dedent(f"""
         import gc, numpy as np
         from harness.fmu_runner import FmuRunner, FmuRunError
@@ -105,8 +159,6 @@ def test_process_survives_many_failed_initialisations(truck_fmu):
         out = runner.run(np.zeros(2000), np.zeros(2000), 1e-3).outputs
         print("alive", round(out["Fz_fl"][-1]))
     """)
-    from conftest import ROOT
-
     done = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=300
     )

@@ -7,6 +7,7 @@ import shutil
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers import build_test_fmu as build_fmu
 from helpers import run_harness as harness
 
 from harness.reference.cases import CASES
@@ -14,12 +15,7 @@ from harness.reference.traces import TRACES, TraceError, load_case, load_manifes
 
 
 def build_test_fmu(name: str, dest) -> str:
-    from pythonfmu.builder import FmuBuilder
-
-    extra = [ROOT / "tests" / "fmus" / "StaticTruck.py"] if name == "NaNTruck" else []
-    return str(
-        FmuBuilder.build_FMU(ROOT / "tests" / "fmus" / f"{name}.py", dest=dest, project_files=extra)
-    )
+    return build_fmu(name, dest, ("StaticTruck.py",) if name == "NaNTruck" else ())
 
 
 def test_manifest_covers_every_case_and_checksums_hold():

@@ -1,6 +1,6 @@
-"""Completes pythonfmu's modelDescription.xml: units and ModelStructure/InitialUnknowns.
+"""Completes pythonfmu's modelDescription.xml: units, output dependencies, InitialUnknowns.
 
-pythonfmu 0.7 writes neither, and fmpy's validator rightly insists on InitialUnknowns for
+pythonfmu 0.7 writes none of them, and fmpy's validator rightly insists on InitialUnknowns for
 outputs whose initial value is calculated (../shared/notes/fmi-notes.md).
 """
 
@@ -30,8 +30,14 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
 }
 
 
-def add_units_and_initial_unknowns(root: Element, units: dict[str, str]) -> None:
-    """Add UnitDefinitions, unit attributes and InitialUnknowns to a model description."""
+def complete_model_description(root: Element, units: dict[str, str]) -> None:
+    """Add UnitDefinitions, unit attributes, output dependencies and InitialUnknowns.
+
+    Outputs are computed at the end of a step from the state, so none depends directly on an
+    input: `dependencies=""` says so and spares a master an algebraic loop. In initialisation
+    mode the outputs are the static loads, which depend on every parameter and the initial
+    road heights: InitialUnknowns carry no dependencies attribute, which means "all knowns".
+    """
     used = sorted({units[name] for name in units})
     definitions = Element("UnitDefinitions")
     for unit in used:
@@ -52,6 +58,8 @@ def add_units_and_initial_unknowns(root: Element, units: dict[str, str]) -> None
             outputs.append(index)
 
     structure = root.find("ModelStructure")
+    for unknown in structure.find("Outputs"):
+        unknown.set("dependencies", "")
     initial = SubElement(structure, "InitialUnknowns")
     for index in outputs:
         SubElement(initial, "Unknown", index=str(index))

@@ -24,6 +24,12 @@ from .road_delay import DelayLine
 LIFTOFF_MARGIN = 0.05
 #: RK4 sub-step used near lift-off [s]; the fastest mode (axle roll hop, ~10 Hz) needs far less.
 LIFTOFF_SUBSTEP_S = 1.0e-4
+#: Largest road height accepted [m]: beyond 10 km a value is no height above any datum on Earth.
+MAX_ROAD_HEIGHT_M = 1.0e4
+
+
+class StepError(ArithmeticError):
+    """A step whose result is not finite; the state is left as it was before the step."""
 
 
 class Truck9DoFSimulator:
@@ -48,6 +54,7 @@ class Truck9DoFSimulator:
         # Deviation coordinates about the rest state on a level road: d' = A d + B u.
         self._x_rest = eq.static_state(np.zeros(4))
         self._fz_rest = eq.Cz @ self._x_rest + eq.fz0
+        _check_stands(self._fz_rest, values, "the set-up")
         self._y_rest = eq.Cy @ self._x_rest + eq.y0
         self._margin_n = LIFTOFF_MARGIN * float(np.min(self._fz_rest))
         self._fast_cache: dict[tuple[float, float], np.ndarray] = {}
@@ -69,11 +76,13 @@ class Truck9DoFSimulator:
         self._delay = DelayLine(self.delay_s, (left, right))
         self._last_step, self._last_split = math.nan, math.nan
         self.liftoff_time_s = 0.0
+        unclipped = self._H @ self._z[:N_STATES] + self._D @ road + self._out_rest
+        _check_stands(unclipped[:4], self.eq.values, f"the initial road ({left}, {right}) m")
         self._set_outputs(self._outputs(self._z[:N_STATES], road))
 
     def _set_outputs(self, outputs: np.ndarray) -> None:
-        """Publish [Fz(4), diagnostics(8)] as the list of floats the FMU hands out."""
-        self.outputs = outputs.tolist()
+        """Publish [Fz(4), diagnostics(8), lift-off time] as the list the FMU hands out."""
+        self.outputs = [*outputs.tolist(), self.liftoff_time_s]
         self._min_force = min(self.outputs[:4])
 
     def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
@@ -145,15 +154,21 @@ class Truck9DoFSimulator:
             result = np.dot(self._g, z)
             values = result[N_STATES:].tolist()
             lowest = min(values[0], values[1], values[2], values[3])
-            if lowest > self._margin_n:
+            if lowest > self._margin_n and math.isfinite(sum(values)):
                 z[:N_STATES] = result[:N_STATES]
+                values.append(self.liftoff_time_s)
                 self.outputs = values
                 self._min_force = lowest
                 return
-        self._step_with_liftoff(step_s, left, right, pieces)
+        self._step_with_liftoff(time_s, step_s, left, right, pieces)
 
     def _step_with_liftoff(
-        self, step_s: float, left: float, right: float, pieces: list[tuple[float, float, float]]
+        self,
+        time_s: float,
+        step_s: float,
+        left: float,
+        right: float,
+        pieces: list[tuple[float, float, float]],
     ) -> None:
         """RK4 over each constant-input piece, with unilateral tyre contact."""
         eq = self.eq
@@ -168,19 +183,46 @@ class Truck9DoFSimulator:
         d = self._z[:N_STATES].copy()
         begin = 0.0
         road = np.zeros(4)
-        for end, rear_left, rear_right in pieces:
-            road[:] = (left, right, rear_left, rear_right)
-            duration = end - begin
-            n = max(1, math.ceil(duration / LIFTOFF_SUBSTEP_S - 1e-9))
-            h = duration / n
-            for _ in range(n):
-                if np.min(cz @ d + dz @ road + fz_rest) < 0.0:
-                    self.liftoff_time_s += h
-                k1 = rate(d, road)
-                k2 = rate(d + 0.5 * h * k1, road)
-                k3 = rate(d + 0.5 * h * k2, road)
-                k4 = rate(d + h * k3, road)
-                d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            begin = end
+        airborne_s = 0.0
+        with np.errstate(all="ignore"):  # a diverging step is reported below, not as a warning
+            for end, rear_left, rear_right in pieces:
+                road[:] = (left, right, rear_left, rear_right)
+                duration = end - begin
+                n = max(1, math.ceil(duration / LIFTOFF_SUBSTEP_S - 1e-9))
+                h = duration / n
+                for _ in range(n):
+                    if np.min(cz @ d + dz @ road + fz_rest) < 0.0:
+                        airborne_s += h
+                    k1 = rate(d, road)
+                    k2 = rate(d + 0.5 * h * k1, road)
+                    k3 = rate(d + 0.5 * h * k2, road)
+                    k4 = rate(d + h * k3, road)
+                    d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                begin = end
+            outputs = self._outputs(d, road)
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(outputs))):
+            raise StepError(
+                f"the state is not finite after the step to t = {time_s + step_s} s (road"
+                f" heights left {left} m, right {right} m)"
+            )
         self._z[:N_STATES] = d
-        self._set_outputs(self._outputs(d, road))
+        self.liftoff_time_s += airborne_s
+        self._set_outputs(outputs)
+
+
+def _check_stands(tyre_forces_n: np.ndarray, values: Mapping[str, float], what: str) -> None:
+    """Refuse a static equilibrium with a tyre at or below 0 N: the truck would tip over."""
+    lowest = int(np.argmin(tyre_forces_n))
+    if tyre_forces_n[lowest] > 0.0:
+        return
+    wheel = ("front left", "front right", "rear left", "rear right")[lowest]
+    raise ParameterError(
+        f"{what} cannot stand: its static equilibrium puts the {wheel} tyre at"
+        f" {tyre_forces_n[lowest]:.4g} N (<= 0 N) against a weight of"
+        f" {_weight_n(values):.4g} N; check 'eccentricity' (= {values['eccentricity']} m),"
+        f" 'crossfall' (= {values['crossfall']}), 'h_s', 'track_f' and 'track_r'"
+    )
+
+
+def _weight_n(values: Mapping[str, float]) -> float:
+    return (values["m_s"] + values["m_uf"] + values["m_ur"]) * values["g"]
