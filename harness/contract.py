@@ -15,6 +15,9 @@ REQUIRED_PARAMETERS = ("speed", "crossfall")
 #: Outputs a vehicle FMU may offer for the validation plots; the harness uses those present.
 DIAGNOSTICS = ("roll_s", "pitch_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
 LIFTOFF = "liftoff_time"
+#: Road heights the contract admits [m]: finite and within +-10 km of the datum. A vehicle FMU
+#: discards a step with anything else; the harness refuses such a road before it starts.
+MAX_ROAD_HEIGHT_M = 1.0e4
 
 
 class ContractError(ValueError):

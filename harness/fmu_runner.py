@@ -7,17 +7,21 @@ go through pre-allocated ctypes arrays, which halves fmpy's per-call overhead.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import hashlib
 import math
+import shutil
 import tempfile
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
     calloc,
@@ -25,18 +29,57 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
-    fmi2OK,
+    fmi2Warning,
     free,
 )
 from fmpy.logging import addLoggerProxy
 
-from .contract import ROAD_INPUTS, check_contract
+from . import interrupts
+from .contract import MAX_ROAD_HEIGHT_M, ROAD_INPUTS, TYRE_FORCES, check_contract
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 
 class FmuRunError(RuntimeError):
-    """The FMU refused a parameter, an input, or a step; the message carries its log."""
+    """The FMU failed a call during a run; the message carries its log."""
+
+
+class FmuSetupError(FmuRunError):
+    """The FMU could not be loaded or instantiated, or refused its parameters or set-up."""
+
+
+class RunInputError(ValueError):
+    """What the caller asked the runner to do is unusable (unknown names, bad road, bad step)."""
+
+
+# fmpy's logger proxy (which formats the FMU's printf-style messages) keeps ONE global pointer
+# to the Python logger it forwards to: the last one handed to addLoggerProxy. A per-run ctypes
+# callback would leave that pointer dangling after the run, and the next FMU that logs through
+# fmpy's default callbacks would crash the process. So there is one logger for the life of the
+# process; it files messages under the run of its thread, or prints them as fmpy would.
+_RUN_LOG = threading.local()
+
+
+def _log_to_current_run(environment, instance, status, category, message) -> None:
+    lines = getattr(_RUN_LOG, "lines", None)
+    if lines is None:
+        printLogMessage(environment, instance, status, category, message)
+        return
+    label = _STATUS[status] if 0 <= status < len(_STATUS) else status
+    lines.append(f"[{label}] {message.decode('utf-8', errors='replace')}")
+
+
+_LOG_TO_CURRENT_RUN = fmi2CallbackLoggerTYPE(_log_to_current_run)
+
+
+@contextlib.contextmanager
+def _collecting_log(lines: list[str]):
+    previous = getattr(_RUN_LOG, "lines", None)
+    _RUN_LOG.lines = lines
+    try:
+        yield
+    finally:
+        _RUN_LOG.lines = previous
 
 
 def file_sha256(path: Path) -> str:
@@ -66,12 +109,13 @@ class FmuRunner:
         try:
             self.md = read_model_description(str(path), validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
-            raise FmuRunError(f"{path} is not a readable FMU: {error}") from error
+            raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
         self.contract = check_contract(self.md, str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
         if self.sha256 not in self._extracted:
             target = tempfile.mkdtemp(prefix=f"fmu_{path.stem}_")
+            atexit.register(shutil.rmtree, target, ignore_errors=True)
             self._extracted[self.sha256] = extract(str(path), unzipdir=target)
         self.unzip_dir = self._extracted[self.sha256]
 
@@ -97,74 +141,93 @@ class FmuRunner:
         """Feed the front-axle road heights, one sample per communication step.
 
         Sample k is held over [k*step_s, (k+1)*step_s]; the outputs are read at every
-        communication point, so each array has len(road) + 1 values.
+        communication point, so each array has len(road) + 1 values. Any FMI call that does
+        not return OK (or warning) fails the run with the FMU's log; so does Ctrl-C, between
+        two steps (`interrupts`), so that no half-done call ever yields numbers.
         """
         left = np.ascontiguousarray(road_left_m, dtype=float)
         right = np.ascontiguousarray(road_right_m, dtype=float)
         if left.shape != right.shape or left.ndim != 1 or left.size == 0:
-            raise ValueError(
+            raise RunInputError(
                 f"road tracks must be equal-length 1-D arrays, got {left.shape} and {right.shape}"
             )
+        for name, track in (("road_left", left), ("road_right", right)):
+            bad = ~(np.abs(track) <= MAX_ROAD_HEIGHT_M)
+            if bad.any():
+                index = int(np.argmax(bad))
+                raise RunInputError(
+                    f"{name} sample {index} is {track[index]} m: road heights must be finite and"
+                    f" within +-{MAX_ROAD_HEIGHT_M:g} m"
+                )
         if not (np.isfinite(step_s) and step_s > 0):
-            raise ValueError(f"communication step must be > 0 s, got {step_s}")
+            raise RunInputError(f"communication step must be > 0 s, got {step_s}")
         names = tuple(outputs) if outputs is not None else self.output_names
         unknown = [n for n in names if n not in self.variables]
         if unknown:
-            raise ValueError(f"{self.path.name} has no output named {', '.join(unknown)}")
+            raise RunInputError(f"{self.path.name} has no output named {', '.join(unknown)}")
         parameters = dict(parameters or {})
-        unknown = [
-            n
-            for n in parameters
-            if self.variables.get(n) is None or self.variables[n].causality != "parameter"
-        ]
-        if unknown:
-            raise ValueError(f"{self.path.name} has no parameter named {', '.join(unknown)}")
+        self.check_parameters(parameters)
 
         log: list[str] = []
-
-        def logger(_env, _instance, status, _category, message):
-            log.append(f"[{_STATUS[status] if 0 <= status < 6 else status}] {message.decode()}")
-
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.logger = _LOG_TO_CURRENT_RUN
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(ctypes.byref(callbacks))
-        fmu = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=self.unzip_dir,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=self.path.stem,
-        )
         n = left.size
         samples = np.empty((n + 1, len(names)))
-        try:
-            fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        except Exception as error:
-            raise FmuRunError(f"{self.path.name} failed to instantiate: {error}") from error
-        instantiated = True
-        try:
-            fmu.setupExperiment(startTime=0.0)
-            fmu.enterInitializationMode()
-            if parameters:
-                fmu.setReal(
-                    [self._vr(k) for k in parameters], [float(v) for v in parameters.values()]
-                )
-            fmu.setReal([self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1])], [left[0], right[0]])
+        with interrupts.deferred(), _collecting_log(log):
             try:
-                fmu.exitInitializationMode()
+                fmu = FMU2Slave(
+                    guid=self.md.guid,
+                    unzipDirectory=self.unzip_dir,
+                    modelIdentifier=self.md.coSimulation.modelIdentifier,
+                    instanceName=self.path.stem,
+                )
+            except Exception as error:  # fmpy raises bare Exceptions for a library it cannot load
+                raise FmuSetupError(f"{self.path.name}: {error}") from error
+            try:
+                fmu.instantiate(callbacks=callbacks, loggingOn=True)
             except Exception as error:
-                instantiated = not _is_fatal(error)
-                raise FmuRunError(
-                    f"{self.path.name} rejected its set-up: {' '.join(log) or error}"
+                fmu.freeLibrary()
+                raise FmuSetupError(
+                    f"{self.path.name} failed to instantiate: {' '.join(log) or error}"
                 ) from error
-            self._loop(fmu, left, right, step_s, names, samples, log)
-        finally:
-            if instantiated:
-                with contextlib.suppress(Exception):  # already failing: free it regardless
-                    fmu.terminate()
-            fmu.freeInstance()
-            fmu.freeLibrary()
+            initialised = False
+            try:
+                self._call(fmu, log, "setupExperiment", startTime=0.0)
+                self._call(fmu, log, "enterInitializationMode")
+                if parameters:
+                    self._call(
+                        fmu,
+                        log,
+                        "setReal",
+                        [self._vr(k) for k in parameters],
+                        [float(v) for v in parameters.values()],
+                        what="rejected a parameter",
+                        error=FmuSetupError,
+                    )
+                self._call(
+                    fmu,
+                    log,
+                    "setReal",
+                    [self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1])],
+                    [left[0], right[0]],
+                )
+                self._call(
+                    fmu,
+                    log,
+                    "exitInitializationMode",
+                    what="rejected its set-up",
+                    error=FmuSetupError,
+                )
+                initialised = True
+                self._loop(fmu, left, right, step_s, names, samples, log)
+            finally:
+                if initialised:
+                    with contextlib.suppress(Exception):  # already failing: free it regardless
+                        fmu.terminate()
+                fmu.freeInstance()  # fmpy unloads the library here too
         bad = ~np.isfinite(samples)
         if bad.any():
             row, col = np.argwhere(bad)[0]
@@ -175,8 +238,40 @@ class FmuRunner:
             time_s=np.arange(n + 1) * step_s, outputs=dict(zip(names, samples.T)), log=log
         )
 
+    def check_setup(self, parameters: Mapping[str, float]) -> None:
+        """Raise what run() would raise for these parameters, at the cost of one 1 ms step."""
+        self.run(np.zeros(1), np.zeros(1), 1e-3, parameters, outputs=TYRE_FORCES[:1])
+
+    def check_parameters(self, parameters: Mapping[str, float]) -> None:
+        """Refuse names the FMU has no parameter for, and non-numbers, naming them."""
+        unknown = [
+            n
+            for n in parameters
+            if self.variables.get(n) is None or self.variables[n].causality != "parameter"
+        ]
+        if unknown:
+            known = ", ".join(self.contract.parameters)
+            raise RunInputError(
+                f"{self.path.name} has no parameter named {', '.join(unknown)} (it has: {known})"
+            )
+        for name, value in parameters.items():
+            if not math.isfinite(value):
+                raise RunInputError(f"parameter {name} = {value} is not a finite number")
+
+    def _call(
+        self, fmu, log: list[str], function: str, *args, what: str = "", error=FmuRunError, **kw
+    ):
+        """One fmpy call; a non-OK status becomes `error` with the FMU's own log."""
+        try:
+            return getattr(fmu, function)(*args, **kw)
+        except FMICallException as failure:
+            raise error(
+                f"{self.path.name} {what or function + ' failed'}:"
+                f" {' '.join(log) or _STATUS[failure.status]}"
+            ) from failure
+
     def _loop(self, fmu, left, right, step_s, names, samples, log) -> None:
-        """The hot loop: raw fmi2 calls on pre-allocated arrays."""
+        """The hot loop: raw fmi2 calls on pre-allocated arrays, every status checked."""
         component = fmu.component
         raw = fmu._functions  # the bare ctypes functions, without fmpy's per-call checks
         set_real, do_step, get_real = raw["fmi2SetReal"], raw["fmi2DoStep"], raw["fmi2GetReal"]
@@ -186,24 +281,34 @@ class FmuRunner:
         out_vr = (ctypes.c_uint * m)(*[self._vr(k) for k in names])
         out_val = (ctypes.c_double * m)()
         view = np.ctypeslib.as_array(out_val)
-        get_real(component, out_vr, m, out_val)
+        pending = interrupts.pending
+
+        def failed(call: str, status: int, k: int) -> FmuRunError:
+            label = _STATUS[status] if 0 <= status < 6 else status
+            return FmuRunError(
+                f"{self.path.name} {call} at t = {k * step_s:.6g} s returned {label}:"
+                f" {' '.join(log[-3:])}"
+            )
+
+        status = get_real(component, out_vr, m, out_val)
+        if status > fmi2Warning:
+            raise failed("getReal", status, 0)
         samples[0] = view
         for k in range(left.size):
+            if pending():
+                raise interrupts.Interrupted
             in_val[0] = left[k]
             in_val[1] = right[k]
-            set_real(component, in_vr, 2, in_val)
+            status = set_real(component, in_vr, 2, in_val)
+            if status > fmi2Warning:
+                raise failed("setReal", status, k)
             status = do_step(component, k * step_s, step_s, 1)
-            if status != fmi2OK:
-                raise FmuRunError(
-                    f"{self.path.name} doStep at t = {k * step_s:.6g} s returned"
-                    f" {_STATUS[status] if 0 <= status < 6 else status}: {' '.join(log[-3:])}"
-                )
-            get_real(component, out_vr, m, out_val)
+            if status > fmi2Warning:
+                raise failed("doStep", status, k)
+            status = get_real(component, out_vr, m, out_val)
+            if status > fmi2Warning:
+                raise failed("getReal", status, k + 1)
             samples[k + 1] = view
-
-
-def _is_fatal(error: Exception) -> bool:
-    return "fatal" in str(error).lower()
 
 
 def communication_step(spacing_m: float, speed_m_s: float) -> float:
