@@ -29,6 +29,10 @@ class SectionForces:
     rear_left: np.ndarray  # rear tyre force when the rear axle is at the same station
     rear_right: np.ndarray
 
+    def traces(self) -> tuple[np.ndarray, ...]:
+        """The four tyre-force traces, fl, fr, rl, rr."""
+        return (self.front_left, self.front_right, self.rear_left, self.rear_right)
+
 
 def align_to_stations(
     forces: dict[str, np.ndarray],

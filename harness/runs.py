@@ -13,6 +13,9 @@ import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+import numpy as np
+
+from .code_version import code_version
 from .contract import LIFTOFF, TYRE_FORCES
 from .criteria import TYRES, align_to_stations, criteria
 from .fmu_runner import FmuRunner, communication_step
@@ -27,7 +30,7 @@ RESULT_COLUMNS = (
     + [f"pd_A{p}_{k}" for p in (1, 4) for k in ("mean", "p95", "p99")]
     + ["liftoff_s", "wall_s", "fmu_sha256"]
 )
-PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "relation", "road_sha256", "key"]
+PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "relation", "road_sha256", "harness_code", "key"]
 
 
 @dataclass(frozen=True)
@@ -46,12 +49,30 @@ class RunSpec:
     spacing_m: float = 0.01
 
     def __post_init__(self) -> None:
+        # Numbers as floats, so that 80 and 80.0 give one key (the key hashes their JSON).
+        for name in ("speed_kmh", "iri", "crossfall_pct", "length_m", "spacing_m"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "overrides", tuple((k, float(v)) for k, v in self.overrides))
         for name in ("speed_kmh", "iri", "length_m", "spacing_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value}")
         if not math.isfinite(self.crossfall_pct):
             raise ValueError(f"crossfall_pct must be finite, got {self.crossfall_pct}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, got {self.seed!r}")
+        self.road_spec(run_out_m=0.0).check()
+
+    def road_spec(self, run_out_m: float) -> RoadSpec:
+        """The generated road of this run, with run_out_m of road past the test section."""
+        return RoadSpec(
+            iri=self.iri,
+            seed=self.seed,
+            relation=self.relation,
+            length_m=self.length_m,
+            spacing_m=self.spacing_m,
+            run_out_m=run_out_m,
+        )
 
     def parameters(self) -> dict[str, float]:
         """FMU parameters of this run, SI units."""
@@ -62,9 +83,12 @@ class RunSpec:
         }
 
     def key(self, fmu_sha256: str) -> str:
-        """Content hash of everything that determines the result: FMU, parameters, road."""
+        """Content hash of everything that determines the stored row: the FMU, the harness code
+        that turns a spec into numbers (code_version), parameters, road and the row's labels."""
         payload = {
             "fmu": fmu_sha256,
+            "harness": code_version(),
+            "labels": [self.study, self.variant],
             "parameters": self.parameters(),
             "road": {
                 "iri": self.iri,
@@ -98,19 +122,8 @@ def _runner(fmu_path: str) -> FmuRunner:
 
 
 @lru_cache(maxsize=16)
-def _road(
-    iri: float, seed: int, relation: str, length_m: float, spacing_m: float, run_out_m: float
-):
-    return generate(
-        RoadSpec(
-            iri=iri,
-            seed=seed,
-            relation=relation,
-            length_m=length_m,
-            spacing_m=spacing_m,
-            run_out_m=run_out_m,
-        )
-    )
+def _road(spec: RoadSpec):
+    return generate(spec)
 
 
 def wheelbase_of(runner: FmuRunner, parameters: dict[str, float]) -> float:
@@ -148,6 +161,27 @@ def drive_section(
     return align_to_stations(forces, x_m + spacing_m, wheelbase_m, section_m), result
 
 
+class CriteriaError(ArithmeticError):
+    """Criteria that are not finite numbers (e.g. a wheel off the road all the time)."""
+
+
+def finite_criteria(section) -> dict[str, float]:
+    """criteria(section), refusing a result that is not a finite number anywhere."""
+    try:
+        with np.errstate(all="ignore"):
+            values = criteria(section)
+    except ZeroDivisionError:  # a mean force of 0 N: DLC and Eq. 35 have no value
+        values = {"mean_force": math.nan}
+    bad = [name for name, value in values.items() if not math.isfinite(value)]
+    if bad:
+        lowest = min(float(np.min(t)) for t in section.traces())
+        raise CriteriaError(
+            f"criteria {', '.join(bad[:4])}{' ...' if len(bad) > 4 else ''} are not finite"
+            f" (lowest tyre force on the section {lowest:.4g} N): no result is stored"
+        )
+    return values
+
+
 def run_one(fmu_path: str, spec: RunSpec) -> dict:
     """Drive the FMU over the spec's road and return its results row (raises on failure)."""
     start = time.perf_counter()
@@ -155,9 +189,7 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
     parameters = spec.parameters()
     wheelbase = wheelbase_of(runner, parameters)
     run_out = math.ceil((wheelbase + 0.5) / spec.spacing_m) * spec.spacing_m
-    road = _road(
-        spec.iri, spec.seed, spec.relation, spec.length_m, spec.spacing_m, round(run_out, 9)
-    )
+    road = _road(spec.road_spec(run_out_m=round(run_out, 9)))
     outputs = TYRE_FORCES + ((LIFTOFF,) if runner.contract.has_liftoff else ())
     section, result = drive_section(
         runner,
@@ -170,6 +202,7 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         (0.0, spec.length_m),
         outputs,
     )
+    values = finite_criteria(section)
     row = {
         "speed_kmh": spec.speed_kmh,
         "iri": spec.iri,
@@ -178,11 +211,12 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         "study": spec.study,
         "variant": spec.variant,
         "overrides": json.dumps(dict(spec.overrides), sort_keys=True),
-        **criteria(section),
+        **values,
         "liftoff_s": float(result.outputs[LIFTOFF][-1]) if LIFTOFF in outputs else float("nan"),
         "fmu_sha256": runner.sha256,
         "relation": spec.relation,
         "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
+        "harness_code": code_version(),
         "key": spec.key(runner.sha256),
     }
     row["wall_s"] = round(time.perf_counter() - start, 3)

@@ -1,56 +1,141 @@
-"""Run many operating points, in parallel, resumably.
+"""Run many operating points, in parallel, resumably, and never store a wrong run.
 
-Every finished run is written at once to `<dir>/runs/<key>.json` (atomically: a temporary file
-renamed into place), keyed by the hash of the FMU's sha256, its parameters and its road. A rerun
-skips every key already there, so a killed sweep loses nothing it finished. `results.csv` is
-rebuilt from those files. The same `run_one` executes in a local process pool (all cores by
-default) or on a Dask distributed cluster given its scheduler address.
+Every finished run is written at once to `<dir>/runs/<key>.json` (atomically), keyed by the hash
+of everything that made its numbers: the FMU's sha256, the harness code that computes them
+(`code_version`), the parameters, the road and the row's labels. Each file carries the sha256
+of its row, so a truncated, damaged or hand-edited file is recognised: it is named in a
+warning, moved to `runs/damaged/`, and the run is computed again. A rerun skips every key
+whose file is sound, so a killed sweep loses nothing it finished; an interrupted run is never
+stored (`interrupts`). `results.csv` holds exactly this sweep's runs and is replaced whole.
+
+The same `run_one` executes in a local process pool (all cores by default) or on a Dask
+distributed cluster given its scheduler address.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import os
+import signal
 import sys
-import tempfile
-from collections.abc import Iterable, Sequence
+import time
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from datetime import datetime, timezone
 from multiprocessing import get_context
 from pathlib import Path
 
 import pandas as pd
 from tqdm import tqdm
 
+from . import interrupts
+from .atomic_file import write_atomically
 from .fmu_runner import file_sha256
 from .runs import PROVENANCE_COLUMNS, RESULT_COLUMNS, RunFailure, RunSpec, run_one
+
+#: Marks a run file of this layout: {"format", "key", "row", "sha256" of the row}.
+RUN_FORMAT = "road-damage run 2"
+#: Seconds to wait for a Dask scheduler before giving up.
+SCHEDULER_TIMEOUT_S = 10
+#: Seconds interrupted workers get to stop at a step boundary before they are terminated.
+WORKER_GRACE_S = 5.0
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The user stopped the sweep; `stored` of `total` runs are in the store."""
+
+    def __init__(self, stored: int, total: int) -> None:
+        super().__init__(f"{stored} of {total} runs stored")
+        self.stored, self.total = stored, total
+
+
+class SchedulerUnreachableError(ConnectionError):
+    """No Dask scheduler answered at the given address."""
+
+
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def _row_digest(row: dict) -> str:
+    return hashlib.sha256(
+        json.dumps(row, sort_keys=True, separators=(",", ":")).encode()
+    ).hexdigest()
 
 
 class ResultStore:
     """The folder of finished runs."""
 
-    def __init__(self, directory: Path) -> None:
+    def __init__(self, directory: Path, warn: Callable[[str], None] = _warn) -> None:
         self.directory = Path(directory)
         self.runs = self.directory / "runs"
         self.runs.mkdir(parents=True, exist_ok=True)
+        self._warn = warn
+
+    def _path(self, key: str) -> Path:
+        return self.runs / f"{key}.json"
+
+    def get(self, key: str) -> dict | None:
+        """The stored row of key, or None; a damaged file is moved aside (and warned of)."""
+        path = self._path(key)
+        if not path.is_file():
+            return None
+        try:
+            return self._verified(path, key)
+        except ValueError as problem:
+            self._quarantine(path, str(problem))
+            return None
 
     def has(self, key: str) -> bool:
-        return (self.runs / f"{key}.json").is_file()
+        return self.get(key) is not None
 
     def add(self, row: dict) -> None:
-        target = self.runs / f"{row['key']}.json"
-        with tempfile.NamedTemporaryFile("w", dir=self.runs, suffix=".tmp", delete=False) as f:
-            json.dump(row, f, sort_keys=True)
-            temporary = Path(f.name)
-        os.replace(temporary, target)
+        envelope = {"format": RUN_FORMAT, "key": row["key"], "row": row, "sha256": _row_digest(row)}
+        write_atomically(self._path(row["key"]), json.dumps(envelope, sort_keys=True))
+
+    @staticmethod
+    def _verified(path: Path, key: str) -> dict:
+        """The row in path, or ValueError saying what is wrong with the file."""
+        data = path.read_bytes()
+        if not data.strip():
+            raise ValueError("it is empty")
+        try:
+            envelope = json.loads(data.decode("utf-8"))
+        except UnicodeDecodeError as error:
+            raise ValueError(f"it is not text ({error.reason} at byte {error.start})") from None
+        except json.JSONDecodeError as error:
+            raise ValueError(f"it is not valid JSON ({error.msg} at line {error.lineno})") from None
+        if not isinstance(envelope, dict) or envelope.get("format") != RUN_FORMAT:
+            raise ValueError(f"it is not a run file of this harness (format {RUN_FORMAT!r})")
+        row = envelope.get("row")
+        if not isinstance(row, dict) or envelope.get("key") != key or row.get("key") != key:
+            raise ValueError("its key does not match its name")
+        missing = [c for c in RESULT_COLUMNS + PROVENANCE_COLUMNS if c not in row]
+        if missing:
+            raise ValueError(
+                f"it lacks {', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''}"
+            )
+        if envelope.get("sha256") != _row_digest(row):
+            raise ValueError("its content does not match its checksum (edited or damaged)")
+        return row
+
+    def _quarantine(self, path: Path, problem: str) -> None:
+        damaged = self.runs / "damaged"
+        damaged.mkdir(exist_ok=True)
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+        target = damaged / f"{path.name}.{stamp}"
+        with contextlib.suppress(FileNotFoundError):  # a second process moved it first
+            path.rename(target)
+            self._warn(f"{path}: {problem}; moved to {target}, the run is computed again")
 
     def load(self, keys: Iterable[str] | None = None) -> pd.DataFrame:
-        """All stored rows (or those of keys), schema columns first."""
-        paths = (
-            [self.runs / f"{k}.json" for k in keys]
-            if keys is not None
-            else sorted(self.runs.glob("*.json"))
-        )
-        rows = [json.loads(p.read_text()) for p in paths if p.is_file()]
+        """The sound stored rows (all, or those of keys), schema columns first."""
+        if keys is None:
+            keys = [p.stem for p in sorted(self.runs.glob("*.json"))]
+        rows = [row for row in (self.get(key) for key in keys) if row is not None]
         table = pd.DataFrame(rows)
         if table.empty:
             return pd.DataFrame(columns=RESULT_COLUMNS + PROVENANCE_COLUMNS)
@@ -62,9 +147,8 @@ class ResultStore:
         ).reset_index(drop=True)
 
     def write_csv(self, keys: Iterable[str] | None = None) -> Path:
-        path = self.directory / "results.csv"
-        self.load(keys).to_csv(path, index=False)
-        return path
+        """results.csv of the runs of keys, replaced whole (a concurrent sweep's never mixes in)."""
+        return write_atomically(self.directory / "results.csv", self.load(keys).to_csv(index=False))
 
 
 def execute(
@@ -75,67 +159,144 @@ def execute(
     scheduler: str | None = None,
     progress: bool = True,
 ) -> tuple[list[str], list[RunFailure]]:
-    """Run every spec not yet in the store. Returns (keys of all specs, failures)."""
+    """Run every spec not yet in the store. Returns (keys of all specs, failures).
+
+    Raises SweepInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
+    """
     fmu_path = Path(fmu_path).resolve()
     sha = file_sha256(fmu_path)
     keys = [spec.key(sha) for spec in specs]
     todo = [(spec, key) for spec, key in zip(specs, keys) if not store.has(key)]
+    stored = len(specs) - len(todo)
     failures: list[RunFailure] = []
+    client = _dask_client(scheduler) if scheduler and todo else None  # fails before any output
     bar = tqdm(
         total=len(specs),
-        initial=len(specs) - len(todo),
+        initial=stored,
         unit="run",
         disable=not progress,
         file=sys.stderr,
         desc="runs",
         mininterval=0.1 if sys.stderr.isatty() else 30.0,  # in logs: a line per 30 s
     )
-    if todo:
-        if scheduler:
-            results = _on_dask(str(fmu_path), todo, scheduler)
-        elif (workers or os.cpu_count() or 1) == 1 or len(todo) == 1:
-            results = ((spec, key, _guarded(str(fmu_path), spec)) for spec, key in todo)
-        else:
-            results = _on_pool(str(fmu_path), todo, workers or os.cpu_count() or 1)
-        for spec, key, outcome in results:
-            if isinstance(outcome, dict):
-                store.add(outcome)
+    try:
+        if todo:
+            if client is not None:
+                results = _on_dask(client, str(fmu_path), todo)
+            elif (workers or os.cpu_count() or 1) == 1 or len(todo) == 1:
+                results = _in_process(str(fmu_path), todo)
             else:
-                failures.append(RunFailure(spec=spec, message=outcome, key=key))
-            bar.update()
-    bar.close()
+                results = _on_pool(str(fmu_path), todo, workers or os.cpu_count() or 1)
+            with contextlib.closing(results):
+                for spec, key, outcome in results:
+                    if isinstance(outcome, dict):
+                        store.add(outcome)
+                        stored += 1
+                    else:
+                        failures.append(RunFailure(spec=spec, message=outcome, key=key))
+                    bar.update()
+    except KeyboardInterrupt:
+        raise SweepInterrupted(stored, len(specs)) from None
+    finally:
+        bar.close()
     store.write_csv(keys)  # results.csv: the runs of this sweep
     return keys, failures
 
 
 def _guarded(fmu_path: str, spec: RunSpec) -> dict | str:
-    """run_one, with its exception turned into a message (a failed run must not stop a sweep)."""
+    """run_one, with its exception turned into a message (a failed run must not stop a sweep).
+
+    An interruption (a BaseException) is not a failure of the run: it passes through.
+    """
     try:
         return run_one(fmu_path, spec)
     except Exception as error:  # reported per run; the sweep goes on
-        return f"{type(error).__name__}: {error}"
+        return " ".join(f"{type(error).__name__}: {error}".split())
+
+
+def _in_process(fmu_path: str, todo):
+    for spec, key in todo:
+        yield spec, key, _guarded(fmu_path, spec)
+
+
+def _worker_started() -> None:
+    """Pool workers never raise on SIGINT: a running simulation stops at its next step."""
+    interrupts.install(raise_outside=False)
 
 
 def _on_pool(fmu_path: str, todo, workers: int):
     # spawn: each worker loads the FMU itself, no FMI library state crosses a fork.
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_started
+    )
+    finished = False
+    try:
         futures = {pool.submit(_guarded, fmu_path, spec): (spec, key) for spec, key in todo}
         for future in as_completed(futures):
             spec, key = futures[future]
-            yield spec, key, future.result()
+            try:
+                outcome = future.result()
+            except BrokenProcessPool as error:
+                raise RuntimeError(
+                    "a worker process died (did the FMU crash the process?); the runs it"
+                    " finished are stored, rerun to retry the rest"
+                ) from error
+            yield spec, key, outcome
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            _stop_workers(pool)
 
 
-def _on_dask(fmu_path: str, todo, scheduler: str):
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started, let running runs stop at a step boundary, leave no orphan."""
+    with interrupts.deferred():  # a second Ctrl-C must not cut this short and leave orphans
+        _stop_pool_processes(pool)
+
+
+def _stop_pool_processes(pool: ProcessPoolExecutor) -> None:
+    processes = list((pool._processes or {}).values())  # the executor's only handle on them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive() and process.pid:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(process.pid, signal.SIGINT)
+    deadline = time.monotonic() + WORKER_GRACE_S
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+            process.join(1.0)
+
+
+def _dask_client(scheduler: str):
     try:
         from dask.distributed import Client
-        from dask.distributed import as_completed as dask_completed
     except ImportError as error:
         raise RuntimeError(
             "--scheduler needs dask.distributed: pip install '.[cluster]'"
         ) from error
-    with Client(scheduler, timeout="30s") as client:
+    try:
+        return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+    except (OSError, TimeoutError, ValueError) as error:
+        raise SchedulerUnreachableError(
+            f"no Dask scheduler answered at {scheduler} within {SCHEDULER_TIMEOUT_S} s"
+            f" ({' '.join(str(error).split())})"
+        ) from None
+
+
+def _on_dask(client, fmu_path: str, todo):
+    from dask.distributed import as_completed as dask_completed
+
+    with client:
         futures = client.map(_guarded, [fmu_path] * len(todo), [s for s, _ in todo], pure=False)
         index = {f.key: item for f, item in zip(futures, todo)}
-        for future in dask_completed(futures):
-            spec, key = index[future.key]
-            yield spec, key, future.result()
+        try:
+            for future in dask_completed(futures):
+                spec, key = index[future.key]
+                yield spec, key, future.result()
+        finally:
+            client.cancel(futures)

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import sys
 import time
 
 import pandas as pd
 import pytest
 from conftest import ROOT
+from helpers import build_test_fmu, interrupt
 from helpers import run_harness as harness
 
 from harness.compare import compare
@@ -69,6 +72,28 @@ def test_rerun_is_resumed_from_the_stored_runs(quick, truck_fmu):
 
 
 @pytest.mark.slow
+def test_ctrl_c_stops_reproduce_at_once_and_what_it_stored_is_right(quick, truck_fmu, tmp_path):
+    """It used to run on for 60 s after SIGINT and twice stored a run 1e-4 N off."""
+    reference, _ = quick
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "harness", "reproduce", "--quick", "--workers", "1"]
+    command += ["--fmu", str(truck_fmu), "--out", str(out), "--no-progress"]
+    code, stderr, seconds, _ = interrupt(command, out / "runs", whole_group=False, after_runs=3)
+    assert code == 130 and seconds < 5.0, stderr
+    assert stderr.strip().splitlines()[-1].endswith("runs stored, resume with the same command")
+    assert "Traceback" not in stderr
+    stored = sorted((out / "runs").glob("*.json"))
+    assert 3 <= len(stored) < 630
+    for path in stored:
+        ours = json.loads(path.read_text())["row"]
+        clean = json.loads((reference / "runs" / path.name).read_text())["row"]
+        assert {k: v for k, v in ours.items() if k != "wall_s"} == {
+            k: v for k, v in clean.items() if k != "wall_s"
+        }
+    assert not (out / "comparison.csv").exists()  # no tables from a partial study
+
+
+@pytest.mark.slow
 def test_rough_roads_agree_within_the_measured_spread(truck_fmu, tmp_path):
     """IRI 10 at the extreme speeds, with the seed-spread tolerances of reference_data/.
 
@@ -101,9 +126,7 @@ def test_comparison_rejects_a_model_that_is_off(tmp_path):
 
 
 def test_contract_breach_is_named(tmp_path):
-    from pythonfmu.builder import FmuBuilder
-
-    fmu = FmuBuilder.build_FMU(ROOT / "tests" / "fmus" / "BrokenTruck.py", dest=tmp_path)
+    fmu = build_test_fmu("BrokenTruck", tmp_path)
     with pytest.raises(ContractError) as error:
         FmuRunner(fmu)
     message = str(error.value)

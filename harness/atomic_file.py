@@ -1,0 +1,38 @@
+"""Files that are either wholly there or not at all.
+
+A result file is written to a temporary file in its own folder and renamed into place, so a
+reader (or a second process) sees the old file or the new one, never half of one, and a kill
+mid-write leaves only a stray `*.tmp`. The file gets the mode any new file of the user gets
+(0666 less the umask), not the 0600 of a temporary file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def _current_umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_MODE = 0o666 & ~_current_umask()
+
+
+def write_atomically(path: Path, data: str | bytes) -> Path:
+    """Write data (text as UTF-8) to path atomically and return path."""
+    path = Path(path)
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(payload)
+        os.chmod(temporary, _MODE)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path

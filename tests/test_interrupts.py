@@ -1,0 +1,133 @@
+"""Ctrl-C and failing FMI calls: a sweep stops at once, stores nothing half-done, leaves no
+worker behind; every FMI call's status in the driving loop is checked."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from helpers import alive, build_test_fmu, interrupt
+
+from harness import interrupts
+from harness.fmu_runner import FmuRunError, FmuRunner
+from harness.runs import RunSpec
+from harness.sweep import ResultStore, execute
+
+GRID = dict(iris=(1, 2, 3, 4), crossfalls=(0, 2, 4), length_m=1000.0)
+INTERRUPTED = re.compile(
+    r"^interrupted; (\d+) of 12 runs stored, resume with the same command$", re.MULTILINE
+)
+
+
+def sweep_command(fmu: Path, out: Path, workers: int) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "harness",
+        "sweep",
+        "--fmu",
+        str(fmu),
+        "--out",
+        str(out),
+        "--iris",
+        ",".join(map(str, GRID["iris"])),
+        "--crossfalls",
+        ",".join(map(str, GRID["crossfalls"])),
+        "--length",
+        str(GRID["length_m"]),
+        "--workers",
+        str(workers),
+        "--no-progress",
+    ]
+
+
+def grid_specs() -> list[RunSpec]:
+    return [
+        RunSpec(
+            speed_kmh=80,
+            iri=i,
+            crossfall_pct=c,
+            study="sweep",
+            relation="calibrated",
+            length_m=GRID["length_m"],
+        )
+        for i in GRID["iris"]
+        for c in GRID["crossfalls"]
+    ]
+
+
+@pytest.fixture(scope="module")
+def clean_rows(truck_fmu, tmp_path_factory):
+    """The grid computed without interruption: what every stored run must equal."""
+    store = ResultStore(tmp_path_factory.mktemp("clean"))
+    keys, failures = execute(truck_fmu, grid_specs(), store, workers=2, progress=False)
+    assert not failures
+    return {key: store.get(key) for key in keys}
+
+
+def _without_timing(row: dict) -> dict:
+    return {k: v for k, v in row.items() if k != "wall_s"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "workers, whole_group",
+    [(1, False), (2, False), (2, True)],
+    ids=["1 worker", "2 workers", "group"],
+)
+def test_ctrl_c_stops_a_sweep_at_once_and_stores_only_whole_runs(
+    truck_fmu, tmp_path, clean_rows, workers, whole_group
+):
+    out = tmp_path / "sweep"
+    command = sweep_command(truck_fmu, out, workers)
+    code, stderr, seconds, pids = interrupt(command, out / "runs", whole_group)
+    assert code == 130, stderr
+    assert seconds < 5.0
+    assert "Traceback" not in stderr
+    assert stderr.strip().splitlines() == [INTERRUPTED.search(stderr).group(0)], stderr
+    stored = {p.stem: json.loads(p.read_text())["row"] for p in (out / "runs").glob("*.json")}
+    assert int(INTERRUPTED.search(stderr).group(1)) == len(stored) < 12
+    for key, row in stored.items():  # nothing from an interrupted simulation
+        assert _without_timing(row) == _without_timing(clean_rows[key])
+    time.sleep(1.0)
+    assert not [pid for pid in pids if alive(pid)]  # no orphaned worker
+    resumed = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    after = {p.stem: json.loads(p.read_text())["row"] for p in (out / "runs").glob("*.json")}
+    assert len(after) == 12
+    assert all(after[key] == row for key, row in stored.items())  # kept, not redone
+
+
+def test_a_pending_interrupt_stops_a_run_between_steps_and_frees_the_instance(truck_runner):
+    interrupts._State.pending = True
+    try:
+        with pytest.raises(interrupts.Interrupted):
+            truck_runner.run(np.zeros(5000), np.zeros(5000), 4.5e-4)
+    finally:
+        interrupts.reset()
+    out = truck_runner.run(np.zeros(100), np.zeros(100), 4.5e-4).outputs  # the FMU still works
+    assert out["Fz_fl"][-1] == pytest.approx(30615.6, abs=0.1)
+
+
+@pytest.fixture(scope="module")
+def flaky(tmp_path_factory):
+    return FmuRunner(
+        build_test_fmu("FlakyTruck", tmp_path_factory.mktemp("flaky"), ("StaticTruck.py",))
+    )
+
+
+@pytest.mark.parametrize("call, name", [(1, "getReal"), (2, "setReal"), (3, "doStep")])
+def test_an_error_status_of_any_call_in_the_loop_fails_the_run(flaky, call, name):
+    """Before, only doStep was checked: a failing getReal left the last step's numbers."""
+    with pytest.raises(
+        FmuRunError, match=rf"{name} at t = 0\.2.* returned error.*call {call} fails"
+    ):
+        flaky.run(np.zeros(1000), np.zeros(1000), 1e-3, {"failing_call": float(call)})
+    assert flaky.run(np.zeros(100), np.zeros(100), 1e-3).outputs["Fz_fl"][-1] > 0
