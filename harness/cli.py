@@ -1,87 +1,117 @@
-"""Command line: `python -m harness <command>`; every command documents itself with --help."""
+"""Command line: `python -m harness <command>`; every command documents itself with --help.
+
+Errors are one line on stderr, never a traceback: bad input (options, files, a set-up the FMU
+refuses) exits 2, a run or validation that fails exits 1, Ctrl-C exits 130 (SIGTERM 143) after
+saying how many runs are stored. HARNESS_TRACEBACK=1 shows the traceback of an internal error.
+"""
 
 from __future__ import annotations
 
-import argparse
+import os
 import sys
-from pathlib import Path
 
-from . import demo, drive, study_commands
+from . import demo, drive, interrupts, study_commands
+from .cli_common import OneLineParser, UsageError, help_text
+from .contract import ContractError
+from .fmu_runner import FmuRunError, FmuSetupError, RunInputError
 from .reference import make_reference, validate
+from .reference.traces import TraceError
 from .road import commands as road_commands
+from .road.generator import RoadSpecError
+from .road.profile_io import ProfileFileError
+from .runs import CriteriaError
+from .sweep import SchedulerUnreachableError, SweepInterrupted
 
-DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
+#: Exceptions that mean "the input is wrong": exit code 2.
+BAD_INPUT = (
+    UsageError,
+    FileNotFoundError,
+    ProfileFileError,
+    RoadSpecError,
+    ContractError,
+    TraceError,
+    FmuSetupError,
+    RunInputError,
+    SchedulerUnreachableError,
+)
 
 
-class UsageError(ValueError):
-    """Bad command-line input: reported in one line, exit code 2."""
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(prog="python -m harness", description=help_text(__doc__))
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
+    def command(name: str, summary: str, add_arguments) -> None:
+        add_arguments(
+            commands.add_parser(name, help=help_text(summary), description=help_text(summary))
+        )
 
-def add_override_argument(parser: argparse.ArgumentParser) -> None:
-    """--set NAME=VALUE, repeatable; read back with parse_overrides."""
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="FMU parameter override in SI units (repeatable)",
+    command("demo", demo.__doc__.splitlines()[0], demo.add_arguments)
+    command(
+        "profile",
+        "generate a dual-track ISO 8608 road profile",
+        road_commands.add_profile_arguments,
     )
+    command(
+        "road-report",
+        "Table 2.1 and the spectra of generated roads",
+        road_commands.add_report_arguments,
+    )
+    command(
+        "reproduce",
+        "the dissertation's study: tables, figures, comparison",
+        study_commands.add_reproduce_arguments,
+    )
+    command(
+        "sweep",
+        "any grid of speeds, IRIs, crossfalls, seeds, overrides",
+        study_commands.add_sweep_arguments,
+    )
+    command("drive", "a vehicle FMU over a measured profile (CSV or ERD)", drive.add_arguments)
+    command("validate", "check a vehicle FMU against the reference traces", validate.add_arguments)
+    command(
+        "make-reference", "regenerate the Exudyn reference traces", make_reference.add_arguments
+    )
+    command(
+        "seed-spread",
+        "measure the seed spread behind the IRI > 4 tolerances",
+        study_commands.add_seed_spread_arguments,
+    )
+    return parser
 
 
-def parse_overrides(items: list[str]) -> dict[str, float]:
-    """--set NAME=VALUE arguments -> {FMU parameter name: SI value}."""
-    overrides = {}
-    for item in items:
-        name, _, value = item.partition("=")
-        try:
-            overrides[name.strip()] = float(value)
-        except ValueError as error:
-            raise UsageError(f"--set {item!r}: expected NAME=VALUE with a number") from error
-    return overrides
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """Argument errors as one line on stderr and exit code 2 (no usage dump)."""
-
-    def error(self, message: str):
-        self.exit(2, f"error: {self.prog}: {message}\n")
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = OneLineParser(prog="python -m harness", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
-    demo.add_arguments(commands.add_parser("demo", help=demo.__doc__.splitlines()[0]))
-    road_commands.add_profile_arguments(
-        commands.add_parser("profile", help="generate a dual-track ISO 8608 road profile")
-    )
-    road_commands.add_report_arguments(
-        commands.add_parser("road-report", help="Table 2.1 and the spectra of generated roads")
-    )
-    study_commands.add_reproduce_arguments(
-        commands.add_parser(
-            "reproduce", help="the dissertation's study: tables, figures, comparison"
-        )
-    )
-    study_commands.add_sweep_arguments(
-        commands.add_parser("sweep", help="any grid of speeds, IRIs, crossfalls, seeds, overrides")
-    )
-    drive.add_arguments(
-        commands.add_parser("drive", help="a vehicle FMU over a measured profile (CSV or ERD)")
-    )
-    validate.add_arguments(
-        commands.add_parser("validate", help="check a vehicle FMU against the reference traces")
-    )
-    make_reference.add_arguments(
-        commands.add_parser("make-reference", help="regenerate the Exudyn reference traces")
-    )
-    study_commands.add_seed_spread_arguments(
-        commands.add_parser(
-            "seed-spread", help="measure the seed spread behind the IRI > 4 tolerances"
-        )
-    )
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
+    interrupts.install()
     try:
         return args.handler(args)
-    except (UsageError, FileNotFoundError) as error:
-        print(f"error: {error}", file=sys.stderr)
+    except SweepInterrupted as stop:
+        print(
+            f"interrupted; {stop.stored} of {stop.total} runs stored, resume with the same command",
+            file=sys.stderr,
+        )
+        return interrupts.exit_code()
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return interrupts.exit_code()
+    except BAD_INPUT as error:
+        print(f"error: {_one_line(error)}", file=sys.stderr)
         return 2
+    except (FmuRunError, CriteriaError) as error:
+        print(f"run failed: {_one_line(error)}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # e.g. piped into `head`
+        sys.stderr.close()
+        return 1
+    except Exception as error:
+        if os.environ.get("HARNESS_TRACEBACK"):
+            raise
+        print(
+            f"internal error: {type(error).__name__}: {_one_line(error)}"
+            " (HARNESS_TRACEBACK=1 shows where; please report it)",
+            file=sys.stderr,
+        )
+        return 1

@@ -6,23 +6,21 @@ It prints the four tyre forces along the way, so that a new user sees the FMU wo
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
+from .cli_common import add_fmu_argument, existing_fmu
 from .fmu_runner import FmuRunner, communication_step
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .cli import DEFAULT_FMU
-
-    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
-    parser.add_argument("--crossfall", type=float, default=0.02, help="crossfall [1]")
+    add_fmu_argument(parser)
+    parser.add_argument("--crossfall", type=float, default=0.02, help="crossfall [1], 0.02 = 2 %%")
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    runner = FmuRunner(args.fmu)
+    runner = FmuRunner(existing_fmu(args.fmu))
     speed = 80 / 3.6
     spacing = 0.01
     x = np.arange(0.0, 60.0, spacing)

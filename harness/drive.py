@@ -9,22 +9,34 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 import pandas as pd
 
-from .criteria import criteria
+from .atomic_file import write_atomically
+from .cli_common import (
+    UsageError,
+    add_fmu_argument,
+    add_override_argument,
+    existing_fmu,
+    output_file,
+    parse_overrides,
+)
 from .fmu_runner import FmuRunner
-from .road.profile_io import ProfileFileError, read_profile
-from .runs import drive_section, wheelbase_of
+from .road.profile_io import read_profile
+from .runs import drive_section, finite_criteria, wheelbase_of
+
+#: Parameters with an option of their own here; --set must not contradict them.
+GRID_OPTIONS = {"speed": "--speed", "crossfall": "--crossfall"}
+PRINTED = ("mean_fl", "mean_fr", "mean_rl", "mean_rr", "dlc_fl", "dlc_rl")
+PRINTED += ("A4_L_p95", "A4_R_p95", "pd_A4_p95")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .cli import DEFAULT_FMU, add_override_argument
-
     parser.add_argument("--road", type=Path, required=True, help="profile file (.csv or .erd)")
-    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
-    parser.add_argument("--speed", type=float, default=80.0, help="km/h")
+    add_fmu_argument(parser)
+    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0)")
     parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
     add_override_argument(parser)
     parser.add_argument("--out", type=Path, help="CSV file for the criteria row")
@@ -32,17 +44,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import UsageError, parse_overrides
-
-    if not args.speed > 0:
+    if not (math.isfinite(args.speed) and args.speed > 0):
         raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
-    try:
-        profile = read_profile(args.road)
-    except ProfileFileError as error:
-        raise UsageError(str(error)) from error
-    overrides = parse_overrides(args.set)
-    runner = FmuRunner(args.fmu)
+    if not math.isfinite(args.crossfall):
+        raise UsageError(f"--crossfall must be a finite number, got {args.crossfall}")
+    overrides = parse_overrides(args.set, GRID_OPTIONS)
+    out = output_file(args.out) if args.out else None
+    profile = read_profile(args.road)
+    runner = FmuRunner(existing_fmu(args.fmu))
     parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0, **overrides}
+    runner.check_parameters(parameters)
     wheelbase = wheelbase_of(runner, parameters)
     start = 0.0 if profile.x[0] < 0 <= profile.x[-1] else float(profile.x[0])
     end = float(profile.x[-1]) - wheelbase - profile.spacing_m
@@ -65,22 +76,12 @@ def run(args: argparse.Namespace) -> int:
         "overrides": json.dumps(overrides, sort_keys=True),
         "section_start_m": start,
         "section_end_m": end,
-        **criteria(section),
+        **finite_criteria(section),
         "fmu_sha256": runner.sha256,
     }
-    for key in (
-        "mean_fl",
-        "mean_fr",
-        "mean_rl",
-        "mean_rr",
-        "dlc_fl",
-        "dlc_rl",
-        "A4_L_p95",
-        "A4_R_p95",
-        "pd_A4_p95",
-    ):
+    for key in PRINTED:
         print(f"{key:10s} {row[key]:.6g}")
-    if args.out:
-        pd.DataFrame([row]).to_csv(args.out, index=False)
-        print(f"wrote {args.out}")
+    if out:
+        write_atomically(out, pd.DataFrame([row]).to_csv(index=False))
+        print(f"wrote {out}")
     return 0

@@ -7,21 +7,36 @@ import json
 import sys
 from pathlib import Path
 
+from .cli_common import (
+    UsageError,
+    add_fmu_argument,
+    add_override_argument,
+    existing_fmu,
+    non_negative_int,
+    number_list,
+    output_folder,
+    parse_overrides,
+    positive_int,
+)
 from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
 from .figures import write_figures
+from .fmu_runner import FmuRunner
 from .markdown import markdown_table
 from .runs import RunSpec
 from .study import full_study
 from .sweep import ResultStore, execute
 from .tables import long_form, write_base_tables, write_study_tables
 
+#: The sweep's grid variables: FMU parameters that have an option of their own.
+GRID_OPTIONS = {"speed": "--speeds", "crossfall": "--crossfalls"}
+
 
 def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
-    from .cli import DEFAULT_FMU
-
-    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU")
+    add_fmu_argument(parser)
     parser.add_argument("--out", type=Path, required=out_required, help="output folder")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=None, help="processes (default: all cores)"
+    )
     parser.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -33,17 +48,17 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="80 km/h, IRI 0.5-4, all crossfalls, all parameter studies",
     )
-    parser.add_argument("--seed", type=int, default=0, help="road seed (one road per IRI)")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="road seed (one road per IRI)"
+    )
     parser.set_defaults(handler=run_reproduce)
 
 
 def _run(args, specs: list[RunSpec], store: ResultStore):
-    from .cli import UsageError
-
-    if not args.fmu.is_file():
-        raise UsageError(f"no FMU at {args.fmu}: build it with 'python build.py'")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    """Check the FMU and every distinct set-up up front (one line, exit 2), then execute."""
+    runner = FmuRunner(existing_fmu(args.fmu))
+    for parameters in {tuple(sorted(spec.parameters().items())) for spec in specs}:
+        runner.check_setup(dict(parameters))
     keys, failures = execute(
         args.fmu,
         specs,
@@ -60,7 +75,7 @@ def _run(args, specs: list[RunSpec], store: ResultStore):
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
-    out = args.out
+    out = output_folder(args.out)
     store = ResultStore(out)
     specs = full_study(seed=args.seed, quick=args.quick)
     keys, failures = _run(args, specs, store)
@@ -106,8 +121,6 @@ def _summary(args, results, comparison, misses, n_tables, figures) -> str:
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
-    from .cli import add_override_argument
-
     _common(parser)
     parser.add_argument("--speeds", default="80", help="km/h, comma separated")
     parser.add_argument("--iris", default="2", help="m/km, comma separated")
@@ -115,43 +128,39 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", default="0", help="road seeds, comma separated")
     add_override_argument(parser)
     parser.add_argument("--relation", choices=("source", "calibrated"), default="calibrated")
-    parser.add_argument("--length", type=float, default=1000.0, help="test section [m]")
+    parser.add_argument("--length", type=float, default=1000.0, help="test section [m] (> 0)")
     parser.set_defaults(handler=run_sweep)
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    from .cli import UsageError, parse_overrides
-
-    def numbers(text: str, name: str) -> list[float]:
-        try:
-            return [float(v) for v in text.split(",") if v.strip()]
-        except ValueError as error:
-            raise UsageError(
-                f"--{name}: not a comma-separated list of numbers: {text!r}"
-            ) from error
-
-    overrides = parse_overrides(args.set)
+    overrides = parse_overrides(args.set, GRID_OPTIONS)
+    grid = {
+        "speeds": number_list(args.speeds, "--speeds"),
+        "iris": number_list(args.iris, "--iris"),
+        "crossfalls": number_list(args.crossfalls, "--crossfalls"),
+        "seeds": number_list(args.seeds, "--seeds", integers=True),
+    }
     try:
         specs = [
             RunSpec(
                 speed_kmh=v,
                 iri=i,
                 crossfall_pct=c,
-                seed=int(s),
+                seed=s,
                 study="sweep",
                 variant=json.dumps(overrides, sort_keys=True) if overrides else "base",
                 overrides=tuple(sorted(overrides.items())),
                 relation=args.relation,
                 length_m=args.length,
             )
-            for v in numbers(args.speeds, "speeds")
-            for i in numbers(args.iris, "iris")
-            for c in numbers(args.crossfalls, "crossfalls")
-            for s in numbers(args.seeds, "seeds")
+            for v in grid["speeds"]
+            for i in grid["iris"]
+            for c in grid["crossfalls"]
+            for s in grid["seeds"]
         ]
     except ValueError as error:
         raise UsageError(str(error)) from error
-    store = ResultStore(args.out)
+    store = ResultStore(output_folder(args.out))
     keys, failures = _run(args, specs, store)
     print(f"{len(keys) - len(failures)} runs in {store.directory / 'results.csv'}")
     return 1 if failures else 0
@@ -164,7 +173,7 @@ def add_seed_spread_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_seed_spread(args: argparse.Namespace) -> int:
     """Measure the seed-to-seed spread that sets the tolerances above IRI 4."""
-    store = ResultStore(args.out or Path("out") / "seed_spread")
+    store = ResultStore(output_folder(args.out or Path("out") / "seed_spread"))
     keys, failures = _run(args, spread_specs(), store)
     if failures:
         return 1

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli_common import UsageError, add_fmu_argument, existing_fmu, output_folder, positive_int
 from ..fmu_runner import FmuRunner
 from ..road.generator import RoadSpec, generate
 from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
@@ -18,17 +19,12 @@ from .traces import TRACES, write_case, write_manifest
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cli import DEFAULT_FMU
-
     parser.add_argument("--out", type=Path, default=TRACES, help="trace folder")
-    parser.add_argument(
-        "--fmu",
-        type=Path,
-        default=DEFAULT_FMU,
-        help="FMU whose parameter defaults (Table C.1) describe the truck",
-    )
+    add_fmu_argument(parser, "FMU whose parameter defaults (Table C.1) describe the truck")
     parser.add_argument("--cases", help="comma-separated case names (default: all)")
-    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument(
+        "--workers", type=positive_int, default=None, help="processes (default: all cores)"
+    )
     parser.set_defaults(handler=run)
 
 
@@ -75,17 +71,20 @@ def _make(case: Case, defaults: dict, out: Path) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cli import UsageError
-
     try:
         import exudyn
     except ImportError as error:
         raise UsageError("make-reference needs Exudyn: pip install '.[reference]'") from error
-    chosen = [c for c in CASES if not args.cases or c.name in args.cases.split(",")]
-    if not chosen:
-        raise UsageError(f"no case named {args.cases}; known: {', '.join(c.name for c in CASES)}")
-    defaults = FmuRunner(args.fmu).defaults()
-    args.out.mkdir(parents=True, exist_ok=True)
+    names = [n.strip() for n in args.cases.split(",")] if args.cases else []
+    unknown = [n for n in names if n not in {c.name for c in CASES}]
+    if unknown:
+        raise UsageError(
+            f"--cases: no case named {', '.join(unknown)};"
+            f" known: {', '.join(c.name for c in CASES)}"
+        )
+    chosen = [c for c in CASES if not names or c.name in names]
+    defaults = FmuRunner(existing_fmu(args.fmu)).defaults()
+    output_folder(args.out)
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(_make, case, defaults, args.out) for case in chosen]
         metas = []

@@ -20,6 +20,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[2]
 TRACES = ROOT / "reference_data" / "traces"
 MODEL_FILE = Path(__file__).resolve().parent / "multibody.py"
+#: Keys of each manifest case that validation reads.
+CASE_KEYS = ("name", "parameters", "lead_in_m", "section_m", "tables", "published")
 
 
 class TraceError(ValueError):
@@ -80,13 +82,33 @@ def write_manifest(directory: Path, cases: list[dict], generator: dict) -> Path:
 
 
 def load_manifest(directory: Path = TRACES) -> dict:
+    """The manifest, checked for the keys and types the validation reads."""
     path = directory / "manifest.json"
     if not path.is_file():
         raise TraceError(f"{path} is missing: run 'python -m harness make-reference'")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as error:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise TraceError(f"{path} is not valid JSON: {error}") from error
+    problems = []
+    if not isinstance(manifest, dict):
+        problems.append("it is not a JSON object")
+    else:
+        if not isinstance(manifest.get("files"), dict):
+            problems.append("it has no 'files' object (file name -> sha256)")
+        cases = manifest.get("cases")
+        if not isinstance(cases, list) or not cases:
+            problems.append("it has no 'cases' list")
+        else:
+            for index, case in enumerate(cases):
+                missing = [k for k in CASE_KEYS if not isinstance(case, dict) or k not in case]
+                if missing:
+                    problems.append(f"case {index} lacks {', '.join(missing)}")
+    if problems:
+        raise TraceError(
+            f"{path}: {'; '.join(problems)}; regenerate it with 'python -m harness make-reference'"
+        )
+    return manifest
 
 
 def load_case(name: str, directory: Path = TRACES, manifest: dict | None = None) -> StoredCase:

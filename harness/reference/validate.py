@@ -27,11 +27,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..cli_common import add_fmu_argument, existing_fmu, output_folder
 from ..contract import ContractError
 from ..fmu_runner import FmuRunError, FmuRunner
 from .cases import RECORD_EVERY_S
 from .metrics import ROWS, metrics, section_traces, tyre_dlc
-from .traces import TRACES, TraceError, held_inputs, load_case, load_manifest
+from .traces import TRACES, held_inputs, load_case, load_manifest
 
 PUBLISHED = Path(__file__).resolve().parents[2] / "reference_data" / "appendix_d.csv"
 FLOOR_MINIMUM = {"force": 1.0, "A1": 1.0, "A4": 4.0, "dlc": 8.0}
@@ -39,9 +40,7 @@ FLOOR_SHARE_OF_DLC = {"force": 0.10, "A1": 0.10, "A4": 0.40, "dlc": 0.0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cli import DEFAULT_FMU
-
-    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="vehicle FMU to validate")
+    add_fmu_argument(parser, "vehicle FMU to validate")
     parser.add_argument("--out", type=Path, required=True, help="report folder")
     parser.add_argument("--traces", type=Path, default=TRACES, help="reference trace folder")
     parser.set_defaults(handler=run)
@@ -133,17 +132,15 @@ def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cli import UsageError
     from .report import write_report
 
-    if not args.fmu.is_file():
-        raise UsageError(f"no FMU at {args.fmu}")
+    output_folder(args.out)
+    load_manifest(args.traces)  # damaged reference data is bad input (exit 2), not a failure
     try:
-        table, plots = evaluate(args.fmu, args.traces)
-    except (ContractError, FmuRunError, TraceError) as error:
-        print(f"validation failed: {error}", file=sys.stderr)
+        table, plots = evaluate(existing_fmu(args.fmu), args.traces)
+    except (ContractError, FmuRunError) as error:  # the FMU under test fails: exit 1
+        print(f"validation failed: {' '.join(str(error).split())}", file=sys.stderr)
         return 1
-    args.out.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out / "metrics.csv", index=False)
     report = write_report(table, plots, args.fmu, args.out)
     failed = table[~table.within & table.accepted]

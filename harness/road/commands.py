@@ -5,17 +5,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .generator import RELATIONS, RoadSpec, RoadSpecError, generate
+from ..cli_common import UsageError, non_negative_int, output_file, output_folder
+from .generator import RELATIONS, RoadSpec, generate
 from .iri import iri
 from .plots import plot_profile
-from .profile_io import ProfileFileError, write_profile
+from .profile_io import write_profile
 from .report import write_road_report
 
 
 def add_profile_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iri", type=float, required=True, help="design IRI [m/km]")
     parser.add_argument("--length", type=float, default=1000.0, help="test section [m]")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (numpy Generator)")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="random seed, >= 0 (numpy Generator)"
+    )
     parser.add_argument("--spacing", type=float, default=0.01, help="sample spacing [m]")
     parser.add_argument(
         "--track-spacing", type=float, default=2.0, help="distance between the wheel paths [m]"
@@ -33,8 +36,9 @@ def add_profile_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_profile(args: argparse.Namespace) -> int:
-    from ..cli import UsageError
-
+    output_file(args.out)
+    if args.plot:
+        output_file(args.plot, "--plot")
     spec = RoadSpec(
         iri=args.iri,
         seed=args.seed,
@@ -43,18 +47,13 @@ def run_profile(args: argparse.Namespace) -> int:
         track_spacing_m=args.track_spacing,
         relation=args.relation,
     )
-    try:
-        profile = generate(spec)
-        path = write_profile(profile, args.out)
-        if args.plot:
-            try:
-                plot_profile(profile, args.plot)
-            except OSError as error:
-                raise UsageError(
-                    f"cannot write plot {args.plot}: {error.strerror or error}"
-                ) from error
-    except (RoadSpecError, ProfileFileError) as error:
-        raise UsageError(str(error)) from error
+    profile = generate(spec)
+    path = write_profile(profile, args.out)
+    if args.plot:
+        try:
+            plot_profile(profile, args.plot)
+        except OSError as error:
+            raise UsageError(f"cannot write plot {args.plot}: {error.strerror or error}") from error
     _, left, right = profile.test_section()
     measured = [iri(t, profile.spacing_m) for t in (left, right)] if spec.spacing_m <= 0.25 else []
     print(
@@ -68,11 +67,11 @@ def run_profile(args: argparse.Namespace) -> int:
 
 def add_report_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="random seed, >= 0")
     parser.set_defaults(handler=run_report)
 
 
 def run_report(args: argparse.Namespace) -> int:
-    for path in write_road_report(args.out, seed=args.seed):
+    for path in write_road_report(output_folder(args.out), seed=args.seed):
         print(f"wrote {path}")
     return 0

@@ -1,0 +1,143 @@
+"""Command-line pieces every subcommand shares: the default FMU, the one-line usage error, and
+parsers for option values (number lists, --set overrides, output paths).
+
+Every check here raises UsageError, which `cli.main` reports as one line with exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
+
+
+class UsageError(ValueError):
+    """Bad command-line input: reported in one line, exit code 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Argument errors as one line on stderr and exit code 2 (no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message}\n")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1 (worker counts)."""
+    return _whole_number(text, minimum=1)
+
+
+def non_negative_int(text: str) -> int:
+    """argparse type: a whole number >= 0 (random seeds)."""
+    return _whole_number(text, minimum=0)
+
+
+def _whole_number(text: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+    return value
+
+
+def help_text(text: str) -> str:
+    """A docstring line as argparse help: argparse %-formats help strings, so '%' is doubled."""
+    return text.replace("%", "%%")
+
+
+def add_fmu_argument(parser: argparse.ArgumentParser, what: str = "vehicle FMU") -> None:
+    parser.add_argument(
+        "--fmu", type=Path, default=DEFAULT_FMU, help=f"{what} (default: %(default)s)"
+    )
+
+
+def add_override_argument(parser: argparse.ArgumentParser) -> None:
+    """--set NAME=VALUE, repeatable; read back with parse_overrides."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="FMU parameter override in SI units (repeatable)",
+    )
+
+
+def parse_overrides(items: list[str], grid_options: dict[str, str]) -> dict[str, float]:
+    """--set NAME=VALUE arguments -> {FMU parameter name: SI value}.
+
+    grid_options maps the parameters that have an option of their own (speed, crossfall) to
+    that option: setting them through --set would contradict it, so it is refused.
+    """
+    overrides: dict[str, float] = {}
+    for item in items:
+        name, equals, value = (part.strip() for part in item.partition("="))
+        if not (name and equals and value):
+            raise UsageError(f"--set {item!r}: expected NAME=VALUE")
+        if name in grid_options:
+            raise UsageError(
+                f"--set {item!r}: '{name}' has its own option, use {grid_options[name]}"
+            )
+        if name in overrides:
+            raise UsageError(f"--set {name} is given twice")
+        try:
+            number = float(value)
+        except ValueError as error:
+            raise UsageError(f"--set {item!r}: {value!r} is not a number") from error
+        if not math.isfinite(number):
+            raise UsageError(f"--set {item!r}: the value must be finite")
+        overrides[name] = number
+    return overrides
+
+
+def number_list(text: str, option: str, integers: bool = False) -> list[float]:
+    """'40, 60,80' -> [40.0, 60.0, 80.0]; refuses empty lists, non-numbers and, for integers,
+    fractions and negatives."""
+    parts = [part.strip() for part in text.split(",")]
+    if not any(parts):
+        raise UsageError(f"{option}: the list is empty")
+    if not all(parts):
+        raise UsageError(f"{option} {text!r}: an empty item between commas")
+    values = []
+    for part in parts:
+        try:
+            value = float(part)
+        except ValueError as error:
+            raise UsageError(f"{option} {text!r}: {part!r} is not a number") from error
+        if not math.isfinite(value):
+            raise UsageError(f"{option} {text!r}: {part!r} is not finite")
+        if integers and (value != int(value) or value < 0):
+            raise UsageError(f"{option} {text!r}: {part!r} is not a whole number >= 0")
+        values.append(int(value) if integers else value)
+    if len(set(values)) != len(values):
+        raise UsageError(f"{option} {text!r}: a value is repeated")
+    return values
+
+
+def output_folder(path: Path, option: str = "--out") -> Path:
+    """Create the output folder (and its parents) or say why it cannot be one."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"{option} {path}: cannot create it ({error.strerror})") from error
+    return path
+
+
+def output_file(path: Path, option: str = "--out") -> Path:
+    """Make the output file's folder exist; refuse a folder in the file's place."""
+    if path.is_dir():
+        raise UsageError(f"{option} {path}: is a folder, expected a file name")
+    output_folder(path.parent, option)
+    return path
+
+
+def existing_fmu(path: Path) -> Path:
+    if not path.is_file():
+        hint = " (build it with 'python build.py')" if path == DEFAULT_FMU else ""
+        raise UsageError(f"no FMU at {path}{hint}")
+    return path
