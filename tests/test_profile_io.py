@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -46,7 +48,20 @@ def _csv(tmp_path, text: str):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("x,left,right\n0,0,0\n0.01,0.001\n0.02,0,0\n", "unequal track lengths"),
+        (
+            "x,left,right\n0,0,0\n0.01,0.001\n0.02,0,0\n",
+            "missing value in column 'right' at data row 2 \\(line 3\\)",
+        ),
+        (
+            "x,left,right\n0,0,0\n0.01,nan,0\n0.02,0,0\n",
+            "non-finite left nan at data row 2 \\(line 3\\)",
+        ),
+        ("x,left,right\n0,0,0\n0.01,0,inf\n0.02,0,0\n", "non-finite right inf at data row 2"),
+        (
+            "x,left,right\n0,0,0\n0.01,0,1e300\n0.02,0,0\n",
+            "right height 1e\\+300 m at data row 2 \\(line 3\\) is beyond",
+        ),
+        ("x,left,right\n0,0,0\n0.01,-25000,0\n0.02,0,0\n", "check the units"),
         ("x,left,right\n0,0,0\n0.01,0,0\n0.05,0,0\n0.06,0,0\n", "non-uniform spacing"),
         ("x,left,right\n0,0,0\n0.01,abc,0\n0.02,0,0\n", "non-numeric value 'abc' in column 'left'"),
         ("x,left\n0,0\n0.01,0\n", "missing right"),
@@ -78,6 +93,38 @@ def test_malformed_erd_is_refused_with_the_reason(tmp_path, text, message):
     path = tmp_path / "bad.erd"
     path.write_text(text)
     with pytest.raises(ProfileFileError, match=message):
+        read_profile(path)
+
+
+def test_csv_is_plain_and_its_metadata_sit_beside_it(profile, tmp_path):
+    """pandas and spreadsheets read the CSV as it is; the metadata are in road.json."""
+    import pandas as pd
+
+    path = write_profile(profile, tmp_path / "road.csv")
+    assert path.read_text().splitlines()[0] == "x,left,right"
+    table = pd.read_csv(path)
+    assert list(table.columns) == ["x", "left", "right"] and len(table) == profile.x.size
+    assert table.left.to_numpy() == pytest.approx(profile.left, rel=1e-8, abs=1e-12)
+    metadata = json.loads((tmp_path / "road.json").read_text())
+    assert metadata["seed"] == 2 and metadata["iri_design"] == 3.0
+    assert read_profile(path).metadata["g_n0"] == pytest.approx(profile.metadata["g_n0"])
+
+
+def test_the_older_csv_with_a_json_first_line_is_still_read(profile, tmp_path):
+    old = tmp_path / "old.csv"
+    body = "\n".join(
+        f"{x:.9g},{a:.9g},{b:.9g}" for x, a, b in zip(profile.x, profile.left, profile.right)
+    )
+    old.write_text("# " + json.dumps(profile.metadata) + "\nx,left,right\n" + body + "\n")
+    back = read_profile(old)
+    assert back.left == pytest.approx(profile.left, rel=1e-8, abs=1e-12)
+    assert back.metadata["seed"] == 2
+
+
+def test_a_damaged_sidecar_is_named(profile, tmp_path):
+    path = write_profile(profile, tmp_path / "road.csv")
+    (tmp_path / "road.json").write_text("{not json")
+    with pytest.raises(ProfileFileError, match="road.json \\(the metadata of road.csv\\)"):
         read_profile(path)
 
 

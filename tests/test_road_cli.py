@@ -23,7 +23,7 @@ def test_profile_command_writes_the_documented_csv(tmp_path):
         str(plot),
     )
     assert done.returncode == 0, done.stderr
-    table = pd.read_csv(out, comment="#")
+    table = pd.read_csv(out)  # plain CSV: no comment line to skip
     assert list(table.columns) == ["x", "left", "right"]
     assert table.x.iloc[0] == pytest.approx(-50.0) and table.x.iloc[-1] == pytest.approx(1000.0)
     assert plot.stat().st_size > 10_000

@@ -8,6 +8,7 @@ Only the text form is read (binary ERD keeps its data in a separate .bin file).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
@@ -16,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic_file import write_atomically
+from ..contract import MAX_ROAD_HEIGHT_M
 from .generator import RoadProfile
 
 UNIT_SCALE = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "in": 0.0254, "ft": 0.3048, "mils": 2.54e-5}
@@ -36,8 +39,10 @@ def read_profile(path: str | Path) -> RoadProfile:
 
 
 def write_profile(profile: RoadProfile, path: str | Path) -> Path:
-    """Write by extension: .erd, otherwise CSV with columns x,left,right [m]."""
+    """Write by extension: .erd, otherwise CSV x,left,right [m] with a .json metadata sidecar."""
     path = Path(path)
+    if path.suffix.lower() == ".json":
+        raise ProfileFileError(f"{path}: write a profile as .csv or .erd (.json is the sidecar)")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix.lower() == ".erd":
@@ -49,52 +54,74 @@ def write_profile(profile: RoadProfile, path: str | Path) -> Path:
     return path
 
 
+def sidecar(path: Path) -> Path:
+    """The metadata file of a CSV profile: road.csv -> road.json."""
+    return path.with_suffix(".json")
+
+
 # ----- CSV ---------------------------------------------------------------------------------------
 def _write_csv(profile: RoadProfile, path: Path) -> None:
-    header = "# " + json.dumps(profile.metadata, sort_keys=True) + "\n" if profile.metadata else ""
+    """Plain CSV (pandas and spreadsheets read it as is); the metadata go to the sidecar."""
     table = pd.DataFrame({"x": profile.x, "left": profile.left, "right": profile.right})
-    with path.open("w", encoding="utf-8", newline="") as handle:
-        handle.write(header)
-        table.to_csv(handle, index=False, float_format="%.9g")
+    write_atomically(path, table.to_csv(index=False, float_format="%.9g", lineterminator="\n"))
+    if profile.metadata:
+        write_atomically(sidecar(path), json.dumps(profile.metadata, sort_keys=True, indent=1))
+    else:
+        sidecar(path).unlink(missing_ok=True)
 
 
 def _read_csv(path: Path) -> RoadProfile:
-    metadata = {}
+    """Plain CSV with the metadata in the sidecar, or the older form with a '# {json}' line."""
     with path.open(encoding="utf-8", errors="replace") as handle:
         first = handle.readline()
-    if first.startswith("# {"):
+    metadata = {}
+    header_lines = 1
+    if first.startswith("#"):
+        header_lines = 2
+        with contextlib.suppress(json.JSONDecodeError):
+            metadata = json.loads(first[1:]) if first[1:].strip().startswith("{") else {}
+    elif sidecar(path).is_file():
         try:
-            metadata = json.loads(first[2:])
-        except json.JSONDecodeError:
-            metadata = {}
+            metadata = json.loads(sidecar(path).read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise ProfileFileError(
+                f"{sidecar(path)} (the metadata of {path.name}) is not valid JSON: {error}"
+            ) from error
+        if not isinstance(metadata, dict):
+            raise ProfileFileError(f"{sidecar(path)}: the metadata must be a JSON object")
     try:
-        table = pd.read_csv(path, comment="#", skip_blank_lines=True, dtype=str)
+        table = pd.read_csv(
+            path,
+            skiprows=header_lines - 1,
+            dtype=str,
+            keep_default_na=False,
+            skip_blank_lines=True,
+        )
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise ProfileFileError(f"{path}: not a readable CSV ({error})") from error
-    table.columns = [c.strip().lower() for c in table.columns]
+    table.columns = [str(c).strip().lower() for c in table.columns]
     missing = [c for c in ("x", "left", "right") if c not in table.columns]
     if missing:
         raise ProfileFileError(f"{path}: needs columns x,left,right; missing {', '.join(missing)}")
     columns = {}
     for name in ("x", "left", "right"):
-        text = table[name].str.strip()
-        values = pd.to_numeric(text, errors="coerce")
-        bad = values.isna() & text.notna() & (text != "")
-        if bad.any():
-            row = int(np.argmax(bad.to_numpy()))
-            raise ProfileFileError(
-                f"{path}: non-numeric value {table[name].iloc[row]!r} in column '{name}'"
-                f" at data row {row + 1}"
-            )
-        columns[name] = values.to_numpy(dtype=float)
-    lengths = {k: int(np.count_nonzero(np.isfinite(v))) for k, v in columns.items()}
-    if len(set(lengths.values())) != 1:
-        raise ProfileFileError(
-            f"{path}: unequal track lengths: x has {lengths['x']} values, left"
-            f" {lengths['left']}, right {lengths['right']}"
-        )
+        text = table[name].fillna("").str.strip()
+        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+        missing_value = (text == "").to_numpy()
+        non_numeric = np.isnan(values) & ~text.str.lower().isin(["", "nan"]).to_numpy()
+        for problem, bad in (("missing value", missing_value), ("non-numeric value", non_numeric)):
+            if bad.any():
+                row = int(np.argmax(bad))
+                shown = f" {table[name].iloc[row]!r}" if problem == "non-numeric value" else ""
+                raise ProfileFileError(
+                    f"{path}: {problem}{shown} in column '{name}' at data row {row + 1}"
+                    f" (line {row + 1 + header_lines})"
+                )
+        columns[name] = values
     metadata.setdefault("source", str(path))
-    return _checked(columns["x"], columns["left"], columns["right"], metadata, path)
+    return _checked(
+        columns["x"], columns["left"], columns["right"], metadata, path, first_line=header_lines
+    )
 
 
 # ----- ERD ---------------------------------------------------------------------------------------
@@ -113,7 +140,7 @@ def _write_erd(profile: RoadProfile, path: Path) -> None:
         "END",
     ]
     body = "\n".join(f"{a: .9e} {b: .9e}" for a, b in zip(profile.left, profile.right))
-    path.write_text("\n".join(lines) + "\n" + body + "\n", encoding="ascii")
+    write_atomically(path, "\n".join(lines) + "\n" + body + "\n")
 
 
 def _read_erd(path: Path) -> RoadProfile:
@@ -187,13 +214,27 @@ def _unit_scale(unit: str, path: Path) -> float:
 
 
 # ----- shared checks -------------------------------------------------------------------------
-def _checked(x, left, right, metadata, path) -> RoadProfile:
+def _checked(x, left, right, metadata, path, first_line: int | None = None) -> RoadProfile:
+    """Refuse what no road can be; rows are data rows (and file lines, for CSV) from 1."""
+
+    def where(index: int) -> str:
+        line = f" (line {index + 1 + first_line})" if first_line is not None else ""
+        return f"at {'data row' if first_line is not None else 'sample'} {index + 1}{line}"
+
     if x.size < 2:
         raise ProfileFileError(f"{path}: a profile needs at least 2 samples, got {x.size}")
     for name, track in (("x", x), ("left", left), ("right", right)):
         if not np.all(np.isfinite(track)):
-            row = int(np.argmax(~np.isfinite(track)))
-            raise ProfileFileError(f"{path}: missing or non-finite {name} at sample {row + 1}")
+            index = int(np.argmax(~np.isfinite(track)))
+            raise ProfileFileError(f"{path}: non-finite {name} {track[index]} {where(index)}")
+    for name, track in (("left", left), ("right", right)):
+        absurd = np.abs(track) > MAX_ROAD_HEIGHT_M
+        if absurd.any():
+            index = int(np.argmax(absurd))
+            raise ProfileFileError(
+                f"{path}: {name} height {track[index]:.6g} m {where(index)} is beyond"
+                f" +-{MAX_ROAD_HEIGHT_M:g} m: not a road height in metres (check the units)"
+            )
     steps = np.diff(x)
     spacing = float(np.median(steps))
     if spacing <= 0:
