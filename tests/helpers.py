@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 from conftest import ROOT
@@ -21,11 +28,54 @@ def flat_road(seconds: float, step_s: float = STEP_80) -> tuple[np.ndarray, np.n
     return np.zeros(n), np.zeros(n)
 
 
+def build_test_fmu(name: str, dest, extra: tuple[str, ...] = ()) -> str:
+    """tests/fmus/<name>.py built like the project's FMUs (build.py: our FMI layer)."""
+    import build
+
+    fmus = ROOT / "tests" / "fmus"
+    return str(build.build_fmu(fmus / f"{name}.py", dest, tuple(fmus / e for e in extra)))
+
+
+def children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(p) for p in path.read_text().split()] if path.exists() else []
+
+
+def alive(pid: int) -> bool:
+    """Running (a zombie waiting for init to reap it is dead)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state != "Z"
+
+
+def interrupt(command: list[str], runs: Path, whole_group: bool, after_runs: int = 2):
+    """Start the command, Ctrl-C it once after_runs runs are stored; (rc, stderr, seconds,
+    worker pids)."""
+    process = subprocess.Popen(
+        command,
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(runs.glob("*.json"))) < after_runs:
+        time.sleep(0.05)
+    workers = children(process.pid)
+    started = time.monotonic()
+    if whole_group:  # what a terminal does on Ctrl-C
+        os.killpg(process.pid, signal.SIGINT)
+    else:
+        process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    return process.returncode, stderr, time.monotonic() - started, workers
+
+
 def run_harness(*args: str, timeout: float = 1800):
     """`python -m harness ARGS` from the project root, output captured."""
-    import subprocess
-    import sys
-
     return subprocess.run(
         [sys.executable, "-m", "harness", *args],
         capture_output=True,
@@ -33,3 +83,62 @@ def run_harness(*args: str, timeout: float = 1800):
         cwd=ROOT,
         timeout=timeout,
     )
+
+
+class HandDriven:
+    """One FMU instance driven call by call through fmpy, its log kept in .log.
+
+    `status(call, *args)` returns the FMI status of a call instead of raising, which is what
+    the tests of status semantics need.
+    """
+
+    def __init__(self, fmu_path, instance_name: str = "test") -> None:
+        import ctypes
+
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
+        from fmpy.logging import addLoggerProxy
+
+        from harness.fmu_runner import _LOG_TO_CURRENT_RUN, _collecting_log
+
+        self.md = read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.log: list[str] = []
+        self._collect = _collecting_log(self.log)
+        self._collect.__enter__()
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = _LOG_TO_CURRENT_RUN  # lives as long as the process
+        addLoggerProxy(ctypes.byref(self.callbacks))
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=extract(str(fmu_path)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+
+    def status(self, call: str, *args, **kwargs) -> int:
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            getattr(self.fmu, call)(*args, **kwargs)
+        except FMICallException as error:
+            return error.status
+        return 0
+
+    def initialise(self, **parameters: float) -> int:
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        if parameters:
+            self.set(**parameters)
+        return self.status("exitInitializationMode")
+
+    def set(self, **values: float) -> int:
+        return self.status("setReal", [self.vr[k] for k in values], list(values.values()))
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.vr[k] for k in names])
+
+    def free(self) -> None:
+        self.fmu.freeInstance()
+        self._collect.__exit__(None, None, None)
