@@ -21,38 +21,39 @@ class DelayLine:
         self._values: list[tuple[float, float]] = [initial]
         self._cursor = 0
 
-    def push(self, time_s: float, left: float, right: float) -> None:
-        """Record that the front axle sees (left, right) from time_s on."""
-        if time_s <= self._starts[-1]:
-            # A repeated step from the same time (e.g. after a discarded step) replaces it.
-            while len(self._starts) > 1 and self._starts[-1] >= time_s:
-                self._starts.pop()
-                self._values.pop()
-            self._cursor = min(self._cursor, len(self._starts) - 1)
-        self._starts.append(time_s)
-        self._values.append((left, right))
+    def advance(
+        self, time_s: float, step_s: float, left: float, right: float
+    ) -> list[tuple[float, float, float]]:
+        """Record that the front axle sees (left, right) from time_s on, and return the delayed
+        signal over [time_s, time_s + step_s] as (offset_end_s, left, right) pieces.
 
-    def pieces(self, time_s: float, step_s: float) -> list[tuple[float, float, float]]:
-        """The delayed signal over [time_s, time_s + step_s] as (offset_end_s, left, right).
-
-        Offsets are measured from time_s; the last piece always ends at step_s.
+        Offsets are measured from time_s; the last piece always ends at step_s. A step repeated
+        from an earlier time (after a discarded one) replaces what was recorded from then on.
         """
+        starts, values = self._starts, self._values
+        if time_s <= starts[-1]:
+            while len(starts) > 1 and starts[-1] >= time_s:
+                starts.pop()
+                values.pop()
+            self._cursor = min(self._cursor, len(starts) - 1)
+        starts.append(time_s)
+        values.append((left, right))
         start = time_s - self.delay_s
         end = start + step_s
-        starts = self._starts
+        last = len(starts) - 1
         cursor = self._cursor
-        while cursor + 1 < len(starts) and starts[cursor + 1] <= start:
+        while cursor < last and starts[cursor + 1] <= start:
             cursor += 1
         self._cursor = cursor
         tolerance = 1e-9 * step_s
         out = []
         k = cursor
-        while k + 1 < len(starts) and starts[k + 1] < end - tolerance:
+        while k < last and starts[k + 1] < end - tolerance:
             boundary = starts[k + 1] - start
             if boundary > tolerance:
-                out.append((boundary, *self._values[k]))
+                out.append((boundary, *values[k]))
             k += 1
-        out.append((step_s, *self._values[k]))
+        out.append((step_s, *values[k]))
         if cursor > 4096:
             self._forget(cursor)
         return out

@@ -24,6 +24,10 @@ from .road_delay import DelayLine
 LIFTOFF_MARGIN = 0.05
 #: RK4 sub-step used near lift-off [s]; the fastest mode (axle roll hop, ~10 Hz) needs far less.
 LIFTOFF_SUBSTEP_S = 1.0e-4
+#: Length of the fast step's operand [deviation state, u_front, u_rear_a, u_rear_b, 1] and of
+#: its result, which appends the 12 outputs.
+OPERAND = N_STATES + 7
+FAST_LENGTH = OPERAND + 12
 #: Largest road height accepted [m]: beyond 10 km a value is no height above any datum on Earth.
 MAX_ROAD_HEIGHT_M = 1.0e4
 
@@ -69,16 +73,24 @@ class Truck9DoFSimulator:
     def start(self, left: float, right: float) -> None:
         """Put the truck at rest on the initial road heights (all four wheels see them)."""
         road = np.array([left, right, left, right])
-        # z = [deviation state, u_front, u_rear_a, u_rear_b, 1]: the fast step's operand.
-        self._z = np.zeros(N_STATES + 7)
+        # Two buffers [deviation state, u_front, u_rear_a, u_rear_b, 1, outputs]: the fast step
+        # multiplies the first OPERAND entries of one into the other, then swaps them, so a
+        # rejected step leaves the state untouched without a copy.
+        # (buffer, its operand, its input slots, its outputs): views made once, not per step
+        self._current, self._spare = _views(np.zeros(FAST_LENGTH)), _views(np.zeros(FAST_LENGTH))
         self._z[:N_STATES] = self.eq.static_state(road) - self._x_rest
-        self._z[-1] = 1.0
+        self._z[OPERAND - 1] = 1.0
         self._delay = DelayLine(self.delay_s, (left, right))
         self._last_step, self._last_split = math.nan, math.nan
         self.liftoff_time_s = 0.0
         unclipped = self._H @ self._z[:N_STATES] + self._D @ road + self._out_rest
         _check_stands(unclipped[:4], self.eq.values, f"the initial road ({left}, {right}) m")
         self._set_outputs(self._outputs(self._z[:N_STATES], road))
+
+    @property
+    def _z(self) -> np.ndarray:
+        """The current buffer: [deviation state, inputs, 1, outputs]."""
+        return self._current[0]
 
     def _set_outputs(self, outputs: np.ndarray) -> None:
         """Publish [Fz(4), diagnostics(8), lift-off time] as the list the FMU hands out."""
@@ -108,10 +120,11 @@ class Truck9DoFSimulator:
         return cached
 
     def _fast_matrix(self, step_s: float, split_s: float) -> np.ndarray:
-        """One matrix for the usual step: [d_new; outputs] = G @ [d, u_f, u_rear_a, u_rear_b, 1].
+        """One matrix for the usual step:
+        [d_new, 0 (6), 1, outputs] = G @ [d, u_f, u_rear_a, u_rear_b, 1].
 
-        The rear input is u_rear_a on [0, split_s) and u_rear_b on [split_s, step_s]; the
-        trailing 1 carries the outputs' rest values.
+        The rear input is u_rear_a on [0, split_s) and u_rear_b on [split_s, step_s]; the 1
+        carries the outputs' rest values and is passed on to the next step's operand.
         """
         key = (round(step_s, 10), round(split_s, 10))  # 0.1 ns: the same matrix is found again
         g = self._fast_cache.get(key)
@@ -125,7 +138,9 @@ class Truck9DoFSimulator:
             feed[:, N_STATES : N_STATES + 2] = self._D[:, :2]
             feed[:, N_STATES + 4 : N_STATES + 6] = self._D[:, 2:]
             feed[:, -1] = self._out_rest
-            g = np.vstack([state, self._H @ state + feed])
+            carry = np.zeros((7, state.shape[1]))
+            carry[6, -1] = 1.0
+            g = np.ascontiguousarray(np.vstack([state, carry, self._H @ state + feed]))
             if len(self._fast_cache) > 64:
                 self._fast_cache.clear()
             self._fast_cache[key] = g
@@ -138,8 +153,7 @@ class Truck9DoFSimulator:
         The usual case costs one matrix-vector product; the matrix is looked up only when the
         step size or the position of the delayed input's switch within the step changes.
         """
-        self._delay.push(time_s, left, right)
-        pieces = self._delay.pieces(time_s, step_s)
+        pieces = self._delay.advance(time_s, step_s, left, right)
         if len(pieces) <= 2 and self._min_force > self._margin_n:
             if len(pieces) == 2:
                 (split_s, a_left, a_right), (_, b_left, b_right) = pieces
@@ -149,13 +163,13 @@ class Truck9DoFSimulator:
             if step_s != self._last_step or abs(split_s - self._last_split) > 1e-10:
                 self._g = self._fast_matrix(step_s, split_s)
                 self._last_step, self._last_split = step_s, split_s
-            z = self._z
-            z[N_STATES : N_STATES + 6] = (left, right, a_left, a_right, b_left, b_right)
-            result = np.dot(self._g, z)
-            values = result[N_STATES:].tolist()
+            current, spare = self._current, self._spare
+            current[2][:] = (left, right, a_left, a_right, b_left, b_right)
+            np.dot(self._g, current[1], out=spare[0])
+            values = spare[3].tolist()
             lowest = min(values[0], values[1], values[2], values[3])
             if lowest > self._margin_n and math.isfinite(sum(values)):
-                z[:N_STATES] = result[:N_STATES]
+                self._current, self._spare = spare, current
                 values.append(self.liftoff_time_s)
                 self.outputs = values
                 self._min_force = lowest
@@ -208,6 +222,11 @@ class Truck9DoFSimulator:
         self._z[:N_STATES] = d
         self.liftoff_time_s += airborne_s
         self._set_outputs(outputs)
+
+
+def _views(buffer: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A fast-step buffer and its views: operand, input slots, outputs."""
+    return buffer, buffer[:OPERAND], buffer[N_STATES : N_STATES + 6], buffer[OPERAND:]
 
 
 def _check_stands(tyre_forces_n: np.ndarray, values: Mapping[str, float], what: str) -> None:
