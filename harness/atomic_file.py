@@ -8,6 +8,7 @@ mid-write leaves only a stray `*.tmp`. The file gets the mode any new file of th
 
 from __future__ import annotations
 
+import io
 import os
 import tempfile
 from pathlib import Path
@@ -36,3 +37,10 @@ def write_atomically(path: Path, data: str | bytes) -> Path:
         Path(temporary).unlink(missing_ok=True)
         raise
     return path
+
+
+def save_figure_atomically(fig, path: Path, dpi: int) -> Path:
+    """A matplotlib figure, rendered in memory and written with write_atomically."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    return write_atomically(path, buffer.getvalue())

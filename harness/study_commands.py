@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from .atomic_file import write_atomically
 from .cli_common import (
     UsageError,
     add_fmu_argument,
@@ -84,11 +85,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
         results, out / "tables"
     )
     comparison = compare(long_form(results))
-    comparison.to_csv(out / "comparison.csv", index=False)
+    write_atomically(out / "comparison.csv", comparison.to_csv(index=False))
     figures = write_figures(results, comparison, out / "figures")
     misses = comparison[~comparison.within]
     summary = _summary(args, results, comparison, misses, len(tables) // 2, figures)
-    (out / "README.md").write_text(summary, encoding="utf-8")
+    write_atomically(out / "README.md", summary)
     print(summary)
     if failures:
         return 1
@@ -178,7 +179,7 @@ def run_seed_spread(args: argparse.Namespace) -> int:
     if failures:
         return 1
     spread = seed_spread(store.load(keys))
-    spread.to_csv(SEED_SPREAD, index=False)
+    write_atomically(SEED_SPREAD, spread.to_csv(index=False))
     print(markdown_table(spread, "{:.4g}"))
     print(f"wrote {SEED_SPREAD}")
     return 0

@@ -18,30 +18,25 @@ import contextlib
 import hashlib
 import json
 import os
-import signal
 import sys
-import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from concurrent.futures.process import BrokenProcessPool
 from datetime import datetime, timezone
-from multiprocessing import get_context
 from pathlib import Path
 
 import pandas as pd
 from tqdm import tqdm
 
-from . import interrupts
 from .atomic_file import write_atomically
 from .fmu_runner import file_sha256
 from .runs import PROVENANCE_COLUMNS, RESULT_COLUMNS, RunFailure, RunSpec, run_one
+from .worker_pool import worker_pool
 
 #: Marks a run file of this layout: {"format", "key", "row", "sha256" of the row}.
 RUN_FORMAT = "road-damage run 2"
 #: Seconds to wait for a Dask scheduler before giving up.
 SCHEDULER_TIMEOUT_S = 10
-#: Seconds interrupted workers get to stop at a step boundary before they are terminated.
-WORKER_GRACE_S = 5.0
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -219,18 +214,8 @@ def _in_process(fmu_path: str, todo):
         yield spec, key, _guarded(fmu_path, spec)
 
 
-def _worker_started() -> None:
-    """Pool workers never raise on SIGINT: a running simulation stops at its next step."""
-    interrupts.install(raise_outside=False)
-
-
 def _on_pool(fmu_path: str, todo, workers: int):
-    # spawn: each worker loads the FMU itself, no FMI library state crosses a fork.
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_started
-    )
-    finished = False
-    try:
+    with worker_pool(workers) as pool:
         futures = {pool.submit(_guarded, fmu_path, spec): (spec, key) for spec, key in todo}
         for future in as_completed(futures):
             spec, key = futures[future]
@@ -242,34 +227,6 @@ def _on_pool(fmu_path: str, todo, workers: int):
                     " finished are stored, rerun to retry the rest"
                 ) from error
             yield spec, key, outcome
-        finished = True
-    finally:
-        if finished:
-            pool.shutdown(wait=True)
-        else:
-            _stop_workers(pool)
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started, let running runs stop at a step boundary, leave no orphan."""
-    with interrupts.deferred():  # a second Ctrl-C must not cut this short and leave orphans
-        _stop_pool_processes(pool)
-
-
-def _stop_pool_processes(pool: ProcessPoolExecutor) -> None:
-    processes = list((pool._processes or {}).values())  # the executor's only handle on them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        if process.is_alive() and process.pid:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(process.pid, signal.SIGINT)
-    deadline = time.monotonic() + WORKER_GRACE_S
-    for process in processes:
-        process.join(max(0.0, deadline - time.monotonic()))
-    for process in processes:
-        if process.is_alive():
-            process.terminate()
-            process.join(1.0)
 
 
 def _dask_client(scheduler: str):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .atomic_file import write_atomically
 from .criteria import percentage_difference
 from .markdown import markdown_table
 from .study import PARAMETER_STUDIES
@@ -232,8 +233,8 @@ def write_study_tables(results: pd.DataFrame, out: Path) -> list[Path]:
 
 def _write(table: pd.DataFrame, out: Path, name: str, title: str) -> list[Path]:
     stem = out / name.replace(".", "_")
-    table.to_csv(stem.with_suffix(".csv"), index=False, float_format="%.6g")
-    stem.with_suffix(".md").write_text(
-        f"# Table {name}: {title}\n\n" + markdown_table(table, "{:.4g}"), encoding="utf-8"
+    write_atomically(stem.with_suffix(".csv"), table.to_csv(index=False, float_format="%.6g"))
+    write_atomically(
+        stem.with_suffix(".md"), f"# Table {name}: {title}\n\n" + markdown_table(table, "{:.4g}")
     )
     return [stem.with_suffix(".csv"), stem.with_suffix(".md")]

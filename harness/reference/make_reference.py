@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +12,7 @@ import numpy as np
 from ..cli_common import UsageError, add_fmu_argument, existing_fmu, output_folder, positive_int
 from ..fmu_runner import FmuRunner
 from ..road.generator import RoadSpec, generate
+from ..worker_pool import worker_pool
 from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
 from .traces import TRACES, write_case, write_manifest
 
@@ -85,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     chosen = [c for c in CASES if not names or c.name in names]
     defaults = FmuRunner(existing_fmu(args.fmu)).defaults()
     output_folder(args.out)
-    with ProcessPoolExecutor(max_workers=args.workers, mp_context=get_context("spawn")) as pool:
+    with worker_pool(args.workers) as pool:
         futures = [pool.submit(_make, case, defaults, args.out) for case in chosen]
         metas = []
         for case, future in zip(chosen, futures):

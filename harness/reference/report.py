@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..atomic_file import save_figure_atomically, write_atomically  # noqa: E402
 from ..fmu_runner import file_sha256  # noqa: E402
 from .metrics import ROWS  # noqa: E402
 from .validate import FLOOR_MINIMUM, FLOOR_SHARE_OF_DLC  # noqa: E402
@@ -72,7 +73,7 @@ def _plot_case(name, time, ours, reference, case, out: Path) -> Path:
     np.atleast_1d(axes)[-1].set_xlabel("distance along the test section [m]")
     fig.tight_layout()
     path = out / f"{name}.png"
-    fig.savefig(path, dpi=100)
+    save_figure_atomically(fig, path, dpi=100)
     plt.close(fig)
     return path
 
@@ -118,8 +119,8 @@ def write_report(table: pd.DataFrame, plots: dict, fmu: Path, out: Path) -> Path
         lines += [f"![{name}](figures/{path.name})", ""]
     markdown = "\n".join(lines) + "\n"
     report = out / "report.md"
-    report.write_text(markdown, encoding="utf-8")
-    report.with_suffix(".html").write_text(markdown_to_html(markdown, fmu.name), encoding="utf-8")
+    write_atomically(report, markdown)
+    write_atomically(report.with_suffix(".html"), markdown_to_html(markdown, fmu.name))
     return report
 
 

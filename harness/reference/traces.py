@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic_file import write_atomically
+
 ROOT = Path(__file__).resolve().parents[2]
 TRACES = ROOT / "reference_data" / "traces"
 MODEL_FILE = Path(__file__).resolve().parent / "multibody.py"
@@ -77,7 +79,7 @@ def write_manifest(directory: Path, cases: list[dict], generator: dict) -> Path:
         "files": files,
     }
     path = directory / "manifest.json"
-    path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    write_atomically(path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return path
 
 

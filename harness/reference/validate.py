@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..atomic_file import write_atomically
 from ..cli_common import add_fmu_argument, existing_fmu, output_folder
 from ..contract import ContractError
 from ..fmu_runner import FmuRunError, FmuRunner
@@ -141,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     except (ContractError, FmuRunError) as error:  # the FMU under test fails: exit 1
         print(f"validation failed: {' '.join(str(error).split())}", file=sys.stderr)
         return 1
-    table.to_csv(args.out / "metrics.csv", index=False)
+    write_atomically(args.out / "metrics.csv", table.to_csv(index=False))
     report = write_report(table, plots, args.fmu, args.out)
     failed = table[~table.within & table.accepted]
     indicative = table[~table.within & ~table.accepted]

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic_file import save_figure_atomically  # noqa: E402
 from .generator import N_MAX, N_MIN, RoadProfile  # noqa: E402
 from .spectra import TrackSpectra, band_smoothed  # noqa: E402
 from .spectrum import iso8608_psd, isotropic_coherency  # noqa: E402
@@ -32,7 +33,7 @@ def plot_profile(profile: RoadProfile, path: Path) -> Path:
     axes[0].set_title(title if meta.get("source") == "generated" else str(meta.get("source")))
     axes[0].legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure_atomically(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -91,6 +92,6 @@ def plot_spectra(
         ax.legend(fontsize=8)
     axes[0].set_ylabel("PSD [m^3]")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure_atomically(fig, path, dpi=120)
     plt.close(fig)
     return path

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..atomic_file import write_atomically
 from ..markdown import markdown_table
 from .generator import RoadSpec, generate
 from .iri import iri
@@ -41,10 +42,10 @@ def write_road_report(out: Path, seed: int = 0, design_iri: float = 2.0) -> list
     for relation in ("source", "calibrated"):
         table = table_2_1(seed, relation)
         stem = out / f"table_2_1_{relation}"
-        table.to_csv(stem.with_suffix(".csv"), index=False)
-        stem.with_suffix(".md").write_text(
+        write_atomically(stem.with_suffix(".csv"), table.to_csv(index=False))
+        write_atomically(
+            stem.with_suffix(".md"),
             f"# Table 2.1 ({relation} IRI relation, seed {seed})\n\n" + markdown_table(table),
-            encoding="utf-8",
         )
         written += [stem.with_suffix(".csv"), stem.with_suffix(".md")]
     spec = RoadSpec(iri=design_iri, seed=seed)
