@@ -83,14 +83,18 @@ def parse_overrides(items: list[str], grid_options: dict[str, str]) -> dict[str,
             )
         if name in overrides:
             raise UsageError(f"--set {name} is given twice")
-        try:
-            number = float(value)
-        except ValueError as error:
-            raise UsageError(f"--set {item!r}: {value!r} is not a number") from error
-        if not math.isfinite(number):
-            raise UsageError(f"--set {item!r}: the value must be finite")
-        overrides[name] = number
+        overrides[name] = _finite_number(value, f"--set {item!r}")
     return overrides
+
+
+def _finite_number(text: str, where: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as error:
+        raise UsageError(f"{where}: {text!r} is not a number") from error
+    if not math.isfinite(value):
+        raise UsageError(f"{where}: {text!r} is not finite")
+    return value
 
 
 def number_list(text: str, option: str, integers: bool = False) -> list[float]:
@@ -103,12 +107,7 @@ def number_list(text: str, option: str, integers: bool = False) -> list[float]:
         raise UsageError(f"{option} {text!r}: an empty item between commas")
     values = []
     for part in parts:
-        try:
-            value = float(part)
-        except ValueError as error:
-            raise UsageError(f"{option} {text!r}: {part!r} is not a number") from error
-        if not math.isfinite(value):
-            raise UsageError(f"{option} {text!r}: {part!r} is not finite")
+        value = _finite_number(part, f"{option} {text!r}")
         if integers and (value != int(value) or value < 0):
             raise UsageError(f"{option} {text!r}: {part!r} is not a whole number >= 0")
         values.append(int(value) if integers else value)

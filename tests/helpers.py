@@ -74,10 +74,23 @@ def interrupt(command: list[str], runs: Path, whole_group: bool, after_runs: int
     return process.returncode, stderr, time.monotonic() - started, workers
 
 
+def sweep_command(fmu, out, *options: str, length_m: float = 60.0, workers: int = 1) -> list:
+    """`python -m harness sweep` of short runs into out, without a progress bar."""
+    return [
+        *harness_command("sweep", "--fmu", fmu, "--out", out, "--length", length_m),
+        *("--workers", str(workers), "--no-progress", *options),
+    ]
+
+
+def harness_command(*args) -> list[str]:
+    """The argv of `python -m harness ARGS` (arguments turned into strings)."""
+    return [sys.executable, "-m", "harness", *(str(a) for a in args)]
+
+
 def run_harness(*args: str, timeout: float = 1800):
     """`python -m harness ARGS` from the project root, output captured."""
     return subprocess.run(
-        [sys.executable, "-m", "harness", *args],
+        harness_command(*args),
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -6,14 +6,12 @@ from __future__ import annotations
 import json
 import re
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import ROOT
-from helpers import alive, build_test_fmu, interrupt
+from helpers import alive, build_test_fmu, interrupt, sweep_command
 
 from harness import interrupts
 from harness.fmu_runner import FmuRunError, FmuRunner
@@ -24,28 +22,6 @@ GRID = dict(iris=(1, 2, 3, 4), crossfalls=(0, 2, 4), length_m=1000.0)
 INTERRUPTED = re.compile(
     r"^interrupted; (\d+) of 12 runs stored, resume with the same command$", re.MULTILINE
 )
-
-
-def sweep_command(fmu: Path, out: Path, workers: int) -> list[str]:
-    return [
-        sys.executable,
-        "-m",
-        "harness",
-        "sweep",
-        "--fmu",
-        str(fmu),
-        "--out",
-        str(out),
-        "--iris",
-        ",".join(map(str, GRID["iris"])),
-        "--crossfalls",
-        ",".join(map(str, GRID["crossfalls"])),
-        "--length",
-        str(GRID["length_m"]),
-        "--workers",
-        str(workers),
-        "--no-progress",
-    ]
 
 
 def grid_specs() -> list[RunSpec]:
@@ -86,7 +62,14 @@ def test_ctrl_c_stops_a_sweep_at_once_and_stores_only_whole_runs(
     truck_fmu, tmp_path, clean_rows, workers, whole_group
 ):
     out = tmp_path / "sweep"
-    command = sweep_command(truck_fmu, out, workers)
+    command = sweep_command(
+        truck_fmu,
+        out,
+        *("--iris", ",".join(map(str, GRID["iris"]))),
+        *("--crossfalls", ",".join(map(str, GRID["crossfalls"]))),
+        length_m=GRID["length_m"],
+        workers=workers,
+    )
     code, stderr, seconds, pids = interrupt(command, out / "runs", whole_group)
     assert code == 130, stderr
     assert seconds < 5.0

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 import pandas as pd
 import pytest
 from conftest import ROOT
-from helpers import build_test_fmu, interrupt
+from helpers import build_test_fmu, harness_command, interrupt
 from helpers import run_harness as harness
 
 from harness.compare import compare
@@ -76,8 +75,9 @@ def test_ctrl_c_stops_reproduce_at_once_and_what_it_stored_is_right(quick, truck
     """It used to run on for 60 s after SIGINT and twice stored a run 1e-4 N off."""
     reference, _ = quick
     out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "harness", "reproduce", "--quick", "--workers", "1"]
-    command += ["--fmu", str(truck_fmu), "--out", str(out), "--no-progress"]
+    command = harness_command(
+        "reproduce", "--quick", "--workers", 1, "--fmu", truck_fmu, "--out", out, "--no-progress"
+    )
     code, stderr, seconds, _ = interrupt(command, out / "runs", whole_group=False, after_runs=3)
     assert code == 130 and seconds < 5.0, stderr
     assert stderr.strip().splitlines()[-1].endswith("runs stored, resume with the same command")

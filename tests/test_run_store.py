@@ -7,11 +7,11 @@ import json
 import shutil
 import stat
 import subprocess
-import sys
 
 import pandas as pd
 import pytest
 from conftest import ROOT
+from helpers import sweep_command
 
 from harness.code_version import result_modules
 from harness.runs import RunSpec
@@ -118,21 +118,7 @@ def test_a_change_to_criteria_is_not_answered_from_old_runs(truck_fmu, tmp_path)
         ROOT / "harness", copy / "harness", ignore=shutil.ignore_patterns("__pycache__")
     )
     out = tmp_path / "sweep"
-    command = [
-        sys.executable,
-        "-m",
-        "harness",
-        "sweep",
-        "--fmu",
-        str(truck_fmu),
-        "--out",
-        str(out),
-        "--length",
-        "60",
-        "--workers",
-        "1",
-        "--no-progress",
-    ]
+    command = sweep_command(truck_fmu, out)
     first = subprocess.run(command, cwd=copy, capture_output=True, text=True, timeout=300)
     assert first.returncode == 0, first.stderr
     criteria = copy / "harness" / "criteria.py"
@@ -156,23 +142,7 @@ def test_concurrent_sweeps_into_one_folder_each_write_their_own_results(truck_fm
 
     def sweep(crossfalls: str):
         return subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "harness",
-                "sweep",
-                "--fmu",
-                str(truck_fmu),
-                "--out",
-                str(out),
-                "--crossfalls",
-                crossfalls,
-                "--length",
-                "60",
-                "--workers",
-                "1",
-                "--no-progress",
-            ],
+            sweep_command(truck_fmu, out, "--crossfalls", crossfalls),
             cwd=ROOT,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,

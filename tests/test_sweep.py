@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pandas as pd
 import pytest
 from conftest import ROOT
+from helpers import sweep_command
 
 from harness.runs import RESULT_COLUMNS, RunSpec
 from harness.sweep import ResultStore, execute
@@ -72,25 +72,9 @@ def test_failed_run_is_reported_and_not_stored(truck_fmu, tmp_path):
 @pytest.mark.slow
 def test_killed_sweep_loses_nothing_it_finished(truck_fmu, tmp_path):
     out = tmp_path / "sweep"
-    command = [
-        sys.executable,
-        "-m",
-        "harness",
-        "sweep",
-        "--fmu",
-        str(truck_fmu),
-        "--out",
-        str(out),
-        "--iris",
-        "1,2,3,4",
-        "--crossfalls",
-        "0,2,4",
-        "--length",
-        "200",
-        "--workers",
-        "1",
-        "--no-progress",
-    ]
+    command = sweep_command(
+        truck_fmu, out, "--iris", "1,2,3,4", "--crossfalls", "0,2,4", length_m=200.0
+    )
     process = subprocess.Popen(
         command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )

@@ -618,12 +618,18 @@ fmi2Status fmi2CancelStep(fmi2Component c)
     return fmi2Error;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+/* Status kinds that do not apply: steps are synchronous, so there is no pending status. */
+static fmi2Status status_not_applicable(fmi2Component c)
 {
     INSTANCE(c);
-    (void)s;
-    (void)value;
-    return fmi2Discard; /* only fmi2DoStepStatus would apply, and steps are synchronous */
+    (void)in;
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    (void)s, (void)value;
+    return status_not_applicable(c);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
@@ -636,10 +642,8 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    INSTANCE(c);
-    (void)s;
-    (void)value;
-    return fmi2Discard;
+    (void)s, (void)value;
+    return status_not_applicable(c);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
@@ -652,10 +656,8 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    INSTANCE(c);
-    (void)s;
-    (void)value;
-    return fmi2Discard;
+    (void)s, (void)value;
+    return status_not_applicable(c);
 }
 
 /* ----- capabilities the model description does not declare ---------------------------------- */
