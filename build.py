@@ -1,12 +1,18 @@
 """Build every FMU in fmu_src/ into build/<Name>.fmu.
 
-Convention: `fmu_src/<Name>.py` defines the pythonfmu slave class `<Name>`, and its physics lives
-in the package `fmu_src/<name>_lib/` (lower case), which is shipped in the FMU's resources.
+Convention: `fmu_src/<Name>.py` defines the pythonfmu slave class `<Name>`, a VehicleSlave whose
+`libraries` name the packages of fmu_src/ it imports (its physics, e.g. `quartercar_lib`);
+those and `vehicle_fmi`, the FMI face all models share, are shipped in the FMU's resources.
 pythonfmu's builder writes the archive and its modelDescription.xml; the FMU's binary is then our
 own FMI layer (fmu_src/bridge/fmi2_python_bridge.c, compiled here with the system C compiler) in
 place of pythonfmu 0.7's prebuilt one, whose status semantics, exit abort and per-instance leak
-docs/fmi.md describes. The archive is written reproducibly (fixed timestamps, sorted entries,
-a deterministic compile), so the same sources give the same FMU sha256, which results are keyed by.
+docs/fmi.md describes.
+
+Inside the archive every shipped module gets a name of its own build (`truck9dof_lib` ->
+`truck9dof_lib_<digest>`): a host process that loads two FMUs then never mixes their code, even
+two builds of one model with one model identifier. The archive is written reproducibly (fixed
+timestamps, sorted entries, a deterministic compile), so the same sources give the same FMU
+sha256, which results are keyed by.
 
 Usage: python build.py [--dest build] [Name ...]
 """
@@ -15,7 +21,9 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -28,6 +36,8 @@ ROOT = Path(__file__).resolve().parent
 FMU_SRC = ROOT / "fmu_src"
 BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
 FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
+#: The FMI face every project FMU ships besides its own libraries.
+SHARED_LIBRARY = "vehicle_fmi"
 #: Platforms whose binary the FMU carries: only the one the bridge is compiled for.
 PLATFORM = "linux64"
 
@@ -90,8 +100,8 @@ def compile_bridge(target: Path) -> Path:
     return target
 
 
-def _write_archive(path: Path, model_identifier: str, bridge: Path) -> None:
-    """Rewrite the archive: sorted entries, fixed timestamps, our binary for PLATFORM only."""
+def _write_archive(path: Path, model_identifier: str, bridge: Path, packages: list[str]) -> None:
+    """Rewrite the archive: own module names, sorted entries, fixed timestamps, our binary."""
     with zipfile.ZipFile(path) as source:
         entries = {
             info.filename: source.read(info.filename)
@@ -100,6 +110,7 @@ def _write_archive(path: Path, model_identifier: str, bridge: Path) -> None:
             and "__pycache__" not in info.filename
             and not info.filename.startswith("binaries/")
         }
+    entries = _own_module_names(entries, packages, model_identifier)
     entries[f"binaries/{PLATFORM}/{model_identifier}.so"] = bridge.read_bytes()
     with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".fmu") as handle:
         temporary = Path(handle.name)
@@ -111,6 +122,35 @@ def _write_archive(path: Path, model_identifier: str, bridge: Path) -> None:
             target.writestr(info, entries[name])
     temporary.chmod(0o666 & ~_umask())  # readable like any file the user writes, not 0600
     temporary.replace(path)
+
+
+def _own_module_names(entries: dict[str, bytes], packages: list[str], script: str) -> dict:
+    """Suffix the script module and the shipped packages with a digest of their sources.
+
+    Imports of the packages inside the shipped sources are rewritten to match;
+    resources/slavemodule.txt names the renamed script module and resources/slaveclass.txt its
+    class, whose name (the model identifier) stays.
+    """
+    digest = hashlib.sha256()
+    for name in sorted(entries):
+        if name.startswith("resources/") and name.endswith(".py"):
+            digest.update(name.encode() + entries[name])
+    suffix = digest.hexdigest()[:10]
+    ours = [script, *packages]
+    pattern = re.compile(rb"\b(" + b"|".join(re.escape(m.encode()) for m in packages) + rb")\b")
+    renamed = {}
+    for name, data in entries.items():
+        parts = name.split("/")
+        if parts[0] == "resources" and len(parts) > 1:
+            top = parts[1].removesuffix(".py")
+            if top in ours:
+                parts[1] = parts[1].replace(top, f"{top}_{suffix}", 1)
+                if name.endswith(".py") and packages:
+                    data = pattern.sub(rb"\1_" + suffix.encode(), data)
+        renamed["/".join(parts)] = data
+    renamed["resources/slavemodule.txt"] = f"{script}_{suffix}".encode()
+    renamed["resources/slaveclass.txt"] = script.encode()
+    return renamed
 
 
 def _umask() -> int:
@@ -128,16 +168,26 @@ def build_fmu(script: Path, dest: Path, project_files: tuple[Path, ...] = ()) ->
     with tempfile.TemporaryDirectory() as scratch:
         bridge = compile_bridge(Path(scratch) / "bridge.so")
         FmuBuilder.build_FMU(script, dest=target, project_files=list(project_files))
-        _write_archive(target, script.stem, bridge)
+        packages = [p.name for p in project_files if p.is_dir()]
+        _write_archive(target, script.stem, bridge, packages)
     return target
 
 
-def build(name: str, script: Path, dest: Path) -> Path:
-    """Build one project FMU (fmu_src/<Name>.py and its <name>_lib package)."""
-    library = FMU_SRC / f"{name.lower()}_lib"
+def libraries(script: Path) -> tuple[Path, ...]:
+    """The packages a project FMU ships: vehicle_fmi and those its class names."""
     if str(FMU_SRC) not in sys.path:
         sys.path.insert(0, str(FMU_SRC))
-    return build_fmu(script, dest, (library,) if library.is_dir() else ())
+    model = getattr(importlib.import_module(script.stem), script.stem)
+    names = (SHARED_LIBRARY, *getattr(model, "libraries", ()))
+    missing = [n for n in names if not (FMU_SRC / n).is_dir()]
+    if missing:
+        raise BuildError(f"{script.name} names libraries that fmu_src/ lacks: {', '.join(missing)}")
+    return tuple(FMU_SRC / n for n in names)
+
+
+def build(name: str, script: Path, dest: Path) -> Path:
+    """Build one project FMU (fmu_src/<Name>.py, vehicle_fmi and its libraries)."""
+    return build_fmu(script, dest, libraries(script))
 
 
 def sha256(path: Path) -> str:

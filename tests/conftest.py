@@ -22,6 +22,17 @@ def truck_fmu(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def vehicle_fmus(tmp_path_factory, truck_fmu) -> dict[str, Path]:
+    """Every project FMU built from this checkout, Truck9DoF's being truck_fmu."""
+    dest = tmp_path_factory.mktemp("vehicles")
+    built = {"Truck9DoF": truck_fmu}
+    for name, script in build.fmu_sources().items():
+        if name not in built:
+            built[name] = build.build(name, script, dest)
+    return built
+
+
+@pytest.fixture(scope="session")
 def truck_runner(truck_fmu):
     from harness.fmu_runner import FmuRunner
 

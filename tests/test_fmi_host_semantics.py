@@ -159,7 +159,7 @@ def test_instances_leave_nothing_behind_in_the_interpreter(truck_fmu):
         runner = FmuRunner({str(truck_fmu)!r})
         def counts():
             gc.collect()
-            module = sys.modules["Truck9DoF"]
+            module = next(m for n, m in sys.modules.items() if n.startswith("Truck9DoF_"))
             return len(sys.path), sys.getrefcount(module.__dict__), len(gc.get_objects())
         runner.run(np.zeros(10), np.zeros(10), 1e-3)
         first = counts()
@@ -204,3 +204,38 @@ def test_reset_gives_a_fresh_instance(truck_fmu):
     loads = truck.get(*TYRE_FORCES)
     assert loads[0] == pytest.approx(loads[1]) and loads[2] == pytest.approx(loads[3])
     truck.free()
+
+
+@pytest.mark.slow
+def test_two_builds_of_one_model_in_one_process_keep_their_own_code(truck_fmu, tmp_path):
+    """A changed copy of Truck9DoF (7.5 t body, same model identifier) beside the real one: each
+    runs its own modules, though both are called Truck9DoF and ship truck9dof_lib."""
+    tree = tmp_path / "tree"
+    shutil.copytree(
+        ROOT / "fmu_src", tree / "fmu_src", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    shutil.copy(ROOT / "build.py", tree)
+    parameters = tree / "fmu_src" / "truck9dof_lib" / "parameters.py"
+    source = parameters.read_text()
+    assert 'ParameterSpec("m_s", 12500.0,' in source
+    parameters.write_text(
+        source.replace('ParameterSpec("m_s", 12500.0,', 'ParameterSpec("m_s", 7500.0,')
+    )
+    done = subprocess.run(
+        [sys.executable, "build.py", "--dest", str(tmp_path / "light")],
+        cwd=tree,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    light = tmp_path / "light" / "Truck9DoF.fmu"
+    road = np.zeros(10)
+    loads = {}
+    for name, fmu in (("real", truck_fmu), ("light", light), ("real again", truck_fmu)):
+        out = FmuRunner(fmu).run(road, road, 1e-3).outputs
+        loads[name] = sum(out[f][-1] for f in TYRE_FORCES)
+    g, unsprung = 9.81, 706.0 + 1000.0
+    assert loads["real"] == pytest.approx((12500.0 + unsprung) * g, rel=1e-9)
+    assert loads["light"] == pytest.approx((7500.0 + unsprung) * g, rel=1e-9)
+    assert loads["real again"] == loads["real"]

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from helpers import STEP_80, HandDriven
+from truck9dof_lib.model import truck_stepper
 from truck9dof_lib.parameters import DEFAULTS, PARAMETERS, ParameterError
-from truck9dof_lib.simulator import StepError, Truck9DoFSimulator
+from vehicle_fmi.stepper import StepError
 
 from harness.fmu_runner import FmuSetupError, RunInputError
 
@@ -102,12 +103,12 @@ def test_the_study_s_largest_eccentricity_still_stands(truck_runner):
 
 def test_the_static_check_is_about_loads_not_a_limit_on_eccentricity():
     with pytest.raises(ParameterError, match="rear right tyre"):
-        Truck9DoFSimulator({**DEFAULTS, "eccentricity": 0.9})
-    Truck9DoFSimulator({**DEFAULTS, "eccentricity": 0.3})  # 300 mm: lightly loaded, standing
+        truck_stepper({**DEFAULTS, "eccentricity": 0.9})
+    truck_stepper({**DEFAULTS, "eccentricity": 0.3})  # 300 mm: lightly loaded, standing
 
 
 def test_a_step_that_would_not_be_finite_leaves_the_state_as_it_was():
-    sim = Truck9DoFSimulator(DEFAULTS)
+    sim = truck_stepper(DEFAULTS)
     sim.start(0.0, 0.0)
     sim.step(0.0, 1e-3, 0.0, 0.0)
     before, state = list(sim.outputs), sim._z.copy()

@@ -16,6 +16,9 @@
  *    abort seen at exit. Nothing here runs at unload.
  *  - No per-instance leaks: the slave module is imported once, not re-executed per instance.
  *
+ * resources/slavemodule.txt names the module to import, resources/slaveclass.txt the class in it
+ * (build.py gives every build's modules names of their own; see there).
+ *
  * The library uses the stable Python ABI (3.10+) and links no libpython: it runs inside the
  * host's interpreter. A host without Python must preload libpython3.x.so; the interpreter is
  * then started on first use and never finalised (the process exit reclaims it).
@@ -310,6 +313,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     char *resources = resource_path(fmuResourceLocation);
     char *module_name = resources ? read_line(resources, "slavemodule.txt") : NULL;
+    char *class_name = resources ? read_line(resources, "slaveclass.txt") : NULL;
+    if (class_name == NULL && module_name != NULL) class_name = strdup(module_name);
     char *guid = resources ? model_guid(resources) : NULL;
     int ok = 1;
     if (module_name == NULL) {
@@ -324,7 +329,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         WITH_GIL({
             PyObject *module = NULL, *type = NULL;
             if (add_to_path(resources) != 0 || (module = PyImport_ImportModule(module_name)) == NULL
-                || (type = PyObject_GetAttrString(module, module_name)) == NULL) {
+                || (type = PyObject_GetAttrString(module, class_name)) == NULL) {
                 fail(in, "fmi2Instantiate");
                 ok = 0;
             } else {
@@ -351,6 +356,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     free(resources);
     free(module_name);
+    free(class_name);
     free(guid);
     if (!ok) {
         free_instance(in);

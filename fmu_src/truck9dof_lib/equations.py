@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from vehicle_fmi.parameters import ParameterError
 
 # State vector layout. Positions are followed by the generalised velocities (the lateral
 # position of the truck is not a state: no force depends on it) and the two lateral tyre-force
@@ -299,6 +300,17 @@ class TruckEquations:
     def static_state(self, road: np.ndarray) -> np.ndarray:
         """The state at rest on constant road heights under the four wheels."""
         return np.linalg.solve(self.A, -(self.B @ road + self.c))
+
+    def check_roll_stability(self) -> None:
+        """Refuse a set-up that gravity would roll over (ParameterError naming the remedies)."""
+        roll_stiffness, overturning = self.roll_stability_margin()
+        if overturning >= roll_stiffness or np.max(np.linalg.eigvals(self.A).real) > 1e-9:
+            raise ParameterError(
+                "roll-unstable set-up: gravity's overturning stiffness m_s*g*(h_s - h_rc) ="
+                f" {overturning:.4g} N m/rad exceeds the roll stiffness {roll_stiffness:.4g}"
+                " N m/rad of springs (k_f, k_r, spring_track_f/r), anti-roll bars (k_arb_f/r)"
+                " and tyres (k_t_f/r, track_f/r); lower h_s or stiffen the suspension"
+            )
 
     def roll_stability_margin(self) -> tuple[float, float]:
         """(roll stiffness, overturning stiffness) about the roll axis [N m/rad].

@@ -1,15 +1,19 @@
 """The truck's parameter set: names, SI units, Table C.1 defaults and the checks they must pass.
 
-This table is the single source of truth for the Truck9DoF parameters. The FMU registers one
-FMI parameter per entry, the model reads them by name, and the harness reads the defaults back
-from the FMU's modelDescription.xml.
+This table is the single source of truth for the Truck9DoF parameters, and for QuarterCar and
+PitchPlane, which take the same parameters (their static loads are the truck's). Each FMU
+registers one FMI parameter per entry, the models read them by name, and the harness reads the
+defaults back from the FMU's modelDescription.xml.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+
+from vehicle_fmi.parameters import ParameterError, ParameterSpec, range_problems
+
+__all__ = ["DEFAULTS", "PARAMETERS", "ParameterError", "ParameterSpec", "parameter_problems"]
 
 #: Lateral tyre characteristic of Table B.1: 1 104.3 N of lateral force at 1 deg of slip and
 #: 7 358 N of vertical load. The table is linear in load and slip, so one coefficient describes it.
@@ -17,17 +21,6 @@ CORNERING_COEFFICIENT_PER_RAD = 1104.3 / 7358.0 * 180.0 / math.pi
 
 #: The dissertation's crossfall range is 0-5 %; beyond 15 % the small-angle model is not credible.
 MAX_ABS_CROSSFALL = 0.15
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One FMU parameter: its FMI name, default, SI unit and meaning."""
-
-    name: str
-    default: float
-    unit: str
-    description: str
-    must_be_positive: bool = False
 
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
@@ -74,21 +67,9 @@ NON_NEGATIVE = ("c_f", "c_r", "k_arb_f", "k_arb_r")
 DEFAULTS: dict[str, float] = {p.name: p.default for p in PARAMETERS}
 
 
-class ParameterError(ValueError):
-    """A parameter set the model cannot run with; the message names the parameter."""
-
-
 def parameter_problems(values: Mapping[str, float]) -> list[str]:
     """Every reason the parameter set is unusable, each naming the parameter at fault."""
-    problems = []
-    for spec in PARAMETERS:
-        value = values[spec.name]
-        if not math.isfinite(value):
-            problems.append(f"parameter '{spec.name}' must be finite, got {value}")
-        elif spec.must_be_positive and value <= 0.0:
-            problems.append(f"parameter '{spec.name}' must be > 0 {spec.unit}, got {value}")
-        elif spec.name in NON_NEGATIVE and value < 0.0:
-            problems.append(f"parameter '{spec.name}' must be >= 0 {spec.unit}, got {value}")
+    problems = range_problems(PARAMETERS, values, NON_NEGATIVE)
     if problems:
         return problems
     if abs(values["crossfall"]) > MAX_ABS_CROSSFALL:

@@ -1,6 +1,7 @@
-"""Time stepping of the truck: exact for the linear model, sub-stepped near tyre lift-off.
+"""Time stepping of a linear vehicle model: exact while the tyres press, sub-stepped near lift-off.
 
-While all four tyres press on the road the model is linear and time-invariant, and FMI holds
+Every vehicle of the project is linear in its states while all four tyres press on the road
+(`LinearVehicle` says what a model provides), and FMI holds
 the road inputs constant over a communication step (the rear input is that staircase delayed
 by the wheelbase). The step is then integrated exactly with the matrix exponential: the result
 does not depend on the communication step at all. When a tyre force comes within
@@ -12,22 +13,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Protocol
 
 import numpy as np
 from scipy.linalg import expm
 
-from .equations import N_STATES, TruckEquations
-from .parameters import ParameterError, parameter_problems
+from .parameters import ParameterError
 from .road_delay import DelayLine
 
 #: Fraction of the smallest static tyre load below which a step is re-integrated with lift-off.
 LIFTOFF_MARGIN = 0.05
 #: RK4 sub-step used near lift-off [s]; the fastest mode (axle roll hop, ~10 Hz) needs far less.
 LIFTOFF_SUBSTEP_S = 1.0e-4
-#: Length of the fast step's operand [deviation state, u_front, u_rear_a, u_rear_b, 1] and of
-#: its result, which appends the 12 outputs.
-OPERAND = N_STATES + 7
-FAST_LENGTH = OPERAND + 12
+#: Outputs after the state: the four tyre forces and the contract's eight diagnostics.
+N_OUTPUTS = 12
 #: Largest road height accepted [m]: beyond 10 km a value is no height above any datum on Earth.
 MAX_ROAD_HEIGHT_M = 1.0e4
 
@@ -36,29 +35,52 @@ class StepError(ArithmeticError):
     """A step whose result is not finite; the state is left as it was before the step."""
 
 
-class Truck9DoFSimulator:
-    """The truck driven by front road heights; outputs are tyre forces and diagnostics."""
+class LinearVehicle(Protocol):
+    """What a vehicle model hands the stepper: dx/dt = A x + B u + c with the road heights
+    u = (front left, front right, rear left, rear right) [m], and its outputs.
 
-    def __init__(self, values: Mapping[str, float]) -> None:
-        problems = parameter_problems(values)
-        if problems:
-            raise ParameterError("; ".join(problems))
-        self.eq = TruckEquations(values)
-        roll_stiffness, overturning = self.eq.roll_stability_margin()
-        unstable = np.max(np.linalg.eigvals(self.eq.A).real) > 1e-9
-        if overturning >= roll_stiffness or unstable:
+    Tyre forces Fz = Cz x + Dz u + fz0 (compression positive, as if a tyre could pull);
+    diagnostics y = Cy x + Dy u + y0 in the contract's order (zero rows for what a model has no
+    physics for). A tyre force dF added to the linear one changes dx/dt by tyre_force_input dF.
+    """
+
+    values: Mapping[str, float]
+    speed: float  # [m/s]
+    wheelbase: float  # [m]
+    A: np.ndarray
+    B: np.ndarray
+    Cz: np.ndarray
+    Dz: np.ndarray
+    fz0: np.ndarray
+    Cy: np.ndarray
+    Dy: np.ndarray
+    y0: np.ndarray
+    tyre_force_input: np.ndarray
+
+    def static_state(self, road: np.ndarray) -> np.ndarray:
+        """The state at rest on constant road heights under the four wheels."""
+
+
+class ExactStepper:
+    """A linear vehicle driven by front road heights; outputs are tyre forces and diagnostics."""
+
+    def __init__(self, eq: LinearVehicle) -> None:
+        self.eq = eq
+        n = eq.A.shape[0]
+        if np.max(np.linalg.eigvals(eq.A).real) > 1e-9:
             raise ParameterError(
-                "roll-unstable set-up: gravity's overturning stiffness m_s*g*(h_s - h_rc) ="
-                f" {overturning:.4g} N m/rad exceeds the roll stiffness {roll_stiffness:.4g}"
-                " N m/rad of springs (k_f, k_r, spring_track_f/r), anti-roll bars (k_arb_f/r)"
-                " and tyres (k_t_f/r, track_f/r); lower h_s or stiffen the suspension"
+                "unstable set-up: the model has a growing mode; check the stiffnesses, masses"
+                " and geometry"
             )
-        eq = self.eq
+        self.n_states = n
+        # Fast-step buffer: [deviation state, u_front(2), u_rear_a(2), u_rear_b(2), 1, outputs].
+        self._operand = n + 7
+        self._length = self._operand + N_OUTPUTS
         self.delay_s = eq.wheelbase / eq.speed
         # Deviation coordinates about the rest state on a level road: d' = A d + B u.
         self._x_rest = eq.static_state(np.zeros(4))
         self._fz_rest = eq.Cz @ self._x_rest + eq.fz0
-        _check_stands(self._fz_rest, values, "the set-up")
+        _check_stands(self._fz_rest, eq.values, "the set-up")
         self._y_rest = eq.Cy @ self._x_rest + eq.y0
         self._margin_n = LIFTOFF_MARGIN * float(np.min(self._fz_rest))
         self._fast_cache: dict[tuple[float, float], np.ndarray] = {}
@@ -77,15 +99,21 @@ class Truck9DoFSimulator:
         # multiplies the first OPERAND entries of one into the other, then swaps them, so a
         # rejected step leaves the state untouched without a copy.
         # (buffer, its operand, its input slots, its outputs): views made once, not per step
-        self._current, self._spare = _views(np.zeros(FAST_LENGTH)), _views(np.zeros(FAST_LENGTH))
-        self._z[:N_STATES] = self.eq.static_state(road) - self._x_rest
-        self._z[OPERAND - 1] = 1.0
+        self._current, self._spare = self._views(), self._views()
+        n = self.n_states
+        self._z[:n] = self.eq.static_state(road) - self._x_rest
+        self._z[self._operand - 1] = 1.0
         self._delay = DelayLine(self.delay_s, (left, right))
         self._last_step, self._last_split = math.nan, math.nan
         self.liftoff_time_s = 0.0
-        unclipped = self._H @ self._z[:N_STATES] + self._D @ road + self._out_rest
+        unclipped = self._H @ self._z[:n] + self._D @ road + self._out_rest
         _check_stands(unclipped[:4], self.eq.values, f"the initial road ({left}, {right}) m")
-        self._set_outputs(self._outputs(self._z[:N_STATES], road))
+        self._set_outputs(self._outputs(self._z[:n], road))
+
+    def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A new fast-step buffer and its views: operand, input slots, outputs."""
+        buffer, n = np.zeros(self._length), self.n_states
+        return buffer, buffer[: self._operand], buffer[n : n + 6], buffer[self._operand :]
 
     @property
     def _z(self) -> np.ndarray:
@@ -108,7 +136,7 @@ class Truck9DoFSimulator:
         key = round(duration_s, 10)
         cached = self._gamma_cache.get(key)
         if cached is None:
-            n, m = N_STATES, self.eq.B.shape[1]
+            n, m = self.n_states, self.eq.B.shape[1]
             augmented = np.zeros((n + m, n + m))
             augmented[:n, :n] = self.eq.A * duration_s
             augmented[:n, n:] = self.eq.B * duration_s
@@ -133,10 +161,11 @@ class Truck9DoFSimulator:
             _, gamma_tail = self._gammas(key[0] - key[1])
             front, rear = gamma[:, :2], gamma[:, 2:]
             rear_tail = gamma_tail[:, 2:]
-            state = np.hstack([phi, front, rear - rear_tail, rear_tail, np.zeros((N_STATES, 1))])
+            n = self.n_states
+            state = np.hstack([phi, front, rear - rear_tail, rear_tail, np.zeros((n, 1))])
             feed = np.zeros((self._H.shape[0], state.shape[1]))
-            feed[:, N_STATES : N_STATES + 2] = self._D[:, :2]
-            feed[:, N_STATES + 4 : N_STATES + 6] = self._D[:, 2:]
+            feed[:, n : n + 2] = self._D[:, :2]
+            feed[:, n + 4 : n + 6] = self._D[:, 2:]
             feed[:, -1] = self._out_rest
             carry = np.zeros((7, state.shape[1]))
             carry[6, -1] = 1.0
@@ -194,7 +223,7 @@ class Truck9DoFSimulator:
             pull = np.minimum(fz, 0.0)  # the part of the linear force a real tyre cannot give
             return a @ d + b @ road - e_tyre @ pull
 
-        d = self._z[:N_STATES].copy()
+        d = self._z[: self.n_states].copy()
         begin = 0.0
         road = np.zeros(4)
         airborne_s = 0.0
@@ -219,14 +248,9 @@ class Truck9DoFSimulator:
                 f"the state is not finite after the step to t = {time_s + step_s} s (road"
                 f" heights left {left} m, right {right} m)"
             )
-        self._z[:N_STATES] = d
+        self._z[: self.n_states] = d
         self.liftoff_time_s += airborne_s
         self._set_outputs(outputs)
-
-
-def _views(buffer: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A fast-step buffer and its views: operand, input slots, outputs."""
-    return buffer, buffer[:OPERAND], buffer[N_STATES : N_STATES + 6], buffer[OPERAND:]
 
 
 def _check_stands(tyre_forces_n: np.ndarray, values: Mapping[str, float], what: str) -> None:

@@ -1,0 +1,59 @@
+"""Four independent 2-DoF quarter cars, one per wheel (derivation: docs/model.md, section 9).
+
+Corner c has a sprung mass (the body's share by the lever rule, halved per side) on its spring
+and damper, an unsprung mass (half the axle) on its tyre; positions are deviations from the
+static equilibrium. Each corner stands on the static load Truck9DoF has at that corner for the
+same parameters, crossfall and eccentricity ("the load on each tyre is known"). No roll, pitch
+or lateral coupling: the diagnostics are 0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from truck9dof_lib.model import static_tyre_loads
+from vehicle_fmi.mechanical import MechanicalModel, mechanical_model
+from vehicle_fmi.stepper import ExactStepper
+
+CORNERS = ("fl", "fr", "rl", "rr")
+
+
+def corner_masses(values: Mapping[str, float]) -> list[tuple[float, float]]:
+    """(sprung, unsprung) mass of each corner [kg]."""
+    wheelbase = values["a"] + values["b"]
+    front = values["m_s"] * values["b"] / wheelbase / 2.0, values["m_uf"] / 2.0
+    rear = values["m_s"] * values["a"] / wheelbase / 2.0, values["m_ur"] / 2.0
+    return [front, front, rear, rear]
+
+
+def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
+    """q = [z_s, z_u] of fl, fr, rl, rr [m]."""
+    n = 2 * len(CORNERS)
+    mass, damping, stiffness = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    tyre_coordinate, tyre_stiffness = [], []
+    for corner, (sprung, unsprung) in zip(CORNERS, corner_masses(values)):
+        axle = corner[0]
+        s, u = 2 * CORNERS.index(corner), 2 * CORNERS.index(corner) + 1
+        mass[s, s], mass[u, u] = sprung, unsprung
+        for matrix, coefficient in (
+            (stiffness, values[f"k_{axle}"]),
+            (damping, values[f"c_{axle}"]),
+        ):
+            matrix[np.ix_([s, u], [s, u])] += coefficient * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        tyre_coordinate.append(u)
+        tyre_stiffness.append(values[f"k_t_{axle}"])
+    return mechanical_model(
+        values,
+        mass,
+        damping,
+        stiffness,
+        tyre_coordinate,
+        tyre_stiffness,
+        static_tyre_loads(values),
+        diagnostics=np.zeros((8, n)),
+    )
+
+
+def quarter_car_stepper(values: Mapping[str, float]) -> ExactStepper:
+    return ExactStepper(quarter_car_model(values))

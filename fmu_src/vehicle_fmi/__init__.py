@@ -1,0 +1,1 @@
+"""The FMI face, parameters and exact stepping that every vehicle FMU of the project shares."""

@@ -1,0 +1,218 @@
+"""The FMI face every vehicle FMU of the project shares, written once (as in Reference-FMUs).
+
+A model is a physics package plus a short FMU script whose class derives from VehicleSlave and
+names its parameter table, its libraries and how to build its stepper. This class maps the
+interface contract (README, "Interface contract") onto FMI variables and checks what a master
+hands in: fixed parameters, road heights, call order. The FMU's binary (fmu_src/bridge) turns an
+exception raised here into fmi2Error with the exception's message logged, and leaves the
+instance usable; do_step returns False (fmi2Discard) for a step it refuses.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.variables import Real
+
+from .fmi_xml import complete_model_description, make_reproducible
+from .parameters import ParameterSpec
+from .stepper import MAX_ROAD_HEIGHT_M, ExactStepper, StepError
+
+TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
+DIAGNOSTIC_OUTPUTS = (
+    ("roll_s", "rad", "sprung-mass roll angle, ISO 8855 (+ = right side down)"),
+    ("pitch_s", "rad", "sprung-mass pitch angle (+ = nose down)"),
+    ("roll_uf", "rad", "front axle roll angle"),
+    ("roll_ur", "rad", "rear axle roll angle"),
+    ("Fy_f", "N", "front axle lateral tyre force (+ = left), crossfall reaction included"),
+    ("Fy_r", "N", "rear axle lateral tyre force (+ = left), crossfall reaction included"),
+    ("M_arb_f", "N.m", "front anti-roll bar moment"),
+    ("M_arb_r", "N.m", "rear anti-roll bar moment"),
+)
+LIFTOFF_OUTPUT = ("liftoff_time", "s", "time during which at least one wheel was off the road")
+
+
+class FixedParameterError(ValueError):
+    """A master tried to change a fixed parameter after initialisation."""
+
+
+class CallOrderError(RuntimeError):
+    """An FMI call the current state of the instance does not allow."""
+
+
+class VehicleSlave(Fmi2Slave):
+    """A vehicle under the interface contract; subclasses say which model it is."""
+
+    author = "road-damage toolkit"
+    license = "MIT"
+    version = "1.0.0"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=4.5e-4)
+    #: The model's parameter table, one fixed FMI parameter per entry.
+    parameters: tuple[ParameterSpec, ...] = ()
+    #: The packages of fmu_src/ the model imports (the FMU ships them; its GUID hashes them).
+    libraries: tuple[str, ...] = ()
+    #: Descriptions replacing DIAGNOSTIC_OUTPUTS' for outputs the model has no physics for.
+    absent_diagnostics: Mapping[str, str] = {}
+    #: Parameters -> the model's stepper; raises ParameterError for a set-up it refuses.
+    make_stepper: Callable[[Mapping[str, float]], ExactStepper]
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.units: dict[str, str] = {}
+        self._stepping = False  # after fmi2ExitInitializationMode
+        # The stepper for the current parameters and initial road, built on demand before
+        # stepping starts (so outputs read in initialisation mode are the static loads).
+        self._sim: ExactStepper | None = None
+
+        self.road_left = 0.0
+        self.road_right = 0.0
+        self._register("road_left", "m", "road height under the front left wheel", "input")
+        self._register("road_right", "m", "road height under the front right wheel", "input")
+        self._input_vrs = list(self.vars)  # [road_left, road_right]
+        self._parameter_vrs: dict[int, str] = {}
+        for spec in self.parameters:
+            setattr(self, spec.name, spec.default)
+            vr = len(self.vars)
+            self.register_variable(
+                Real(
+                    spec.name,
+                    causality=Fmi2Causality.parameter,
+                    variability=Fmi2Variability.fixed,
+                    description=spec.description,
+                )
+            )
+            self.units[spec.name] = spec.unit
+            self._parameter_vrs[vr] = spec.name
+        # Outputs live in one list that do_step replaces whole: [Fz(4), diagnostics(8), lift-off].
+        self._values = [0.0] * (len(TYRE_OUTPUTS) + len(DIAGNOSTIC_OUTPUTS) + 1)
+        self._output_slot: dict[int, int] = {}
+        outputs = [
+            (name, "N", f"{_wheel(name)} vertical tyre force, >= 0") for name in TYRE_OUTPUTS
+        ]
+        diagnostics = [
+            (name, unit, self.absent_diagnostics.get(name, text))
+            for name, unit, text in DIAGNOSTIC_OUTPUTS
+        ]
+        for slot, (name, unit, text) in enumerate([*outputs, *diagnostics, LIFTOFF_OUTPUT]):
+            self._output_slot[len(self.vars)] = slot
+            self._register(name, unit, text, "output", getter=self._slot_getter(slot))
+
+    def _register(self, name: str, unit: str, description: str, causality: str, getter=None):
+        output = causality == "output"
+        self.register_variable(
+            Real(
+                name,
+                causality=Fmi2Causality[causality],
+                variability=Fmi2Variability.continuous,
+                initial=Fmi2Initial.calculated if output else None,
+                description=description,
+                getter=getter,
+            )
+        )
+        self.units[name] = unit
+
+    def _slot_getter(self, slot: int):
+        def getter() -> float:
+            self._ensure_prepared()
+            return self._values[slot]
+
+        return getter
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        complete_model_description(root, self.units)
+        script = Path(inspect.getfile(type(self))).resolve()
+        packages = [Path(__file__).resolve().parent]  # this package, then the model's
+        packages += [script.parent / name for name in self.libraries]
+        make_reproducible(root, [script, *(p for d in packages for p in d.glob("*.py"))])
+        return root
+
+    # ----- values in and out -------------------------------------------------------------------
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        if self._stepping and vrs == self._input_vrs:  # the per-step call: road heights only
+            self.road_left, self.road_right = values
+            return
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None:
+                raise KeyError(f"no variable with value reference {vr}")
+            if var.causality == Fmi2Causality.output:
+                raise ValueError(f"'{var.name}' is an output and cannot be set")
+            if self._stepping and vr in self._parameter_vrs:
+                raise FixedParameterError(
+                    f"parameter '{var.name}' is fixed and cannot be changed after"
+                    " initialisation; the instance goes on with its old value"
+                )
+        for vr, value in zip(vrs, values):
+            setattr(self, self.vars[vr].name, float(value))
+        if not self._stepping:
+            self._sim = None  # the set-up changed: the static state is computed anew
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        values, slots = self._values, self._output_slot
+        if self._stepping:
+            try:
+                return [values[slots[vr]] for vr in vrs]
+            except KeyError:
+                pass
+        return super().get_real(vrs)
+
+    # ----- FMI life cycle -------------------------------------------------------------------
+    def _ensure_prepared(self) -> None:
+        """Build the simulator for the current set-up, at rest on the initial road.
+
+        Raises ParameterError naming the parameter when the set-up is refused.
+        """
+        if self._stepping or self._sim is not None:
+            return
+        left, right = self.road_left, self.road_right
+        for name, height in (("road_left", left), ("road_right", right)):
+            if not abs(height) <= MAX_ROAD_HEIGHT_M:
+                raise ValueError(
+                    f"initial {name} = {height} m is not a road height (finite, within"
+                    f" +-{MAX_ROAD_HEIGHT_M:g} m)"
+                )
+        sim = type(self).make_stepper(
+            {spec.name: getattr(self, spec.name) for spec in self.parameters}
+        )
+        sim.start(left, right)
+        self._sim = sim
+        self._values = sim.outputs
+
+    def exit_initialization_mode(self) -> None:
+        self._ensure_prepared()
+        self._stepping = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not self._stepping:
+            raise CallOrderError("fmi2DoStep before fmi2ExitInitializationMode")
+        left, right = self.road_left, self.road_right
+        if not (abs(left) <= MAX_ROAD_HEIGHT_M and abs(right) <= MAX_ROAD_HEIGHT_M):
+            self.log(
+                f"road input at t = {current_time} s is not a road height (road_left = {left},"
+                f" road_right = {right}; finite and within +-{MAX_ROAD_HEIGHT_M:g} m);"
+                " step discarded, outputs hold their last values",
+                Fmi2Status.error,
+            )
+            return False
+        if not step_size > 0.0:
+            self.log(f"communication step must be > 0 s, got {step_size}", Fmi2Status.error)
+            return False
+        sim = self._sim
+        try:
+            sim.step(current_time, step_size, left, right)
+        except StepError as error:
+            self.log(f"{error}; step discarded, outputs hold their last values", Fmi2Status.error)
+            return False
+        self._values = sim.outputs
+        return True
+
+
+def _wheel(name: str) -> str:
+    """'Fz_fl' -> 'front left'."""
+    axle = {"f": "front", "r": "rear"}[name[3]]
+    return f"{axle} {'left' if name[4] == 'l' else 'right'}"
