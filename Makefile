@@ -36,7 +36,9 @@ build: os-packages $(VENV)/.installed
 run: build
 	$(PY) -m harness reproduce --quick --out $(OUT)/reproduce
 	$(PY) -m harness validate --out $(OUT)/validation
-	@echo "main job done: $(OUT)/reproduce/README.md and $(OUT)/validation/report.html"
+	$(PY) -m harness compare --fmu build/QuarterCar.fmu --fmu build/PitchPlane.fmu \
+	    --fmu build/Truck9DoF.fmu --out $(OUT)/compare
+	@echo "main job done: $(OUT)/reproduce/README.md, $(OUT)/validation/report.html and $(OUT)/compare/report.html"
 
 test: build
 	$(PY) -m pytest -q

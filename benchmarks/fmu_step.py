@@ -1,7 +1,8 @@
-"""Per-step cost of Truck9DoF through fmpy against an empty FMU with the same interface.
+"""Per-step cost of the vehicle FMUs through fmpy against an empty FMU with the same interface.
 
-Both FMUs are driven by the harness's own loop (FmuRunner) over the same road, interleaved,
-best of several repeats; the ratio is what the FMI call costs with our model inside.
+Truck9DoF, QuarterCar, PitchPlane and the empty NullTruck are driven by the harness's own loop
+(FmuRunner) over the same road, interleaved, best of several repeats; the ratio to NullTruck is
+what the FMI call costs with the model inside.
 Run: python benchmarks/fmu_step.py [--steps 20000 --repeats 7]
 """
 
@@ -22,31 +23,32 @@ import build  # noqa: E402
 from harness.contract import TYRE_FORCES  # noqa: E402
 from harness.fmu_runner import FmuRunner  # noqa: E402
 
+MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane")
+
 
 def build_null(dest: Path) -> Path:
     return build.build_fmu(Path(__file__).parent / "fmus" / "NullTruck.py", dest)
 
 
-def measure(steps: int, repeats: int) -> dict[str, float]:
+def measure(steps: int, repeats: int) -> dict[tuple[str, str], float]:
+    """Best per-step time [us] of (model, outputs read)."""
     with tempfile.TemporaryDirectory() as tmp:
-        truck = FmuRunner(build.build("Truck9DoF", build.fmu_sources()["Truck9DoF"], Path(tmp)))
-        null = FmuRunner(build_null(Path(tmp)))
+        sources = build.fmu_sources()
+        runners = {"null": FmuRunner(build_null(Path(tmp)))}
+        for name in MODELS:
+            runners[name] = FmuRunner(build.build(name, sources[name], Path(tmp)))
         x = np.arange(steps) * 0.01
         left = 0.005 * np.sin(2 * np.pi * x / 4.0)
         right = 0.005 * np.sin(2 * np.pi * x / 6.5)
         step = 0.01 / (80 / 3.6)
-        best: dict[str, float] = {}
+        best: dict[tuple[str, str], float] = {}
         for _ in range(repeats):
-            for label, runner, outputs in (
-                ("null, all outputs", null, None),
-                ("truck, all outputs", truck, None),
-                ("null, tyre forces", null, TYRE_FORCES),
-                ("truck, tyre forces", truck, TYRE_FORCES),
-            ):
-                start = time.perf_counter()
-                runner.run(left, right, step, outputs=outputs)
-                per_step = (time.perf_counter() - start) / steps * 1e6
-                best[label] = min(best.get(label, np.inf), per_step)
+            for what, outputs in (("all outputs", None), ("tyre forces", TYRE_FORCES)):
+                for label, runner in runners.items():
+                    start = time.perf_counter()
+                    runner.run(left, right, step, outputs=outputs)
+                    per_step = (time.perf_counter() - start) / steps * 1e6
+                    best[label, what] = min(best.get((label, what), np.inf), per_step)
         return best
 
 
@@ -57,11 +59,13 @@ def main() -> int:
     args = parser.parse_args()
     best = measure(args.steps, args.repeats)
     print(f"per-step cost through fmpy, best of {args.repeats} x {args.steps} steps [us]")
-    for label, value in best.items():
-        print(f"  {label:22s} {value:7.2f}")
     for what in ("all outputs", "tyre forces"):
-        ratio = best[f"truck, {what}"] / best[f"null, {what}"]
-        print(f"  ratio truck/null ({what}): {ratio:.2f}x  (target 1.5x, limit 2.5x)")
+        null = best["null", what]
+        print(f"  reading {what}: empty FMU {null:.2f}")
+        for name in MODELS:
+            value = best[name, what]
+            print(f"    {name:11s} {value:6.2f}   {value / null:.2f}x the empty FMU")
+    print("  (target for Truck9DoF: 1.5x, limit 2.5x)")
     return 0
 
 

@@ -14,6 +14,7 @@ from . import demo, drive, interrupts, study_commands
 from .cli_common import OneLineParser, UsageError, help_text
 from .contract import ContractError
 from .fmu_runner import FmuRunError, FmuSetupError, RunInputError
+from .model_compare import command as compare_command
 from .reference import make_reference, validate
 from .reference.traces import TraceError
 from .road import commands as road_commands
@@ -67,6 +68,11 @@ def build_parser() -> OneLineParser:
         study_commands.add_sweep_arguments,
     )
     command("drive", "a vehicle FMU over a measured profile (CSV or ERD)", drive.add_arguments)
+    command(
+        "compare",
+        "vehicle FMUs on one grid against the last one; answers Future Work 5",
+        compare_command.add_arguments,
+    )
     command("validate", "check a vehicle FMU against the reference traces", validate.add_arguments)
     command(
         "make-reference", "regenerate the Exudyn reference traces", make_reference.add_arguments

@@ -55,13 +55,16 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(handler=run_reproduce)
 
 
-def _run(args, specs: list[RunSpec], store: ResultStore):
-    """Check the FMU and every distinct set-up up front (one line, exit 2), then execute."""
-    runner = FmuRunner(existing_fmu(args.fmu))
+def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
+    """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front."""
     for parameters in {tuple(sorted(spec.parameters().items())) for spec in specs}:
         runner.check_setup(dict(parameters))
+
+
+def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore):
+    """execute() with the command's pool options; failed runs reported on stderr."""
     keys, failures = execute(
-        args.fmu,
+        fmu,
         specs,
         store,
         workers=args.workers,
@@ -73,6 +76,12 @@ def _run(args, specs: list[RunSpec], store: ResultStore):
     if failures:
         print(f"{len(failures)} of {len(specs)} runs failed; rerun to retry them", file=sys.stderr)
     return keys, failures
+
+
+def _run(args, specs: list[RunSpec], store: ResultStore):
+    """Check the FMU and every distinct set-up up front, then execute."""
+    check_setups(FmuRunner(existing_fmu(args.fmu)), specs)
+    return run_specs(args, args.fmu, specs, store)
 
 
 def run_reproduce(args: argparse.Namespace) -> int:

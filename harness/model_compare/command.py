@@ -1,0 +1,188 @@
+"""`python -m harness compare --fmu A.fmu --fmu B.fmu ... --out DIR`: models on one grid.
+
+Every FMU runs the same grid through the resumable sweep (one run store in DIR, keyed by each
+FMU's sha256), the last --fmu being the baseline; then each is validated against the multibody
+reference, and DIR gets results.csv (every run, with a `model` column), comparison.csv,
+report.md, report.html, figures/ and validation/<model>/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import pandas as pd
+
+from ..atomic_file import write_atomically
+from ..cli_common import (
+    UsageError,
+    add_override_argument,
+    existing_fmu,
+    number_list,
+    output_folder,
+    parse_overrides,
+    positive_int,
+)
+from ..contract import ContractError
+from ..fmu_runner import FmuRunError, FmuRunner
+from ..reference.report import write_report as write_validation_report
+from ..reference.validate import evaluate
+from ..study_commands import GRID_OPTIONS, check_setups, run_specs
+from ..sweep import ResultStore
+from .grid import compare_specs, default_grid
+from .report import ModelValidation, future_work_5, write_report
+from .table import comparison_table
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--fmu",
+        type=Path,
+        action="append",
+        required=True,
+        help="vehicle FMU, repeated for each model; the last one is the baseline",
+    )
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    grid = default_grid()
+    for option, values in grid.items():
+        parser.add_argument(
+            f"--{option}",
+            help=f"comma separated (default {','.join(f'{v:g}' for v in values)}"
+            + ("; with the speed slice 40-120 km/h at IRI 2" if option == "speeds" else "")
+            + ")",
+        )
+    add_override_argument(parser)
+    parser.add_argument("--relation", choices=("source", "calibrated"), default="source")
+    parser.add_argument("--length", type=float, default=1000.0, help="test section [m] (> 0)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=None, help="processes (default: all cores)"
+    )
+    parser.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-validation", action="store_true", help="skip `harness validate` of each model"
+    )
+    parser.set_defaults(handler=run)
+
+
+def _labels(runners: list[FmuRunner]) -> list[str]:
+    """File stems; where two FMUs share one, the sha256 tells them apart."""
+    stems = [r.path.stem for r in runners]
+    return [
+        stem if stems.count(stem) == 1 else f"{stem} {r.sha256[:8]}"
+        for stem, r in zip(stems, runners)
+    ]
+
+
+def _check_loadable_together(runners: list[FmuRunner]) -> None:
+    """Refuse an FMU given twice, and two FMUs one process cannot hold side by side."""
+    seen: dict[str, Path] = {}
+    for runner in runners:
+        if runner.sha256 in seen:
+            raise UsageError(f"{runner.path} and {seen[runner.sha256]} are the same FMU")
+        seen[runner.sha256] = runner.path
+    by_identifier = defaultdict(list)
+    for runner in runners:
+        by_identifier[runner.md.coSimulation.modelIdentifier].append(runner)
+    for identifier, group in by_identifier.items():
+        plain = [r for r in group if _python_modules_share_names(r)]
+        if len(group) > 1 and plain:
+            raise UsageError(
+                f"{', '.join(str(r.path) for r in group)} share the model identifier"
+                f" {identifier}, and {plain[0].path} is a pythonfmu FMU whose Python module has"
+                " that plain name: one process cannot load both. Rebuild it with build.py,"
+                " which gives each build's modules names of their own"
+            )
+
+
+def _python_modules_share_names(runner: FmuRunner) -> bool:
+    """A pythonfmu FMU not built by build.py: its modules are named as in its sources."""
+    resources = Path(runner.unzip_dir) / "resources"
+    return (resources / "slavemodule.txt").is_file() and not (
+        resources / "slaveclass.txt"
+    ).is_file()
+
+
+def _grid(args) -> tuple[dict[str, list], bool]:
+    """The grid of the options, and whether the default speed slice is added."""
+    defaults = default_grid()
+    grid = {
+        name: (
+            number_list(getattr(args, name), f"--{name}", integers=name == "seeds")
+            if getattr(args, name) is not None
+            else list(values)
+        )
+        for name, values in defaults.items()
+    }
+    return grid, args.speeds is None
+
+
+def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
+    folder = output_folder(out / "validation" / label.replace(" ", "_"))
+    try:
+        table, plots = evaluate(runner.path)
+    except (ContractError, FmuRunError) as error:
+        message = " ".join(str(error).split())
+        return ModelValidation(False, 0, 0, f"could not run: {message}", "-")
+    write_validation_report(table, plots, runner.path, folder)
+    accepted = table[table.accepted].copy()
+    accepted["ratio"] = accepted.ours.abs() / accepted["limit"]
+    worst = accepted.loc[accepted.ratio.idxmax()]
+    return ModelValidation(
+        passed=bool(accepted.within.all()),
+        metrics=len(accepted),
+        over=int((~accepted.within).sum()),
+        worst=f"{worst.case} {worst.metric}: {worst.ours:.3g} % (limit {worst['limit']:.3g} %)",
+        report=str((folder / "report.html").relative_to(out)),
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if len(args.fmu) < 2:
+        raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
+    runners = [FmuRunner(existing_fmu(path)) for path in args.fmu]  # contract checked here
+    _check_loadable_together(runners)
+    labels = _labels(runners)
+    overrides = parse_overrides(args.set, GRID_OPTIONS)
+    grid, speed_slice = _grid(args)
+    try:
+        specs = compare_specs(
+            grid["speeds"],
+            grid["iris"],
+            grid["crossfalls"],
+            grid["seeds"],
+            overrides,
+            args.relation,
+            args.length,
+            speed_slice,
+        )
+    except ValueError as error:
+        raise UsageError(str(error)) from error
+    for runner in runners:
+        runner.check_parameters(overrides)
+        check_setups(runner, specs)
+    out = output_folder(args.out)
+    store = ResultStore(out)
+    frames, failed = [], 0
+    for label, runner in zip(labels, runners):
+        print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
+        keys, failures = run_specs(args, runner.path, specs, store)
+        failed += len(failures)
+        frames.append(store.load(keys).assign(model=label))
+    results = pd.concat(frames, ignore_index=True)
+    write_atomically(out / "results.csv", results.to_csv(index=False))
+    baseline = labels[-1]
+    table = comparison_table(results, baseline)
+    write_atomically(out / "comparison.csv", table.to_csv(index=False))
+    validations = {}
+    if not args.no_validation:
+        for label, runner in zip(labels, runners):
+            print(f"{label}: validation against the multibody reference", file=sys.stderr)
+            validations[label] = _validate(runner, label, out)
+    fmus = {label: {"path": str(r.path), "sha256": r.sha256} for label, r in zip(labels, runners)}
+    report = write_report(table, baseline, fmus, validations, out)
+    print(future_work_5(table, baseline))
+    print(f"wrote {report}, {report.with_suffix('.html')} and {out / 'comparison.csv'}")
+    return 1 if failed else 0

@@ -1,0 +1,62 @@
+"""comparison.csv: each model's criteria per cell, their seed spread and their difference from
+the baseline model, and whether that difference stands out from the seed-to-seed spread.
+
+A cell is one operating point (speed, IRI, crossfall). Its value is the mean over the road seeds;
+its seed spread the standard deviation over them. Models run on the same roads, so the
+difference is the mean of the per-seed differences from the baseline: in points for the
+left/right differences (pd_*, already in %), in % of the baseline's value otherwise. It is
+significant only where it exceeds the larger of the two models' seed spreads in that cell,
+in the same unit: a model gap smaller than the change from one road to the next is not one to
+act on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..runs import RESULT_COLUMNS
+
+CELL = ["speed_kmh", "iri", "crossfall_pct"]
+CRITERIA = [c for c in RESULT_COLUMNS if c.split("_")[0] in ("mean", "dlc", "A1", "A4", "pd")]
+
+
+def in_points(criterion: str) -> bool:
+    """Left/right percentage differences are compared in points, the rest in %."""
+    return criterion.startswith("pd_")
+
+
+def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
+    """One row per (model, cell, criterion); results carry a `model` column and the seeds."""
+    long = results.melt(id_vars=["model", *CELL, "seed"], value_vars=CRITERIA, var_name="criterion")
+    base = long[long.model == baseline].drop(columns="model").rename(columns={"value": "base"})
+    paired = long.merge(base, on=[*CELL, "seed", "criterion"], how="inner")
+    paired["delta"] = paired.value - paired.base
+    table = (
+        paired.groupby(["model", *CELL, "criterion"], sort=False)
+        .agg(
+            value=("value", "mean"),
+            seed_spread=("value", "std"),
+            baseline=("base", "mean"),
+            baseline_spread=("base", "std"),
+            mean_delta=("delta", "mean"),
+            seeds=("seed", "nunique"),
+        )
+        .reset_index()
+    )
+    points = table.criterion.map(in_points)
+    scale = np.where(points, 1.0, 100.0 / table.baseline.abs())
+    spread = np.maximum(table.seed_spread.fillna(0.0), table.baseline_spread.fillna(0.0))
+    table["difference"] = table.mean_delta * scale
+    table["unit"] = np.where(points, "points", "%")
+    table["spread_in_unit"] = spread * scale
+    table["significant"] = (table.model != baseline) & (
+        table.difference.abs() > table.spread_in_unit
+    )
+    order = {name: k for k, name in enumerate(dict.fromkeys(results.model))}
+    table = table.sort_values(
+        ["model", "criterion", *CELL], key=lambda c: c.map(order) if c.name == "model" else c
+    )
+    columns = ["model", *CELL, "criterion", "value", "seed_spread", "baseline"]
+    columns += ["difference", "unit", "spread_in_unit", "significant", "seeds"]
+    return table[columns].reset_index(drop=True)
