@@ -23,7 +23,7 @@ from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
 from .figures import write_figures
 from .fmu_runner import FmuRunner
 from .markdown import markdown_table
-from .runs import RunSpec
+from .runs import RunSpec, wheelbase_of
 from .study import full_study
 from .sweep import ResultStore, execute
 from .tables import long_form, write_base_tables, write_study_tables
@@ -59,6 +59,10 @@ def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
     """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front."""
     for parameters in {tuple(sorted(spec.parameters().items())) for spec in specs}:
         runner.check_setup(dict(parameters))
+        try:
+            wheelbase_of(runner, dict(parameters))
+        except ValueError as error:
+            raise UsageError(str(error)) from error
 
 
 def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore):

@@ -211,3 +211,13 @@ def test_two_builds_of_one_model_are_compared_side_by_side(truck_fmu, tmp_path):
     light, heavy = results.sort_values("mean_fl").mean_fl
     assert heavy - light == pytest.approx(5000 * 9.81 * 1.55 / 3.5 / 2, rel=1e-3)
     assert set(pd.read_csv(out / "comparison.csv").columns[: len(CELL) + 1]) == {"model", *CELL}
+
+
+@pytest.mark.parametrize("command", ["sweep", "compare"])
+def test_an_fmu_without_a_wheelbase_is_refused_before_any_run(truck_fmu, tmp_path, command):
+    fmu = build_test_fmu("NoWheelbaseTruck", tmp_path)
+    fmus = ("--fmu", fmu) if command == "sweep" else ("--fmu", fmu, "--fmu", str(truck_fmu))
+    done = run_harness(command, *fmus, *TINY, "--length", "100", "--out", tmp_path / "o")
+    assert done.returncode == 2, done.stderr
+    assert "needs the wheelbase" in done.stderr and len(done.stderr.strip().splitlines()) == 1
+    assert not list((tmp_path / "o").glob("runs/*.json"))

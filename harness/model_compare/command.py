@@ -171,6 +171,11 @@ def run(args: argparse.Namespace) -> int:
         keys, failures = run_specs(args, runner.path, specs, store)
         failed += len(failures)
         frames.append(store.load(keys).assign(model=label))
+    if failed:
+        print(
+            f"{failed} runs failed: no comparison is written; rerun to retry them", file=sys.stderr
+        )
+        return 1
     results = pd.concat(frames, ignore_index=True)
     write_atomically(out / "results.csv", results.to_csv(index=False))
     baseline = labels[-1]
@@ -185,4 +190,4 @@ def run(args: argparse.Namespace) -> int:
     report = write_report(table, baseline, fmus, validations, out)
     print(future_work_5(table, baseline))
     print(f"wrote {report}, {report.with_suffix('.html')} and {out / 'comparison.csv'}")
-    return 1 if failed else 0
+    return 0
