@@ -29,8 +29,11 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import uuid
 import zipfile
 from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import tostring
 
 ROOT = Path(__file__).resolve().parent
 FMU_SRC = ROOT / "fmu_src"
@@ -38,6 +41,9 @@ BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
 FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
 #: The FMI face every project FMU ships besides its own libraries.
 SHARED_LIBRARY = "vehicle_fmi"
+NATIVE = FMU_SRC / "native"
+#: Native FMUs -> the Python model whose equations and variables they are generated from.
+NATIVE_FMUS = {"Truck9DoFNative": "Truck9DoF"}
 #: Platforms whose binary the FMU carries: only the one the bridge is compiled for.
 PLATFORM = "linux64"
 
@@ -61,47 +67,69 @@ def _fmi_headers() -> Path:
     return headers
 
 
-def compile_bridge(target: Path) -> Path:
-    """Compile the FMI layer into target (a shared library) and return it."""
-    compiler = shutil.which(os.environ.get("CC", "cc"))
+#: The MinGW cross compiler that, when installed, adds a win64 binary to the native FMUs.
+WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+
+
+def compile_shared(
+    source: Path,
+    target: Path,
+    includes: list[Path],
+    defines: dict[str, str] | None = None,
+    windows: bool = False,
+) -> Path:
+    """Compile one C file into a shared library: with the system C compiler ($CC or cc), or
+    with the MinGW cross compiler into a Windows DLL (deterministic: no PE timestamp)."""
+    compiler = shutil.which(WINDOWS_COMPILER if windows else os.environ.get("CC", "cc"))
     if compiler is None:
         raise BuildError(
-            "no C compiler found (looked for $CC or 'cc'): the FMUs' FMI layer is C."
+            "no C compiler found (looked for $CC or 'cc'): the FMUs' binaries are C."
             " Install one, e.g. 'apt-get install gcc', or set CC"
         )
+    command = [compiler, "-std=gnu11", "-O2", "-g0", "-Wall", "-Wextra", "-Werror", "-shared"]
+    command += [f"-ffile-prefix-map={ROOT}=."]
+    command += [f"-I{folder}" for folder in includes]
+    command += [f"-D{name}={value}" for name, value in (defines or {}).items()]
+    command += [str(source), "-o", str(target)]
+    if windows:
+        command += ["-s", "-static-libgcc", "-Wl,--no-insert-timestamp,--disable-auto-image-base"]
+        command += ["-lm"]
+    else:
+        command += ["-fPIC", "-fvisibility=hidden", "-lpthread", "-lm"]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BuildError(f"compiling {source.name} failed:\n{done.stderr.strip()}")
+    return target
+
+
+def compile_bridge(target: Path) -> Path:
+    """The FMI layer of the Python FMUs (needs the Python headers, links no libpython)."""
     python_include = Path(sysconfig.get_paths()["include"])
     if not (python_include / "Python.h").is_file():
         raise BuildError(
             f"Python.h is missing from {python_include}: install the Python headers"
             " (e.g. 'apt-get install python3-dev')"
         )
-    command = [
-        compiler,
-        "-std=gnu11",
-        "-O2",
-        "-g0",
-        "-Wall",
-        "-Wextra",
-        "-Werror",
-        "-shared",
-        "-fPIC",
-        "-fvisibility=hidden",
-        f"-ffile-prefix-map={ROOT}=.",
-        f"-I{python_include}",
-        f"-I{_fmi_headers()}",
-        str(BRIDGE_SOURCE),
-        "-o",
-        str(target),
-        "-lpthread",
-    ]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise BuildError(f"compiling {BRIDGE_SOURCE.name} failed:\n{done.stderr.strip()}")
-    return target
+    return compile_shared(BRIDGE_SOURCE, target, [python_include, _fmi_headers()])
+
+
+def write_fixed_zip(path: Path, entries: dict[str, bytes]) -> Path:
+    """An FMU archive with sorted entries and fixed timestamps, readable like any user file."""
+    with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".fmu") as handle:
+        temporary = Path(handle.name)
+    with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as target:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, FIXED_ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.endswith((".so", ".dll")) else 0o644) << 16
+            target.writestr(info, entries[name])
+    temporary.chmod(0o666 & ~_umask())  # not the 0600 of a temporary file
+    temporary.replace(path)
+    return path
 
 
 def _write_archive(path: Path, model_identifier: str, bridge: Path, packages: list[str]) -> None:
-    """Rewrite the archive: own module names, sorted entries, fixed timestamps, our binary."""
+    """Rewrite pythonfmu's archive: own module names, our binary, fixed timestamps."""
     with zipfile.ZipFile(path) as source:
         entries = {
             info.filename: source.read(info.filename)
@@ -112,16 +140,7 @@ def _write_archive(path: Path, model_identifier: str, bridge: Path, packages: li
         }
     entries = _own_module_names(entries, packages, model_identifier)
     entries[f"binaries/{PLATFORM}/{model_identifier}.so"] = bridge.read_bytes()
-    with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".fmu") as handle:
-        temporary = Path(handle.name)
-    with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as target:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, FIXED_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
-            target.writestr(info, entries[name])
-    temporary.chmod(0o666 & ~_umask())  # readable like any file the user writes, not 0600
-    temporary.replace(path)
+    write_fixed_zip(path, entries)
 
 
 def _own_module_names(entries: dict[str, bytes], packages: list[str], script: str) -> dict:
@@ -190,6 +209,71 @@ def build(name: str, script: Path, dest: Path) -> Path:
     return build_fmu(script, dest, libraries(script))
 
 
+def build_native(name: str, dest: Path) -> Path:
+    """A native FMU: C generated from its Python model (fmu_src/native), no Python at run time.
+
+    The archive carries the C sources (generated header included) under sources/, so that it
+    can be compiled for another platform, and a win64 DLL when the MinGW cross compiler is
+    installed (`apt-get install gcc-mingw-w64-x86-64`).
+    """
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch = Path(scratch)
+        header = scratch / "truck9dof_model.h"
+        done = subprocess.run(
+            [sys.executable, str(NATIVE / "generate.py"), str(header)],
+            capture_output=True,
+            text=True,
+        )
+        if done.returncode != 0:
+            raise BuildError(f"generating {header.name} failed:\n{done.stderr.strip()}")
+        source = NATIVE / "truck9dof_native.c"
+        sources = {p.name: p.read_bytes() for p in (source, NATIVE / "linalg.h", header)}
+        digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
+        guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
+        binary = compile_shared(
+            source,
+            scratch / f"{name}.so",
+            [scratch, NATIVE, _fmi_headers()],
+            {"MODEL_GUID": f'"{guid}"'},
+        )
+        entries = {
+            "modelDescription.xml": _native_model_description(NATIVE_FMUS[name], name, guid),
+            f"binaries/{PLATFORM}/{name}.so": binary.read_bytes(),
+            **{f"sources/{file}": data for file, data in sources.items()},
+        }
+        if shutil.which(WINDOWS_COMPILER):
+            dll = compile_shared(
+                source,
+                scratch / f"{name}.dll",
+                [scratch, NATIVE, _fmi_headers()],
+                {"MODEL_GUID": f'"{guid}"'},
+                windows=True,
+            )
+            entries[f"binaries/win64/{name}.dll"] = dll.read_bytes()
+        return write_fixed_zip(dest / f"{name}.fmu", entries)
+
+
+def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
+    """The Python model's modelDescription.xml, made the native FMU's."""
+    script = fmu_sources()[model]
+    libraries(script)  # fmu_src on sys.path
+    slave = getattr(importlib.import_module(model), model)(
+        instance_name="dummyInstance", resources=str(FMU_SRC)
+    )
+    root = slave.to_xml()
+    root.set("modelName", identifier)
+    root.set("guid", guid)
+    root.set(
+        "generationTool", "road-damage toolkit build.py: C generated from fmu_src/truck9dof_lib"
+    )
+    root.set("description", root.get("description") + "; native C, no Python at run time")
+    co_simulation = root.find("CoSimulation")
+    co_simulation.set("modelIdentifier", identifier)
+    co_simulation.set("needsExecutionTool", "false")
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+
+
 def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -200,13 +284,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dest", type=Path, default=ROOT / "build")
     args = parser.parse_args(argv)
     sources = fmu_sources()
-    unknown = sorted(set(args.names) - set(sources))
+    unknown = sorted(set(args.names) - set(sources) - set(NATIVE_FMUS))
     if unknown:
         print(f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC}", file=sys.stderr)
         return 2
-    for name in args.names or sources:
+    for name in args.names or [*sources, *NATIVE_FMUS]:
         try:
-            path = build(name, sources[name], args.dest)
+            if name in NATIVE_FMUS:
+                path = build_native(name, args.dest)
+            else:
+                path = build(name, sources[name], args.dest)
         except BuildError as error:
             print(f"build.py: {error}", file=sys.stderr)
             return 1

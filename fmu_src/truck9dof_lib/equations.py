@@ -8,6 +8,10 @@ disturbances whose static response is solved for, not assumed.
 
 The model is linear in its states except for tyre lift-off (a tyre cannot pull), which the
 integrator adds through `TruckEquations.tyre_force_input`.
+
+`TruckForces` evaluates the force elements; it runs on floats (with `math`) or on sympy symbols
+(with sympy's functions), which is how the native FMU's C code is generated from this very file
+(fmu_src/native/generate.py). `TruckEquations` extracts the numeric matrices from it.
 """
 
 from __future__ import annotations
@@ -57,21 +61,22 @@ class Axle:
     relax: float  # lateral relaxation length [m]
 
 
-class TruckEquations:
-    """Affine equations of motion dx/dt = A x + B u + c, with tyre contact forces exposed.
+class TruckForces:
+    """The force elements, the mass matrix and the outputs, evaluated one by one as derived.
 
-    The class evaluates the force elements one by one (so that the physics reads as in the
-    derivation) and extracts the matrices from that single evaluation path.
+    `functions` supplies atan, cos and sin: the math module for numbers, sympy for symbols (then
+    arrays hold objects).
     """
 
-    def __init__(self, values: Mapping[str, float]) -> None:
+    def __init__(self, values: Mapping[str, float], functions=math) -> None:
         v = dict(values)
         self.values = v
+        self._dtype = float if functions is math else object
         self.speed = v["speed"]
         g = v["g"]
-        psi = math.atan(v["crossfall"])
-        self.g_normal = g * math.cos(psi)  # gravity along -z [m/s2]
-        self.g_lateral = g * math.sin(psi)  # gravity along +y (toward the low, left side)
+        psi = functions.atan(v["crossfall"])
+        self.g_normal = g * functions.cos(psi)  # gravity along -z [m/s2]
+        self.g_lateral = g * functions.sin(psi)  # gravity along +y (toward the low, left side)
         self.m_s = v["m_s"]
         self.e = v["eccentricity"]
         self.h_s = v["h_s"]
@@ -85,11 +90,9 @@ class TruckEquations:
         self.h_pitch_axis = f.share * f.h_rc + r.share * r.h_rc  # pitch axis height [m]
         self.I_sr, self.I_sp = v["I_sr"], v["I_sp"]
         self.mass_matrix = self._mass_matrix()
-        self._mass_inverse = np.linalg.inv(self.mass_matrix)
-        self.A, self.B, self.c = self._affine_system()
-        self.tyre_force_input = self._tyre_force_input()
-        self.Cz, self.Dz, self.fz0 = self._affine_outputs(self.tyre_forces)
-        self.Cy, self.Dy, self.y0 = self._affine_outputs(self.diagnostics)
+
+    def _zeros(self, shape) -> np.ndarray:
+        return np.zeros(shape, dtype=self._dtype)
 
     @staticmethod
     def _axle(v: Mapping[str, float], side: str, x: float, share: float) -> Axle:
@@ -172,7 +175,7 @@ class TruckEquations:
     # ----- equations of motion ----------------------------------------------------------------
     def _mass_matrix(self) -> np.ndarray:
         """Mass matrix after eliminating the roll-centre joint forces (docs/model.md, sec. 4)."""
-        m = np.zeros((N_VEL, N_VEL))
+        m = self._zeros((N_VEL, N_VEL))
         m[0, 0] = self.m_s
         m[1, 1] = self.I_sp + self.m_s * (self.h_s - self.h_pitch_axis) ** 2
         m[2, 2] = self.I_sr
@@ -181,7 +184,7 @@ class TruckEquations:
             hp, d = self.h_s - axle.h_rc, axle.h_rc - axle.h_u
             r = 5 + 2 * i  # axle roll row
             # Lateral acceleration of the axle CoG: a_y + hp * roll'' + d * roll_u''.
-            lever = np.zeros(N_VEL)
+            lever = self._zeros(N_VEL)
             lever[3], lever[2], lever[r] = 1.0, hp, d
             m[3] += axle.m_u * lever
             m[2] += axle.m_u * hp * lever
@@ -194,7 +197,7 @@ class TruckEquations:
         self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
     ) -> np.ndarray:
         """Right-hand side f of M a = f, acceleration order as VELOCITIES [N, N m]."""
-        f = np.zeros(N_VEL)
+        f = self._zeros(N_VEL)
         roll, pitch = x[2], x[1]
         g_n, g_y = self.g_normal, self.g_lateral
         f[0] = -self.m_s * g_n
@@ -236,28 +239,27 @@ class TruckEquations:
             )
         return f
 
-    def derivatives(
-        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
-    ) -> np.ndarray:
-        """dx/dt, evaluated element by element (slow; the integrator uses the matrices)."""
-        dx = np.empty(N_STATES)
-        dx[:N_POS] = x[[7, 8, 9, 11, 12, 13, 14]]
-        dx[N_POS : N_POS + N_VEL] = self._mass_inverse @ self.generalised_forces(
-            x, u, tyre_force_extra
-        )
+    def position_rates(self, x: np.ndarray) -> np.ndarray:
+        """d/dt of the positions: the generalised velocities (vy has no position state)."""
+        return x[[7, 8, 9, 11, 12, 13, 14]]
+
+    def relaxation_rates(self, x: np.ndarray) -> np.ndarray:
+        """d/dt of the dynamic lateral tyre forces of both axles [N/s]."""
+        rates = self._zeros(len(RELAXATION))
         for i, axle in enumerate(self.axles):
             hp = self.h_s - axle.h_rc
             contact_lateral_velocity = x[10] + hp * x[9] + axle.h_rc * x[12 + 2 * i]
             # First-order relaxation (Eqs. 27-30): (L/V) dF/dt + F = -C_alpha * v_y / V.
-            dx[15 + i] = (
+            rates[i] = (
                 -self.cornering_stiffness(axle) * contact_lateral_velocity - self.speed * x[15 + i]
             ) / axle.relax
-        return dx
+        return rates
 
     # ----- outputs -----------------------------------------------------------------------------
     def tyre_forces(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Unclipped vertical tyre forces fl, fr, rl, rr [N]."""
-        return np.array([*self.tyre_forces_linear(x, u, 0), *self.tyre_forces_linear(x, u, 1)])
+        forces = [*self.tyre_forces_linear(x, u, 0), *self.tyre_forces_linear(x, u, 1)]
+        return np.array(forces, dtype=self._dtype)
 
     def diagnostics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The DIAGNOSTICS outputs [rad, N, N m]."""
@@ -271,8 +273,53 @@ class TruckEquations:
                 self.lateral_tyre_force(x, 1),
                 self.anti_roll_moment(x, 0),
                 self.anti_roll_moment(x, 1),
-            ]
+            ],
+            dtype=self._dtype,
         )
+
+    # ----- static equilibrium and stability ---------------------------------------------------
+    def roll_stability_margin(self) -> tuple[float, float]:
+        """(roll stiffness, overturning stiffness) about the roll axis [N m/rad].
+
+        Roll stiffness: suspension and anti-roll bar of both axles, each in series with its
+        tyres. Overturning stiffness: gravity acting on the sprung CoG above the roll axis.
+        """
+        stiffness = 0.0
+        overturning = 0.0
+        for axle in self.axles:
+            suspension = 2.0 * axle.k * axle.half_spring_track**2 + axle.k_arb
+            tyres = 2.0 * axle.k_t * axle.half_track**2
+            stiffness += suspension * tyres / (suspension + tyres)
+            overturning += self.design_spring_load(axle) * (self.h_s - axle.h_rc)
+        return stiffness, overturning * self.g_normal / self.values["g"]
+
+
+class TruckEquations(TruckForces):
+    """Affine equations of motion dx/dt = A x + B u + c, with tyre contact forces exposed.
+
+    The matrices are read off the element-wise evaluation of TruckForces (one evaluation path
+    for the physics), column by column.
+    """
+
+    def __init__(self, values: Mapping[str, float]) -> None:
+        super().__init__(values)
+        self._mass_inverse = np.linalg.inv(self.mass_matrix)
+        self.A, self.B, self.c = self._affine_system()
+        self.tyre_force_input = self._tyre_force_input()
+        self.Cz, self.Dz, self.fz0 = self._affine_outputs(self.tyre_forces)
+        self.Cy, self.Dy, self.y0 = self._affine_outputs(self.diagnostics)
+
+    def derivatives(
+        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
+    ) -> np.ndarray:
+        """dx/dt, evaluated element by element (slow; the integrator uses the matrices)."""
+        dx = np.empty(N_STATES)
+        dx[:N_POS] = self.position_rates(x)
+        dx[N_POS : N_POS + N_VEL] = self._mass_inverse @ self.generalised_forces(
+            x, u, tyre_force_extra
+        )
+        dx[N_POS + N_VEL :] = self.relaxation_rates(x)
+        return dx
 
     # ----- matrix extraction -------------------------------------------------------------------
     def _affine_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -296,7 +343,6 @@ class TruckEquations:
         dy = np.column_stack([output(x0, e) - y0 for e in np.eye(len(ROAD_INPUTS))])
         return cy, dy, y0
 
-    # ----- static equilibrium and stability ---------------------------------------------------
     def static_state(self, road: np.ndarray) -> np.ndarray:
         """The state at rest on constant road heights under the four wheels."""
         return np.linalg.solve(self.A, -(self.B @ road + self.c))
@@ -311,18 +357,3 @@ class TruckEquations:
                 " N m/rad of springs (k_f, k_r, spring_track_f/r), anti-roll bars (k_arb_f/r)"
                 " and tyres (k_t_f/r, track_f/r); lower h_s or stiffen the suspension"
             )
-
-    def roll_stability_margin(self) -> tuple[float, float]:
-        """(roll stiffness, overturning stiffness) about the roll axis [N m/rad].
-
-        Roll stiffness: suspension and anti-roll bar of both axles, each in series with its
-        tyres. Overturning stiffness: gravity acting on the sprung CoG above the roll axis.
-        """
-        stiffness = 0.0
-        overturning = 0.0
-        for axle in self.axles:
-            suspension = 2.0 * axle.k * axle.half_spring_track**2 + axle.k_arb
-            tyres = 2.0 * axle.k_t * axle.half_track**2
-            stiffness += suspension * tyres / (suspension + tyres)
-            overturning += self.design_spring_load(axle) * (self.h_s - axle.h_rc)
-        return stiffness, overturning * self.g_normal / self.values["g"]
