@@ -5,17 +5,21 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
-# OS packages: a C compiler and the Python headers for the FMUs' FMI layer (fmu_src/bridge),
-# valgrind for one test. Installed with apt-get when missing and we may (root on
-# Debian/Ubuntu); otherwise build.py and the test say what is missing.
-APT_PACKAGES := gcc valgrind
+# OS packages, each with the check that it is there: a C compiler and the Python headers for the
+# FMUs' binaries (fmu_src/bridge, fmu_src/native), valgrind for one test, libtbb12 for the ecos
+# command-line tool that tests the native FMU in a host without Python. Installed with apt-get
+# when missing and we may (root on Debian/Ubuntu); otherwise build.py and the tests say what is
+# missing. (gcc-mingw-w64-x86-64, if installed, adds a win64 binary to the native FMU.)
 HAS_PYTHON_H := $(shell $(PYTHON) -c "import os, sysconfig; print(int(os.path.isfile(os.path.join(sysconfig.get_paths()['include'], 'Python.h'))))")
+OS_CHECKS := gcc:"command -v cc" valgrind:"command -v valgrind" \
+	libtbb12:"/sbin/ldconfig -p | grep -q libtbb.so.12" python3-dev:"test $(HAS_PYTHON_H) = 1"
 
 .PHONY: run test build lint benchmark clean os-packages
 
 os-packages:
-	@missing=""; for p in $(APT_PACKAGES); do command -v $$p >/dev/null || missing="$$missing $$p"; done; \
-	[ "$(HAS_PYTHON_H)" = 1 ] || missing="$$missing python3-dev"; \
+	@missing=""; for item in $(OS_CHECKS); do \
+	  package=$${item%%:*}; check=$${item#*:}; eval "$$check" >/dev/null 2>&1 || missing="$$missing $$package"; \
+	done; \
 	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	    echo "installing OS packages:$$missing"; \

@@ -33,6 +33,12 @@ def vehicle_fmus(tmp_path_factory, truck_fmu) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def native_fmu(tmp_path_factory) -> Path:
+    """Truck9DoFNative.fmu, generated and compiled from this checkout."""
+    return build.build_native("Truck9DoFNative", tmp_path_factory.mktemp("native"))
+
+
+@pytest.fixture(scope="session")
 def truck_runner(truck_fmu):
     from harness.fmu_runner import FmuRunner
 

@@ -386,7 +386,8 @@ static int start(Truck *t, char *error, size_t size)
     return 0;
 }
 
-/* Build the model and put the truck at rest, unless that is done for the current set-up. */
+/* Build the model and put the truck at rest, unless that is done for the current set-up. An error
+ * is "<Python exception type>: <message>", as the pythonfmu truck reports it. */
 static int prepare(Truck *t, char *error, size_t size)
 {
     if (t->phase == STEPPING || t->prepared) return 0;
@@ -395,11 +396,16 @@ static int prepare(Truck *t, char *error, size_t size)
     for (int i = 0; i < 2; i++)
         if (!(fabs(heights[i]) <= MAX_ROAD_HEIGHT_M)) {
             char h[64];
-            snprintf(error, size, "initial %s = %s m is not a road height (finite, within +-%g m)",
+            snprintf(error, size,
+                "ValueError: initial %s = %s m is not a road height (finite, within +-%g m)",
                 names[i], repr(h, sizeof h, heights[i]), MAX_ROAD_HEIGHT_M);
             return -1;
         }
-    if (build_model(t, error, size) != 0 || start(t, error, size) != 0) return -1;
+    const char *kind = "ParameterError: ";
+    strcpy(error, kind);
+    size_t used = strlen(kind);
+    if (build_model(t, error + used, size - used) != 0 || start(t, error + used, size - used) != 0)
+        return -1;
     t->prepared = 1;
     return 0;
 }
@@ -668,7 +674,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     TRUCK(c);
     char error[2048];
     if (prepare(t, error, sizeof error) != 0) {
-        logf_(t, fmi2Error, "fmi2ExitInitializationMode: ParameterError: %s", error);
+        logf_(t, fmi2Error, "fmi2ExitInitializationMode: %s", error);
         return fmi2Error;
     }
     t->phase = STEPPING;
@@ -729,7 +735,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         if (is_output(vr[i])) {
             char error[2048];
             if (prepare(t, error, sizeof error) != 0) {
-                logf_(t, fmi2Error, "fmi2GetReal: ParameterError: %s", error);
+                logf_(t, fmi2Error, "fmi2GetReal: %s", error);
                 return fmi2Error;
             }
             value[i] = t->outputs[vr[i] - VR_FIRST_OUTPUT];

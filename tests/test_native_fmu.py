@@ -1,0 +1,200 @@
+"""Truck9DoFNative: the truck without Python. Equal to the pythonfmu Truck9DoF on every stored
+reference case and through lift-off, the same answers to bad input, no Python symbol in its
+binary, and a run in a C++ host (the ecos command-line tool) with no Python around."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import stat
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from fmpy.validation import validate_fmu
+from helpers import HandDriven, run_harness
+
+import build
+from harness.contract import TYRE_FORCES
+from harness.fmu_runner import FmuRunner
+from harness.reference.traces import held_inputs, load_case, load_manifest
+
+OK, DISCARD, ERROR = 0, 2, 3
+
+
+@pytest.fixture(scope="module")
+def pair(truck_fmu, native_fmu):
+    return FmuRunner(truck_fmu), FmuRunner(native_fmu)
+
+
+def _relative_gap(a: dict, b: dict) -> float:
+    """The largest tyre-force difference relative to the force (at least 1 kN)."""
+    return max(
+        float(np.max(np.abs(a[f] - b[f]) / np.maximum(np.abs(a[f]), 1e3))) for f in TYRE_FORCES
+    )
+
+
+@pytest.mark.slow
+def test_equal_to_the_pythonfmu_truck_on_every_reference_case(pair):
+    python, native = pair
+    manifest = load_manifest()
+    lifted = 0
+    for meta in manifest["cases"]:
+        case = load_case(meta["name"], manifest=manifest)
+        left, right, step = held_inputs(case)
+        parameters = {k: case.parameters[k] for k in ("speed", "crossfall")}
+        parameters.update(case.meta.get("overrides", {}))
+        a = python.run(left, right, step, parameters).outputs
+        b = native.run(left, right, step, parameters).outputs
+        assert _relative_gap(a, b) < 1e-9, case.name
+        assert b["liftoff_time"][-1] == pytest.approx(a["liftoff_time"][-1], abs=1e-12)
+        lifted += a["liftoff_time"][-1] > 0
+    assert lifted >= 2  # IRI 10 cases leave the road: lift-off is compared too
+
+
+def test_equal_through_lift_off_on_a_kerb(pair):
+    python, native = pair
+    left = np.where((np.arange(4000) > 500) & (np.arange(4000) < 530), 0.15, 0.0)
+    a = python.run(left, np.zeros(4000), 4.5e-4, {"crossfall": 0.05}).outputs
+    b = native.run(left, np.zeros(4000), 4.5e-4, {"crossfall": 0.05}).outputs
+    assert a["liftoff_time"][-1] > 0.005
+    assert _relative_gap(a, b) < 1e-9
+    assert b["liftoff_time"][-1] == pytest.approx(a["liftoff_time"][-1], abs=1e-12)
+
+
+@pytest.mark.parametrize("step_s", [2.5e-4, 1e-3, 3.7e-3])
+def test_equal_at_any_communication_step(pair, step_s):
+    python, native = pair
+    rng = np.random.default_rng(4)
+    left, right = rng.normal(0, 0.004, (2, 600))
+    a = python.run(left, right, step_s, {"crossfall": 0.02, "eccentricity": 0.1}).outputs
+    b = native.run(left, right, step_s, {"crossfall": 0.02, "eccentricity": 0.1}).outputs
+    assert _relative_gap(a, b) < 1e-9
+
+
+BAD_CALLS = [
+    ("m_s negative", {"m_s": -1.0}, None),
+    ("crossfall 20 %", {"crossfall": 0.2}, None),
+    ("roll-unstable", {"h_s": 5.0, "k_f": 1e3}, None),
+    ("cannot stand", {"eccentricity": 0.9}, None),
+    ("NaN initial road", {"road_left": math.nan}, None),
+    ("NaN road in a step", {}, ("road_left", math.nan)),
+    ("absurd road in a step", {}, ("road_right", 1e300)),
+]
+
+
+@pytest.mark.parametrize("label, set_up, in_step", BAD_CALLS, ids=[c[0] for c in BAD_CALLS])
+def test_the_same_answers_to_bad_input(truck_fmu, native_fmu, label, set_up, in_step):
+    """Status and message of every call are those of the pythonfmu truck."""
+    answers = []
+    for fmu in (truck_fmu, native_fmu):
+        truck = HandDriven(fmu)
+        statuses = [truck.initialise(**set_up)]
+        if in_step:
+            truck.set(**{in_step[0]: in_step[1]})
+        statuses.append(truck.status("doStep", 0.0, 1e-3))
+        statuses.append(truck.set(speed=5.0))
+        answers.append(
+            (statuses, [line.replace("Truck9DoFNative", "Truck9DoF") for line in truck.log])
+        )
+        truck.free()
+    (python_status, python_log), (native_status, native_log) = answers
+    assert native_status == python_status, (label, python_log, native_log)
+    assert native_log == python_log
+
+
+def test_static_loads_in_initialisation_mode_and_a_usable_instance_after_errors(native_fmu):
+    truck = HandDriven(native_fmu)
+    truck.fmu.setupExperiment(startTime=0.0)
+    truck.fmu.enterInitializationMode()
+    truck.set(crossfall=0.02)
+    assert truck.get(*TYRE_FORCES) == pytest.approx([32077, 29142, 41579, 36535], abs=1)
+    assert truck.status("exitInitializationMode") == OK
+    assert truck.set(crossfall=0.05) == ERROR and "is fixed" in truck.log[-1]
+    assert truck.set(Fz_fl=1.0) == ERROR
+    for k in range(5):
+        assert truck.status("doStep", k * 1e-3, 1e-3) == OK
+    assert truck.status("reset") == OK
+    truck.free()
+
+
+def test_compliant_with_fmi_2(native_fmu):
+    assert validate_fmu(str(native_fmu)) == []
+    fmutool = shutil.which("fmutool") or str(Path(build.ROOT) / ".venv" / "bin" / "fmutool")
+    done = subprocess.run(
+        [fmutool, "-input", str(native_fmu), "-check"], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0 and "compliant with FMI-2.0" in done.stdout + done.stderr
+
+
+def test_the_binary_needs_no_python(native_fmu, tmp_path):
+    with zipfile.ZipFile(native_fmu) as archive:
+        archive.extract("binaries/linux64/Truck9DoFNative.so", tmp_path)
+        names = archive.namelist()
+    binary = tmp_path / "binaries" / "linux64" / "Truck9DoFNative.so"
+    undefined = subprocess.run(
+        ["nm", "-D", "--undefined-only", str(binary)], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert not [s for s in undefined if s.startswith(("Py", "_Py"))]
+    needed = subprocess.run(["readelf", "-d", str(binary)], capture_output=True, text=True).stdout
+    assert "libpython" not in needed
+    assert not [n for n in names if n.startswith("resources/")]  # no Python sources shipped
+    assert {"sources/truck9dof_native.c", "sources/truck9dof_model.h"} <= set(names)
+
+
+def test_the_build_is_reproducible_and_the_generated_c_follows_the_equations(native_fmu, tmp_path):
+    again = build.build_native("Truck9DoFNative", tmp_path)
+    assert build.sha256(again) == build.sha256(native_fmu)
+    with zipfile.ZipFile(native_fmu) as archive:
+        header = archive.read("sources/truck9dof_model.h").decode()
+    assert "Generated by fmu_src/native/generate.py" in header
+    assert '{"k_arb_f", 0.0, "N.m/rad", 0, 1}' in header  # the parameter table, generated
+
+
+def _ecos(tmp_path: Path) -> Path:
+    """The ecos command-line tool of the ecospy wheel (a dev dependency), made executable."""
+    ecospy = pytest.importorskip("ecospy")
+    source = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    target = tmp_path / "ecos"
+    shutil.copy(source, target)
+    target.chmod(target.stat().st_mode | stat.S_IXUSR)
+    return target
+
+
+@pytest.mark.slow
+def test_runs_in_the_ecos_command_line_tool_without_python(native_fmu, pair, tmp_path):
+    ecos = _ecos(tmp_path)
+    clean = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}  # no LD_PRELOAD, no PYTHON*
+    assert not any(k.startswith(("PYTHON", "LD_")) for k in clean)
+    done = subprocess.run(
+        [str(ecos), "simulate", "--path", str(native_fmu), "--stepSize", "0.001"]
+        + ["--stopTime", "0.5", "--noParallel"],
+        cwd=tmp_path,
+        env=clean,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    table = pd.read_csv(tmp_path / "Truck9DoFNative.csv", skipinitialspace=True)
+    table.columns = [c.split("::")[-1].split("[")[0] for c in table.columns]
+    expected = pair[1].run(np.zeros(500), np.zeros(500), 1e-3).outputs
+    for name in TYRE_FORCES:
+        assert table[name].iloc[-1] == pytest.approx(expected[name][-1], rel=1e-6)
+
+
+@pytest.mark.slow
+def test_validate_and_the_quick_reproduction_pass_with_it(native_fmu, tmp_path):
+    done = run_harness("validate", "--fmu", native_fmu, "--out", tmp_path / "v", timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    done = run_harness(
+        "reproduce", "--quick", "--fmu", native_fmu, "--out", tmp_path / "r", "--no-progress"
+    )
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    comparison = pd.read_csv(tmp_path / "r" / "comparison.csv")
+    assert len(comparison) >= 900 and comparison.within.all()
+    assert os.environ.get("LD_PRELOAD") is None
