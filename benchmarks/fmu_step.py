@@ -1,8 +1,9 @@
 """Per-step cost of the vehicle FMUs through fmpy against an empty FMU with the same interface.
 
-Truck9DoF, QuarterCar, PitchPlane and the empty NullTruck are driven by the harness's own loop
-(FmuRunner) over the same road, interleaved, best of several repeats; the ratio to NullTruck is
-what the FMI call costs with the model inside.
+Truck9DoF, QuarterCar, PitchPlane, Truck9DoFNative and the empty NullTruck (a pythonfmu FMU that
+does nothing: the floor of any pythonfmu FMU) are driven by the harness's own loop (FmuRunner)
+over the same road, interleaved, best of several repeats; the ratio to NullTruck is what the
+FMI call costs with the model inside.
 Run: python benchmarks/fmu_step.py [--steps 20000 --repeats 7]
 """
 
@@ -23,7 +24,7 @@ import build  # noqa: E402
 from harness.contract import TYRE_FORCES  # noqa: E402
 from harness.fmu_runner import FmuRunner  # noqa: E402
 
-MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane")
+MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative")
 
 
 def build_null(dest: Path) -> Path:
@@ -36,7 +37,10 @@ def measure(steps: int, repeats: int) -> dict[tuple[str, str], float]:
         sources = build.fmu_sources()
         runners = {"null": FmuRunner(build_null(Path(tmp)))}
         for name in MODELS:
-            runners[name] = FmuRunner(build.build(name, sources[name], Path(tmp)))
+            if name in build.NATIVE_FMUS:
+                runners[name] = FmuRunner(build.build_native(name, Path(tmp)))
+            else:
+                runners[name] = FmuRunner(build.build(name, sources[name], Path(tmp)))
         x = np.arange(steps) * 0.01
         left = 0.005 * np.sin(2 * np.pi * x / 4.0)
         right = 0.005 * np.sin(2 * np.pi * x / 6.5)
@@ -64,8 +68,8 @@ def main() -> int:
         print(f"  reading {what}: empty FMU {null:.2f}")
         for name in MODELS:
             value = best[name, what]
-            print(f"    {name:11s} {value:6.2f}   {value / null:.2f}x the empty FMU")
-    print("  (target for Truck9DoF: 1.5x, limit 2.5x)")
+            print(f"    {name:15s} {value:6.2f}   {value / null:.2f}x the empty FMU")
+    print("  (targets: Truck9DoF 1.5x, limit 2.5x; Truck9DoFNative below 0.5x)")
     return 0
 
 

@@ -271,17 +271,22 @@ class FmuRunner:
             ) from failure
 
     def _loop(self, fmu, left, right, step_s, names, samples, log) -> None:
-        """The hot loop: raw fmi2 calls on pre-allocated arrays, every status checked."""
-        component = fmu.component
-        raw = fmu._functions  # the bare ctypes functions, without fmpy's per-call checks
-        set_real, do_step, get_real = raw["fmi2SetReal"], raw["fmi2DoStep"], raw["fmi2GetReal"]
+        """The hot loop: raw fmi2 calls, every status checked. The road heights are read from,
+        and the outputs written into, one buffer each by pointer offset: no per-step copies."""
+        # Fresh function objects without argtypes, fed ctypes values of the exact C types: no
+        # per-call conversion (fmpy's own objects check and convert every argument).
+        component = ctypes.c_void_p(fmu.component)
+        set_real, do_step, get_real = (
+            fmu.dll[f"fmi2{f}"] for f in ("SetReal", "DoStep", "GetReal")
+        )
         in_vr = (ctypes.c_uint * 2)(self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1]))
-        in_val = (ctypes.c_double * 2)()
+        road = np.ascontiguousarray(np.column_stack([left, right]))  # [k] = (left, right)
+        road_c = ctypes.c_double.from_buffer(road)  # the first height; byref offsets reach the rest
         m = len(names)
         out_vr = (ctypes.c_uint * m)(*[self._vr(k) for k in names])
-        out_val = (ctypes.c_double * m)()
-        view = np.ctypeslib.as_array(out_val)
-        pending = interrupts.pending
+        samples_c = ctypes.c_double.from_buffer(samples)
+        byref, pending = ctypes.byref, interrupts.pending
+        row = 8 * m  # bytes per sample
 
         def failed(call: str, status: int, k: int) -> FmuRunError:
             label = _STATUS[status] if 0 <= status < 6 else status
@@ -290,25 +295,23 @@ class FmuRunner:
                 f" {' '.join(log[-3:])}"
             )
 
-        status = get_real(component, out_vr, m, out_val)
+        two, n_out, step = ctypes.c_size_t(2), ctypes.c_size_t(m), ctypes.c_double(step_s)
+        status = get_real(component, out_vr, n_out, byref(samples_c))
         if status > fmi2Warning:
             raise failed("getReal", status, 0)
-        samples[0] = view
+        time_s = ctypes.c_double
         for k in range(left.size):
             if pending():
                 raise interrupts.Interrupted
-            in_val[0] = left[k]
-            in_val[1] = right[k]
-            status = set_real(component, in_vr, 2, in_val)
+            status = set_real(component, in_vr, two, byref(road_c, 16 * k))
             if status > fmi2Warning:
                 raise failed("setReal", status, k)
-            status = do_step(component, k * step_s, step_s, 1)
+            status = do_step(component, time_s(k * step_s), step, 1)
             if status > fmi2Warning:
                 raise failed("doStep", status, k)
-            status = get_real(component, out_vr, m, out_val)
+            status = get_real(component, out_vr, n_out, byref(samples_c, row * (k + 1)))
             if status > fmi2Warning:
                 raise failed("getReal", status, k + 1)
-            samples[k + 1] = view
 
 
 def communication_step(spacing_m: float, speed_m_s: float) -> float:
