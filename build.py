@@ -228,7 +228,8 @@ def build_native(name: str, dest: Path) -> Path:
         if done.returncode != 0:
             raise BuildError(f"generating {header.name} failed:\n{done.stderr.strip()}")
         source = NATIVE / "truck9dof_native.c"
-        sources = {p.name: p.read_bytes() for p in (source, NATIVE / "linalg.h", header)}
+        shared = (NATIVE / "fmi2_common.h", NATIVE / "linalg.h")
+        sources = {p.name: p.read_bytes() for p in (source, *shared, header)}
         digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
         guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
         binary = compile_shared(

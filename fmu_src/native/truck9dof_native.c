@@ -11,13 +11,7 @@
  * lift-off, and the same statuses for bad input (docs/fmi.md).
  */
 
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include "fmi2Functions.h"
+#include "fmi2_common.h"
 #include "linalg.h"
 #include "truck9dof_model.h"
 
@@ -51,9 +45,7 @@ typedef struct {
 } Gammas;
 
 typedef struct {
-    fmi2CallbackFunctions callbacks;
-    char *name;
-    int logging_on;
+    FmuBase base; /* first: the shared functions take any instance as an FmuBase */
     Phase phase;
     double p[N_PARAMETERS];
     double road_left, road_right;
@@ -66,7 +58,7 @@ typedef struct {
     double buffers[2][LENGTH];
     int current;
     double outputs[N_OUTPUTS];
-    double min_force, liftoff_s, last_successful_time;
+    double min_force, liftoff_s;
     DelayLine delay;
     /* the fast matrix of the last (step, split), and recent exponentials */
     double G[LENGTH * OPERAND];
@@ -74,48 +66,6 @@ typedef struct {
     Gammas gammas[N_GAMMAS];
     int n_gammas, next_gamma;
 } Truck;
-
-/* ----- logging ------------------------------------------------------------------------------ */
-
-static void logf_(const Truck *t, fmi2Status status, const char *format, ...)
-{
-    if (t->callbacks.logger == NULL || (status < fmi2Warning && !t->logging_on)) return;
-    char text[2048], escaped[4096];
-    va_list args;
-    va_start(args, format);
-    vsnprintf(text, sizeof text, format, args);
-    va_end(args);
-    size_t o = 0;
-    for (size_t i = 0; text[i] && o + 2 < sizeof escaped; i++) {
-        escaped[o++] = text[i];
-        if (text[i] == '%') escaped[o++] = '%';
-    }
-    escaped[o] = '\0';
-    const char *category = status >= fmi2Error ? "logStatusError"
-        : status == fmi2Warning               ? "logStatusWarning"
-                                               : "logAll";
-    t->callbacks.logger(t->callbacks.componentEnvironment, t->name, status, category, escaped);
-}
-
-/* A double as Python's repr writes it: the shortest digits that read back the same, in fixed
- * notation for exponents -4..15 ("1.0", "0.0001", "100000.0"), else as "1e+16", "1e-05". */
-static const char *repr(char *buffer, size_t size, double value)
-{
-    if (isnan(value)) return strncpy(buffer, "nan", size);
-    if (isinf(value)) return strncpy(buffer, value > 0 ? "inf" : "-inf", size);
-    int digits = 1;
-    for (; digits < 17; digits++) {
-        snprintf(buffer, size, "%.*e", digits - 1, value);
-        if (strtod(buffer, NULL) == value) break;
-    }
-    snprintf(buffer, size, "%.*e", digits - 1, value);
-    int exponent = atoi(strchr(buffer, 'e') + 1);
-    if (exponent < -4 || exponent >= 16) return buffer;
-    int decimals = digits - 1 - exponent;
-    snprintf(buffer, size, "%.*f", decimals > 0 ? decimals : 0, value);
-    if (!strchr(buffer, '.')) strncat(buffer, ".0", size - strlen(buffer) - 1);
-    return buffer;
-}
 
 /* ----- the delay line (vehicle_fmi/road_delay.py) --------------------------------------------- */
 
@@ -605,9 +555,6 @@ static void defaults(Truck *t)
     memset(t->outputs, 0, sizeof t->outputs);
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
     fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
     fmi2Boolean loggingOn)
@@ -615,18 +562,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     (void)fmuResourceLocation, (void)visible;
     Truck *t = calloc(1, sizeof *t);
     if (t == NULL) return NULL;
-    if (functions != NULL) t->callbacks = *functions;
-    t->name = strdup(instanceName ? instanceName : "");
-    t->logging_on = loggingOn == fmi2True;
+    fmu_base_init(&t->base, instanceName, functions, loggingOn);
     if (fmuType != fmi2CoSimulation) {
-        logf_(t, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
+        fmu_log(&t->base, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
     } else if (fmuGUID != NULL && strcmp(fmuGUID, MODEL_GUID) != 0) {
-        logf_(t, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
+        fmu_log(&t->base, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
     } else {
         defaults(t);
         return t;
     }
-    free(t->name);
+    free(t->base.name);
     free(t);
     return NULL;
 }
@@ -639,26 +584,18 @@ void fmi2FreeInstance(fmi2Component c)
     free(t->delay.left);
     free(t->delay.right);
     free(t->delay.pieces);
-    free(t->name);
+    free(t->base.name);
     free(t);
 }
 
 #define TRUCK(c) Truck *t = (Truck *)(c); if (t == NULL) return fmi2Error
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String categories[])
-{
-    (void)n, (void)categories;
-    TRUCK(c);
-    t->logging_on = loggingOn == fmi2True;
-    return fmi2OK;
-}
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
     fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
     TRUCK(c);
-    t->last_successful_time = startTime;
+    t->base.last_successful_time = startTime;
     return fmi2OK;
 }
 
@@ -674,7 +611,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     TRUCK(c);
     char error[2048];
     if (prepare(t, error, sizeof error) != 0) {
-        logf_(t, fmi2Error, "fmi2ExitInitializationMode: %s", error);
+        fmu_log(&t->base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
         return fmi2Error;
     }
     t->phase = STEPPING;
@@ -703,16 +640,16 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     TRUCK(c);
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
-            logf_(t, fmi2Error, "fmi2SetReal: ValueError: '%s' is an output and cannot be set",
+            fmu_log(&t->base, fmi2Error, "fmi2SetReal: ValueError: '%s' is an output and cannot be set",
                 OUTPUT_NAMES[vr[i] - VR_FIRST_OUTPUT]);
             return fmi2Error;
         }
         if (!is_input(vr[i]) && !is_parameter(vr[i])) {
-            logf_(t, fmi2Error, "fmi2SetReal: KeyError: 'no variable with value reference %u'", vr[i]);
+            fmu_log(&t->base, fmi2Error, "fmi2SetReal: KeyError: 'no variable with value reference %u'", vr[i]);
             return fmi2Error;
         }
         if (t->phase == STEPPING && is_parameter(vr[i])) {
-            logf_(t, fmi2Error,
+            fmu_log(&t->base, fmi2Error,
                 "fmi2SetReal: FixedParameterError: parameter '%s' is fixed and cannot be changed"
                 " after initialisation; the instance goes on with its old value",
                 PARAMETER_TABLE[vr[i] - VR_FIRST_PARAMETER].name);
@@ -735,7 +672,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         if (is_output(vr[i])) {
             char error[2048];
             if (prepare(t, error, sizeof error) != 0) {
-                logf_(t, fmi2Error, "fmi2GetReal: %s", error);
+                fmu_log(&t->base, fmi2Error, "fmi2GetReal: %s", error);
                 return fmi2Error;
             }
             value[i] = t->outputs[vr[i] - VR_FIRST_OUTPUT];
@@ -746,7 +683,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         } else if (vr[i] == VR_ROAD_RIGHT) {
             value[i] = t->road_right;
         } else {
-            logf_(t, fmi2Error, "fmi2GetReal: KeyError: 'no variable with value reference %u'", vr[i]);
+            fmu_log(&t->base, fmi2Error, "fmi2GetReal: KeyError: 'no variable with value reference %u'", vr[i]);
             return fmi2Error;
         }
     }
@@ -761,11 +698,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     double time = currentCommunicationPoint, h = communicationStepSize;
     char a[64], b[64], s[64];
     if (t->phase != STEPPING) {
-        logf_(t, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
+        fmu_log(&t->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
         return fmi2Error;
     }
     if (!(fabs(t->road_left) <= MAX_ROAD_HEIGHT_M && fabs(t->road_right) <= MAX_ROAD_HEIGHT_M)) {
-        logf_(t, fmi2Error,
+        fmu_log(&t->base, fmi2Error,
             "road input at t = %s s is not a road height (road_left = %s, road_right = %s; finite"
             " and within +-%g m); step discarded, outputs hold their last values",
             repr(s, sizeof s, time), repr(a, sizeof a, t->road_left), repr(b, sizeof b, t->road_right),
@@ -773,149 +710,22 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fmi2Discard;
     }
     if (!(h > 0.0)) {
-        logf_(t, fmi2Error, "communication step must be > 0 s, got %s", repr(s, sizeof s, h));
+        fmu_log(&t->base, fmi2Error, "communication step must be > 0 s, got %s", repr(s, sizeof s, h));
         return fmi2Discard;
     }
     int status = step(t, time, h, t->road_left, t->road_right);
     if (status == -2) {
-        logf_(t, fmi2Error, "fmi2DoStep: out of memory");
+        fmu_log(&t->base, fmi2Error, "fmi2DoStep: out of memory");
         return fmi2Error;
     }
     if (status != 0) {
-        logf_(t, fmi2Error,
+        fmu_log(&t->base, fmi2Error,
             "the state is not finite after the step to t = %s s (road heights left %s m, right %s"
             " m); step discarded, outputs hold their last values",
             repr(s, sizeof s, time + h), repr(a, sizeof a, t->road_left), repr(b, sizeof b, t->road_right));
         return fmi2Discard;
     }
-    t->last_successful_time = time + h;
+    t->base.last_successful_time = time + h;
     return fmi2OK;
 }
 
-/* ----- the rest of the FMI 2.0 co-simulation API -------------------------------------------- */
-
-static fmi2Status not_for_this_model(fmi2Component c, const char *what)
-{
-    TRUCK(c);
-    logf_(t, fmi2Error, "%s: this FMU has no variable of that type (see its modelDescription.xml)", what);
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetInteger") : fmi2OK;
-}
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetBoolean") : fmi2OK;
-}
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetString") : fmi2OK;
-}
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetInteger") : fmi2OK;
-}
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetBoolean") : fmi2OK;
-}
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
-{
-    (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetString") : fmi2OK;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c) { return not_for_this_model(c, "fmi2CancelStep (steps are synchronous)"); }
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    (void)c, (void)s, (void)value;
-    return fmi2Discard;
-}
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
-{
-    TRUCK(c);
-    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
-    *value = t->last_successful_time;
-    return fmi2OK;
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    (void)c, (void)s, (void)value;
-    return fmi2Discard;
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    (void)c;
-    if (s != fmi2Terminated) return fmi2Discard;
-    *value = fmi2False;
-    return fmi2OK;
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    (void)c, (void)s, (void)value;
-    return fmi2Discard;
-}
-
-static fmi2Status unsupported(fmi2Component c, const char *what)
-{
-    TRUCK(c);
-    logf_(t, fmi2Error, "%s is not supported by this FMU (see its modelDescription.xml)", what);
-    return fmi2Error;
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-    const fmi2Integer order[], const fmi2Real value[])
-{
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return unsupported(c, "fmi2SetRealInputDerivatives");
-}
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-    const fmi2Integer order[], fmi2Real value[])
-{
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return unsupported(c, "fmi2GetRealOutputDerivatives");
-}
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
-{
-    (void)state;
-    return unsupported(c, "fmi2GetFMUstate");
-}
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
-{
-    (void)state;
-    return unsupported(c, "fmi2SetFMUstate");
-}
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
-{
-    (void)state;
-    return unsupported(c, "fmi2FreeFMUstate");
-}
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
-{
-    (void)state, (void)size;
-    return unsupported(c, "fmi2SerializedFMUstateSize");
-}
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
-{
-    (void)state, (void)bytes, (void)size;
-    return unsupported(c, "fmi2SerializeFMUstate");
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
-{
-    (void)bytes, (void)size, (void)state;
-    return unsupported(c, "fmi2DeSerializeFMUstate");
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-    const fmi2ValueReference k[], size_t nk, const fmi2Real dk[], fmi2Real du[])
-{
-    (void)u, (void)nu, (void)k, (void)nk, (void)dk, (void)du;
-    return unsupported(c, "fmi2GetDirectionalDerivative");
-}

@@ -1,0 +1,216 @@
+/*
+ * What the native FMUs share: the FMI face every instance has (logging, the status functions,
+ * and the answers to the calls a model does not support), and number formatting. An instance
+ * struct begins with an FmuBase, so that these functions can take any fmi2Component.
+ */
+#ifndef NATIVE_FMI2_COMMON_H
+#define NATIVE_FMI2_COMMON_H
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+typedef struct {
+    fmi2CallbackFunctions callbacks;
+    char *name;
+    int logging_on;
+    double last_successful_time;
+} FmuBase;
+
+static void fmu_base_init(FmuBase *b, fmi2String name, const fmi2CallbackFunctions *f, fmi2Boolean on)
+{
+    if (f != NULL) b->callbacks = *f;
+    b->name = strdup(name ? name : "");
+    b->logging_on = on == fmi2True;
+}
+
+/* Send one message: warnings and worse always, others with logging on. '%' is doubled: the
+ * host's logger takes a printf format. */
+static void fmu_log(const FmuBase *b, fmi2Status status, const char *format, ...)
+{
+    if (b->callbacks.logger == NULL || (status < fmi2Warning && !b->logging_on)) return;
+    char text[2048], escaped[4096];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    size_t o = 0;
+    for (size_t i = 0; text[i] && o + 2 < sizeof escaped; i++) {
+        escaped[o++] = text[i];
+        if (text[i] == '%') escaped[o++] = '%';
+    }
+    escaped[o] = '\0';
+    const char *category = status >= fmi2Error ? "logStatusError"
+        : status == fmi2Warning               ? "logStatusWarning"
+                                               : "logAll";
+    b->callbacks.logger(b->callbacks.componentEnvironment, b->name, status, category, escaped);
+}
+
+/* A double as Python's repr writes it: the shortest digits that read back the same, in fixed
+ * notation for exponents -4..15 ("1.0", "0.0001", "100000.0"), else as "1e+16", "1e-05". */
+static const char *repr(char *buffer, size_t size, double value)
+{
+    if (isnan(value)) return strncpy(buffer, "nan", size);
+    if (isinf(value)) return strncpy(buffer, value > 0 ? "inf" : "-inf", size);
+    int digits = 1;
+    for (; digits < 17; digits++) {
+        snprintf(buffer, size, "%.*e", digits - 1, value);
+        if (strtod(buffer, NULL) == value) break;
+    }
+    snprintf(buffer, size, "%.*e", digits - 1, value);
+    int exponent = atoi(strchr(buffer, 'e') + 1);
+    if (exponent < -4 || exponent >= 16) return buffer;
+    int decimals = digits - 1 - exponent;
+    snprintf(buffer, size, "%.*f", decimals > 0 ? decimals : 0, value);
+    if (!strchr(buffer, '.')) strncat(buffer, ".0", size - strlen(buffer) - 1);
+    return buffer;
+}
+
+#define BASE(c) FmuBase *base = (FmuBase *)(c); if (base == NULL) return fmi2Error
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String categories[])
+{
+    (void)n, (void)categories;
+    BASE(c);
+    base->logging_on = loggingOn == fmi2True;
+    return fmi2OK;
+}
+
+/* ----- the rest of the FMI 2.0 co-simulation API -------------------------------------------- */
+
+static fmi2Status not_for_this_model(fmi2Component c, const char *what)
+{
+    BASE(c);
+    fmu_log(base, fmi2Error, "%s: this FMU has no variable of that type (see its modelDescription.xml)", what);
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2GetInteger") : fmi2OK;
+}
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2GetBoolean") : fmi2OK;
+}
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2SetInteger") : fmi2OK;
+}
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2SetBoolean") : fmi2OK;
+}
+#ifndef FMU_HAS_STRINGS /* a model with String variables writes its own */
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2GetString") : fmi2OK;
+}
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    (void)vr, (void)value;
+    return nvr ? not_for_this_model(c, "fmi2SetString") : fmi2OK;
+}
+#endif
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return not_for_this_model(c, "fmi2CancelStep (steps are synchronous)"); }
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    (void)c, (void)s, (void)value;
+    return fmi2Discard;
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    BASE(c);
+    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    *value = base->last_successful_time;
+    return fmi2OK;
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    (void)c, (void)s, (void)value;
+    return fmi2Discard;
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    (void)c;
+    if (s != fmi2Terminated) return fmi2Discard;
+    *value = fmi2False;
+    return fmi2OK;
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    (void)c, (void)s, (void)value;
+    return fmi2Discard;
+}
+
+static fmi2Status unsupported(fmi2Component c, const char *what)
+{
+    BASE(c);
+    fmu_log(base, fmi2Error, "%s is not supported by this FMU (see its modelDescription.xml)", what);
+    return fmi2Error;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+    const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr, (void)nvr, (void)order, (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives");
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+    const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr, (void)nvr, (void)order, (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives");
+}
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    (void)state;
+    return unsupported(c, "fmi2GetFMUstate");
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+{
+    (void)state;
+    return unsupported(c, "fmi2SetFMUstate");
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    (void)state;
+    return unsupported(c, "fmi2FreeFMUstate");
+}
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
+{
+    (void)state, (void)size;
+    return unsupported(c, "fmi2SerializedFMUstateSize");
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
+{
+    (void)state, (void)bytes, (void)size;
+    return unsupported(c, "fmi2SerializeFMUstate");
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
+{
+    (void)bytes, (void)size, (void)state;
+    return unsupported(c, "fmi2DeSerializeFMUstate");
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+    const fmi2ValueReference k[], size_t nk, const fmi2Real dk[], fmi2Real du[])
+{
+    (void)u, (void)nu, (void)k, (void)nk, (void)dk, (void)du;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}
+
+#endif
