@@ -125,6 +125,27 @@ def test_delay_is_exact_for_steps_that_do_not_divide_it(truck_runner):
     assert np.max(np.abs(ours - reference)) < 0.5
 
 
+@pytest.mark.parametrize("fmu", ["Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative"])
+def test_a_step_off_by_a_nanosecond_rounding_does_not_move_the_rear_force(
+    vehicle_fmus, native_fmu, fmu
+):
+    """At 70 km/h one 10 mm sample takes 514 285.714 ns; libcosim steps 514 286 ns. The rear
+    switch then falls a sliver before each communication point: read there, the rear force
+    must not jump to the next road sample (about 300 N here without the snap in
+    vehicle_fmi/road_delay.py)."""
+    from harness.fmu_runner import FmuRunner
+    from harness.road.generator import RoadSpec, generate
+
+    runner = FmuRunner(native_fmu if fmu == "Truck9DoFNative" else vehicle_fmus[fmu])
+    road = generate(RoadSpec(iri=2.0, seed=0, length_m=60.0))
+    speed = 70 / 3.6
+    exact = runner.run(road.left, road.right, 0.01 / speed, {"speed": speed}).outputs
+    rounded = runner.run(road.left, road.right, round(0.01 / speed, 9), {"speed": speed}).outputs
+    assert np.ptp(exact["Fz_rl"]) > 2000  # a road that moves the rear tyre
+    for name in FORCES:
+        assert np.max(np.abs(rounded[name] - exact[name])) < 0.5, name
+
+
 def _pothole_edge(x):
     """A 60 mm high, 0.33 m long hump on a 0.11 m grid (5 ms at 80 km/h), so that every step
     size used here samples the same road: enough to throw the front left wheel off the road."""

@@ -27,6 +27,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from truck9dof_lib import equations  # noqa: E402
 from truck9dof_lib.parameters import MAX_ABS_CROSSFALL, NON_NEGATIVE, PARAMETERS  # noqa: E402
+from vehicle_fmi.road_delay import SWITCH_SNAP  # noqa: E402
 from vehicle_fmi.stepper import LIFTOFF_MARGIN, LIFTOFF_SUBSTEP_S, MAX_ROAD_HEIGHT_M  # noqa: E402
 
 #: The symbolic pieces and their shapes: name -> (rows, columns).
@@ -182,6 +183,7 @@ static const double MAX_ABS_CROSSFALL = {_c_double(MAX_ABS_CROSSFALL)};
 static const double MAX_ROAD_HEIGHT_M = {_c_double(MAX_ROAD_HEIGHT_M)};
 static const double LIFTOFF_MARGIN = {_c_double(LIFTOFF_MARGIN)};
 static const double LIFTOFF_SUBSTEP_S = {_c_double(LIFTOFF_SUBSTEP_S)};
+static const double SWITCH_SNAP = {_c_double(SWITCH_SNAP)};
 
 typedef struct {{
     const char *name;

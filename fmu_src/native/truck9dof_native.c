@@ -128,7 +128,7 @@ static int delay_advance(DelayLine *d, double time_s, double step_s, double left
     size_t last = d->count - 1, cursor = d->cursor;
     while (cursor < last && d->start[cursor + 1] <= start) cursor++;
     d->cursor = cursor;
-    double tolerance = 1e-9 * step_s;
+    double tolerance = SWITCH_SNAP * step_s; /* vehicle_fmi/road_delay.py */
     int n = 0;
     size_t k = cursor;
     while (k < last && d->start[k + 1] < end - tolerance) {

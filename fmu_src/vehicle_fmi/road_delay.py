@@ -9,6 +9,15 @@ from __future__ import annotations
 
 import math
 
+#: A switch of the delayed input closer than this fraction of the step to either end of the
+#: step is moved to that end. Where the wheelbase is a whole number of steps' travel (the
+#: harness's one road sample per step), every rear switch falls on a communication point; a
+#: host whose step is off by a rounding (libcosim counts whole nanoseconds) would otherwise put
+#: it a sliver before the point, and the rear tyre force read there would jump to the next
+#: road sample (about 300 N on an IRI 2 road). Moving a switch by 0.1 % of a step moves the
+#: rear road by 0.1 % of a sample (docs/model.md, section 7).
+SWITCH_SNAP = 1e-3
+
 
 class DelayLine:
     """Piecewise-constant history of (left, right) road heights, read back with a delay."""
@@ -45,7 +54,7 @@ class DelayLine:
         while cursor < last and starts[cursor + 1] <= start:
             cursor += 1
         self._cursor = cursor
-        tolerance = 1e-9 * step_s
+        tolerance = SWITCH_SNAP * step_s
         out = []
         k = cursor
         while k < last and starts[k + 1] < end - tolerance:
