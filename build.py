@@ -36,14 +36,17 @@ from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
 ROOT = Path(__file__).resolve().parent
+sys.path.insert(0, str(ROOT))
+from harness.fmu_archive import write_fixed_zip  # noqa: E402
+
 FMU_SRC = ROOT / "fmu_src"
 BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
-FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
 #: The FMI face every project FMU ships besides its own libraries.
 SHARED_LIBRARY = "vehicle_fmi"
 NATIVE = FMU_SRC / "native"
 #: Native FMUs -> the Python model whose equations and variables they are generated from.
 NATIVE_FMUS = {"Truck9DoFNative": "Truck9DoF"}
+ROAD_FMU = "RoadProfile"
 #: Platforms whose binary the FMU carries: only the one the bridge is compiled for.
 PLATFORM = "linux64"
 
@@ -110,22 +113,7 @@ def compile_bridge(target: Path) -> Path:
             f"Python.h is missing from {python_include}: install the Python headers"
             " (e.g. 'apt-get install python3-dev')"
         )
-    return compile_shared(BRIDGE_SOURCE, target, [python_include, _fmi_headers()])
-
-
-def write_fixed_zip(path: Path, entries: dict[str, bytes]) -> Path:
-    """An FMU archive with sorted entries and fixed timestamps, readable like any user file."""
-    with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".fmu") as handle:
-        temporary = Path(handle.name)
-    with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as target:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, FIXED_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if name.endswith((".so", ".dll")) else 0o644) << 16
-            target.writestr(info, entries[name])
-    temporary.chmod(0o666 & ~_umask())  # not the 0600 of a temporary file
-    temporary.replace(path)
-    return path
+    return compile_shared(BRIDGE_SOURCE, target, [python_include, _fmi_headers(), NATIVE])
 
 
 def _write_archive(path: Path, model_identifier: str, bridge: Path, packages: list[str]) -> None:
@@ -172,12 +160,6 @@ def _own_module_names(entries: dict[str, bytes], packages: list[str], script: st
     return renamed
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def build_fmu(script: Path, dest: Path, project_files: tuple[Path, ...] = ()) -> Path:
     """Build the FMU of one pythonfmu script (class named like the file) into dest."""
     from pythonfmu.builder import FmuBuilder
@@ -209,17 +191,42 @@ def build(name: str, script: Path, dest: Path) -> Path:
     return build_fmu(script, dest, libraries(script))
 
 
-def build_native(name: str, dest: Path) -> Path:
-    """A native FMU: C generated from its Python model (fmu_src/native), no Python at run time.
+def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe) -> dict:
+    """The entries of a native FMU: its binaries (linux64, and win64 when the MinGW cross
+    compiler is installed: `apt-get install gcc-mingw-w64-x86-64`), its C sources under
+    sources/ (to compile it for another platform) and modelDescription.xml, describe(guid).
 
-    The archive carries the C sources (generated header included) under sources/, so that it
-    can be compiled for another platform, and a win64 DLL when the MinGW cross compiler is
-    installed (`apt-get install gcc-mingw-w64-x86-64`).
+    The GUID is the digest of the sources, generated headers included.
     """
-    dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        header = scratch / "truck9dof_model.h"
+        for file, data in headers.items():
+            (scratch / file).write_bytes(data)
+        shared = [NATIVE / n for n in ("fmi2_common.h", "linalg.h", "uri.h")]
+        sources = {p.name: p.read_bytes() for p in (source, *shared)}
+        sources.update(headers)
+        digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
+        guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
+        flags = ([scratch, NATIVE, _fmi_headers()], {"MODEL_GUID": f'"{guid}"'})
+        entries = {
+            "modelDescription.xml": describe(guid),
+            f"binaries/{PLATFORM}/{name}.so": compile_shared(
+                source, scratch / f"{name}.so", *flags
+            ).read_bytes(),
+            **{f"sources/{file}": data for file, data in sources.items()},
+        }
+        if shutil.which(WINDOWS_COMPILER):
+            dll = compile_shared(source, scratch / f"{name}.dll", *flags, windows=True)
+            entries[f"binaries/win64/{name}.dll"] = dll.read_bytes()
+    return entries
+
+
+def build_native(name: str, dest: Path) -> Path:
+    """Truck9DoFNative: C generated from the Python model (fmu_src/native), no Python at run
+    time."""
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as scratch:
+        header = Path(scratch) / "truck9dof_model.h"
         done = subprocess.run(
             [sys.executable, str(NATIVE / "generate.py"), str(header)],
             capture_output=True,
@@ -227,32 +234,32 @@ def build_native(name: str, dest: Path) -> Path:
         )
         if done.returncode != 0:
             raise BuildError(f"generating {header.name} failed:\n{done.stderr.strip()}")
-        source = NATIVE / "truck9dof_native.c"
-        shared = (NATIVE / "fmi2_common.h", NATIVE / "linalg.h")
-        sources = {p.name: p.read_bytes() for p in (source, *shared, header)}
-        digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
-        guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
-        binary = compile_shared(
-            source,
-            scratch / f"{name}.so",
-            [scratch, NATIVE, _fmi_headers()],
-            {"MODEL_GUID": f'"{guid}"'},
-        )
-        entries = {
-            "modelDescription.xml": _native_model_description(NATIVE_FMUS[name], name, guid),
-            f"binaries/{PLATFORM}/{name}.so": binary.read_bytes(),
-            **{f"sources/{file}": data for file, data in sources.items()},
-        }
-        if shutil.which(WINDOWS_COMPILER):
-            dll = compile_shared(
-                source,
-                scratch / f"{name}.dll",
-                [scratch, NATIVE, _fmi_headers()],
-                {"MODEL_GUID": f'"{guid}"'},
-                windows=True,
-            )
-            entries[f"binaries/win64/{name}.dll"] = dll.read_bytes()
-        return write_fixed_zip(dest / f"{name}.fmu", entries)
+        generated = {header.name: header.read_bytes()}
+    entries = _native_archive(
+        name,
+        NATIVE / "truck9dof_native.c",
+        generated,
+        lambda guid: _native_model_description(NATIVE_FMUS[name], name, guid),
+    )
+    return write_fixed_zip(dest / f"{name}.fmu", entries)
+
+
+def build_road(dest: Path) -> Path:
+    """RoadProfile.fmu (fmu_src/native/road_profile.c), shipping a generated road: IRI 2 m/km,
+    seed 0, 1000 m, as `harness profile --iri 2` makes it (`harness road-fmu` ships others)."""
+    from harness import road_fmu
+    from harness.road.generator import RoadSpec, generate
+
+    dest.mkdir(parents=True, exist_ok=True)
+    profile = generate(RoadSpec(iri=2.0, seed=0))
+    entries = _native_archive(
+        road_fmu.MODEL_IDENTIFIER,
+        NATIVE / "road_profile.c",
+        {"road_variables.h": road_fmu.c_header().encode()},
+        lambda guid: road_fmu.model_description(guid, road_fmu.describe(profile)),
+    )
+    entries.update(road_fmu.road_resources(profile))
+    return write_fixed_zip(dest / f"{road_fmu.MODEL_IDENTIFIER}.fmu", entries)
 
 
 def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
@@ -285,13 +292,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dest", type=Path, default=ROOT / "build")
     args = parser.parse_args(argv)
     sources = fmu_sources()
-    unknown = sorted(set(args.names) - set(sources) - set(NATIVE_FMUS))
+    unknown = sorted(set(args.names) - set(sources) - set(NATIVE_FMUS) - {ROAD_FMU})
     if unknown:
         print(f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC}", file=sys.stderr)
         return 2
-    for name in args.names or [*sources, *NATIVE_FMUS]:
+    for name in args.names or [*sources, *NATIVE_FMUS, ROAD_FMU]:
         try:
-            if name in NATIVE_FMUS:
+            if name == ROAD_FMU:
+                path = build_road(args.dest)
+            elif name in NATIVE_FMUS:
                 path = build_native(name, args.dest)
             else:
                 path = build(name, sources[name], args.dest)

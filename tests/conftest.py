@@ -43,3 +43,9 @@ def truck_runner(truck_fmu):
     from harness.fmu_runner import FmuRunner
 
     return FmuRunner(truck_fmu)
+
+
+@pytest.fixture(scope="session")
+def road_fmu(tmp_path_factory) -> Path:
+    """RoadProfile.fmu compiled from this checkout, shipping build.py's default road."""
+    return build.build_road(tmp_path_factory.mktemp("road"))

@@ -45,50 +45,50 @@ def _csv(tmp_path, text: str):
     return path
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        (
-            "x,left,right\n0,0,0\n0.01,0.001\n0.02,0,0\n",
-            "missing value in column 'right' at data row 2 \\(line 3\\)",
-        ),
-        (
-            "x,left,right\n0,0,0\n0.01,nan,0\n0.02,0,0\n",
-            "non-finite left nan at data row 2 \\(line 3\\)",
-        ),
-        ("x,left,right\n0,0,0\n0.01,0,inf\n0.02,0,0\n", "non-finite right inf at data row 2"),
-        (
-            "x,left,right\n0,0,0\n0.01,0,1e300\n0.02,0,0\n",
-            "right height 1e\\+300 m at data row 2 \\(line 3\\) is beyond",
-        ),
-        ("x,left,right\n0,0,0\n0.01,-25000,0\n0.02,0,0\n", "check the units"),
-        ("x,left,right\n0,0,0\n0.01,0,0\n0.05,0,0\n0.06,0,0\n", "non-uniform spacing"),
-        ("x,left,right\n0,0,0\n0.01,abc,0\n0.02,0,0\n", "non-numeric value 'abc' in column 'left'"),
-        ("x,left\n0,0\n0.01,0\n", "missing right"),
-        ("x,left,right\n0,0,0\n", "at least 2 samples"),
-        ("x,left,right\n0.02,0,0\n0.01,0,0\n0,0,0\n", "stations must increase"),
-    ],
-)
+#: (file text, what the refusal must say); tests/test_road_fmu.py holds the FMU's C reader to
+#: the same words.
+MALFORMED_CSV = [
+    (
+        "x,left,right\n0,0,0\n0.01,0.001\n0.02,0,0\n",
+        "missing value in column 'right' at data row 2 \\(line 3\\)",
+    ),
+    (
+        "x,left,right\n0,0,0\n0.01,nan,0\n0.02,0,0\n",
+        "non-finite left nan at data row 2 \\(line 3\\)",
+    ),
+    ("x,left,right\n0,0,0\n0.01,0,inf\n0.02,0,0\n", "non-finite right inf at data row 2"),
+    (
+        "x,left,right\n0,0,0\n0.01,0,1e300\n0.02,0,0\n",
+        "right height 1e\\+300 m at data row 2 \\(line 3\\) is beyond",
+    ),
+    ("x,left,right\n0,0,0\n0.01,-25000,0\n0.02,0,0\n", "check the units"),
+    ("x,left,right\n0,0,0\n0.01,0,0\n0.05,0,0\n0.06,0,0\n", "non-uniform spacing"),
+    ("x,left,right\n0,0,0\n0.01,abc,0\n0.02,0,0\n", "non-numeric value 'abc' in column 'left'"),
+    ("x,left\n0,0\n0.01,0\n", "missing right"),
+    ("x,left,right\n0,0,0\n", "at least 2 samples"),
+    ("x,left,right\n0.02,0,0\n0.01,0,0\n0,0,0\n", "stations must increase"),
+]
+MALFORMED_ERD = [
+    ("ERDFILEV2.00\n 2, 3, 1, -1, -1, 0.01, 0\nEND\n 0 0\n 0 0\n 0\n", "unequal or truncated"),
+    ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nEND\n 0 x\n 0 0\n", "non-numeric"),
+    ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\n 0 0\n 0 0\n", "no END"),
+    ("PROFILE\n 2, 2\nEND\n", "first line"),
+    ("ERDFILEV2.00\n 1, 2, 1, -1, -1, 0.01, 0\nEND\n 0\n 0\n", "needs 2"),
+    ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0, 0\nEND\n 0 0\n 0 0\n", "DX must be > 0"),
+    (
+        "ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nUNITSNAMfurlong furlong\nEND\n 0 0\n 0 0\n",
+        "unknown unit 'furlong'",
+    ),
+]
+
+
+@pytest.mark.parametrize("text, message", MALFORMED_CSV)
 def test_malformed_csv_is_refused_with_the_reason(tmp_path, text, message):
     with pytest.raises(ProfileFileError, match=message):
         read_profile(_csv(tmp_path, text))
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        ("ERDFILEV2.00\n 2, 3, 1, -1, -1, 0.01, 0\nEND\n 0 0\n 0 0\n 0\n", "unequal or truncated"),
-        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nEND\n 0 x\n 0 0\n", "non-numeric"),
-        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\n 0 0\n 0 0\n", "no END"),
-        ("PROFILE\n 2, 2\nEND\n", "first line"),
-        ("ERDFILEV2.00\n 1, 2, 1, -1, -1, 0.01, 0\nEND\n 0\n 0\n", "needs 2"),
-        ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0, 0\nEND\n 0 0\n 0 0\n", "DX must be > 0"),
-        (
-            "ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nUNITSNAMfurlong furlong\nEND\n 0 0\n 0 0\n",
-            "unknown unit",
-        ),
-    ],
-)
+@pytest.mark.parametrize("text, message", MALFORMED_ERD)
 def test_malformed_erd_is_refused_with_the_reason(tmp_path, text, message):
     path = tmp_path / "bad.erd"
     path.write_text(text)

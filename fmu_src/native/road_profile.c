@@ -1,0 +1,617 @@
+/*
+ * RoadProfile: a dual-track road profile played back at the front axle of a vehicle moving at
+ * `speed`, as an FMI 2.0 co-simulation FMU without Python. Outputs road_left and road_right
+ * [m] (heights in the crossfall plane, as every vehicle FMU of the project takes them) and
+ * x_front [m], the station of the front axle: x_front = first station + speed * t. Between
+ * stations the heights are interpolated linearly; at a master step of spacing / speed they
+ * are the samples themselves, as `harness drive` feeds them.
+ *
+ * The profile is the one in the FMU's resources (resources/profile.csv, written by
+ * `python -m harness road-fmu`, generated or converted with the harness's own code), or the
+ * CSV (x,left,right in m, as `harness profile` writes) or ERD file named by the String
+ * parameter `profile`. The file is read with the rules of harness/road/profile_io.py
+ * (tests/test_road_fmu.py holds the two readers to the same values). Past the profile's end
+ * the step returns fmi2Error, never silent zeros.
+ */
+
+#define FMU_HAS_STRINGS
+#include <ctype.h>
+#include <strings.h>
+
+#include "fmi2_common.h"
+#include "road_variables.h"
+#include "uri.h"
+
+#ifndef MODEL_GUID
+#error "MODEL_GUID must be defined by the build"
+#endif
+
+typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
+
+typedef struct {
+    FmuBase base;
+    Phase phase;
+    double speed, crossfall;
+    char *profile;     /* path parameter; "" = the one in the resources */
+    char *resources;   /* the FMU's resources folder */
+    char *description; /* resources/road.txt: what the shipped road is */
+    double *x, *left, *right;
+    size_t n;
+    int loaded;
+    double start_time, outputs[3];
+} Road;
+
+#define MAX_ROAD_HEIGHT 1.0e4
+
+/* ----- reading a profile (harness/road/profile_io.py) ---------------------------------------- */
+
+static char *read_file(const char *path, size_t *size)
+{
+    FILE *file = fopen(path, "rb");
+    if (file == NULL) return NULL;
+    fseek(file, 0, SEEK_END);
+    long length = ftell(file);
+    fseek(file, 0, SEEK_SET);
+    char *text = length >= 0 ? malloc((size_t)length + 1) : NULL;
+    if (text != NULL) {
+        *size = fread(text, 1, (size_t)length, file);
+        text[*size] = '\0';
+    }
+    fclose(file);
+    return text;
+}
+
+static int append(Road *r, size_t *capacity, double x, double left, double right)
+{
+    if (r->n == *capacity) {
+        size_t grown = *capacity ? 2 * *capacity : 4096;
+        double *nx = realloc(r->x, grown * sizeof(double));
+        if (nx) r->x = nx;
+        double *nl = realloc(r->left, grown * sizeof(double));
+        if (nl) r->left = nl;
+        double *nr = realloc(r->right, grown * sizeof(double));
+        if (nr) r->right = nr;
+        if (!nx || !nl || !nr) return -1;
+        *capacity = grown;
+    }
+    r->x[r->n] = x;
+    r->left[r->n] = left;
+    r->right[r->n] = right;
+    r->n++;
+    return 0;
+}
+
+static char *trim(char *s)
+{
+    while (isspace((unsigned char)*s)) s++;
+    char *end = s + strlen(s);
+    while (end > s && isspace((unsigned char)end[-1])) *--end = '\0';
+    return s;
+}
+
+/* Plain CSV with a header naming x, left and right (any order), or the older form whose first
+ * line is "# {json}". */
+static int read_csv(Road *r, const char *path, char *text, char *error, size_t size, size_t *header_lines)
+{
+    size_t capacity = 0, line_number = 0;
+    int column[3] = {-1, -1, -1}, header = 0;
+    for (char *line = strtok(text, "\n"); line != NULL; line = strtok(NULL, "\n")) {
+        line_number++;
+        char *content = trim(line);
+        if (!*content) continue;
+        if (!header && content[0] == '#') continue;
+        char *fields[64];
+        int n = 0;
+        for (char *p = content; n < 64;) {
+            fields[n++] = p;
+            char *comma = strchr(p, ',');
+            if (comma == NULL) break;
+            *comma = '\0';
+            p = comma + 1;
+        }
+        if (!header) {
+            for (int i = 0; i < n; i++) {
+                char *name = trim(fields[i]);
+                for (char *c = name; *c; c++) *c = (char)tolower((unsigned char)*c);
+                if (!strcmp(name, "x")) column[0] = i;
+                if (!strcmp(name, "left")) column[1] = i;
+                if (!strcmp(name, "right")) column[2] = i;
+            }
+            if (column[0] < 0 || column[1] < 0 || column[2] < 0) {
+                static const char *const WANTED[3] = {"x", "left", "right"};
+                char missing[32] = "";
+                for (int k = 0; k < 3; k++)
+                    if (column[k] < 0) {
+                        if (*missing) strcat(missing, ", ");
+                        strcat(missing, WANTED[k]);
+                    }
+                snprintf(error, size, "%s: needs columns x,left,right; missing %s", path, missing);
+                return -1;
+            }
+            header = 1;
+            *header_lines = line_number;
+            continue;
+        }
+        double value[3];
+        static const char *const NAMES[3] = {"x", "left", "right"};
+        for (int k = 0; k < 3; k++) {
+            char *field = column[k] < n ? trim(fields[column[k]]) : (char *)"";
+            char *end;
+            if (!*field) {
+                snprintf(error, size, "%s: missing value in column '%s' at data row %zu (line %zu)",
+                    path, NAMES[k], r->n + 1, line_number);
+                return -1;
+            }
+            value[k] = strtod(field, &end);
+            if (*trim(end)) {
+                snprintf(error, size, "%s: non-numeric value '%s' in column '%s' at data row %zu (line %zu)",
+                    path, field, NAMES[k], r->n + 1, line_number);
+                return -1;
+            }
+        }
+        if (append(r, &capacity, value[0], value[1], value[2]) != 0) {
+            snprintf(error, size, "%s: out of memory", path);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static double unit_scale(const char *unit)
+{
+    static const struct { const char *name; double scale; } UNITS[] = {
+        {"m", 1.0}, {"mm", 1e-3}, {"cm", 1e-2}, {"in", 0.0254}, {"ft", 0.3048}, {"mils", 2.54e-5}};
+    char lower[16] = "";
+    for (size_t i = 0; unit[i] && i < sizeof lower - 1; i++) lower[i] = (char)tolower((unsigned char)unit[i]);
+    for (size_t i = 0; i < sizeof UNITS / sizeof UNITS[0]; i++)
+        if (!strcmp(lower, UNITS[i].name)) return UNITS[i].scale;
+    return NAN;
+}
+
+/* The text form of ERD: ERDFILEV2.00, "NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0", keyword lines
+ * (SHORTNAM picks the tracks, UNITSNAM and XUNITS the units), END, the data. */
+static int read_erd(Road *r, const char *path, char *text, char *error, size_t size)
+{
+    char *line = strtok(text, "\n");
+    if (line == NULL || strncmp(trim(line), "ERDFILEV", 8) != 0) {
+        snprintf(error, size, "%s: first line must be 'ERDFILEV2.00'", path);
+        return -1;
+    }
+    double storage[7] = {0};
+    int count = 0;
+    line = strtok(NULL, "\n");
+    for (char *p = line; p != NULL && count < 7;) {
+        while (*p == ',' || isspace((unsigned char)*p)) p++;
+        if (!*p) break;
+        char *end;
+        storage[count] = strtod(p, &end);
+        if (end == p) break;
+        count++;
+        p = end;
+    }
+    if (count < 6) {
+        snprintf(error, size, "%s: line 2 must be 'NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0'", path);
+        return -1;
+    }
+    int channels = (int)storage[0];
+    long scans = (long)storage[1];
+    double dx = storage[5], x0 = count > 6 ? storage[6] : 0.0;
+    char names[512] = "", units[512] = "", x_units[64] = "m";
+    int ended = 0;
+    while ((line = strtok(NULL, "\n")) != NULL) {
+        char *content = trim(line);
+        if (!strcasecmp(content, "END")) {
+            ended = 1;
+            break;
+        }
+        if (!strncasecmp(line, "SHORTNAM", 8)) snprintf(names, sizeof names, "%s", line + 8);
+        if (!strncasecmp(line, "UNITSNAM", 8)) snprintf(units, sizeof units, "%s", line + 8);
+        if (!strncasecmp(line, "XUNITS", 6) && strlen(line) > 8) sscanf(line + 8, "%63s", x_units);
+    }
+    if (!ended) {
+        snprintf(error, size, "%s: no END line closes the header", path);
+        return -1;
+    }
+    if (channels < 2) {
+        snprintf(error, size, "%s: %d channel(s); a dual-track profile needs 2", path, channels);
+        return -1;
+    }
+    if (!(isfinite(dx) && dx > 0)) {
+        char value[64];
+        snprintf(error, size, "%s: sample interval DX must be > 0, got %s", path, repr(value, sizeof value, dx));
+        return -1;
+    }
+    int left = -1, right = -1, index = 0;
+    double scale[64];
+    char *saveptr = NULL;
+    for (char *name = strtok_r(names, " \t", &saveptr); name; name = strtok_r(NULL, " \t", &saveptr), index++) {
+        if (left < 0 && tolower((unsigned char)name[0]) == 'l') left = index;
+        if (right < 0 && tolower((unsigned char)name[0]) == 'r') right = index;
+    }
+    if (left < 0) left = 0;
+    if (right < 0) right = 1;
+    if (left >= channels || right >= channels || channels > 64) {
+        snprintf(error, size, "%s: %d channels: this reader takes up to 64, the tracks among them", path, channels);
+        return -1;
+    }
+    index = 0;
+    for (int i = 0; i < 64; i++) scale[i] = 1.0;
+    for (char *unit = strtok_r(units, " \t", &saveptr); unit && index < 64; unit = strtok_r(NULL, " \t", &saveptr)) {
+        scale[index] = unit_scale(unit);
+        if (index < channels && isnan(scale[index])) {
+            snprintf(error, size, "%s: unknown unit '%s'; known: m, mm, cm, in, ft, mils", path, unit);
+            return -1;
+        }
+        index++;
+    }
+    if (isnan(unit_scale(x_units))) {
+        snprintf(error, size, "%s: unknown unit '%s'; known: m, mm, cm, in, ft, mils", path, x_units);
+        return -1;
+    }
+    double x_scale = unit_scale(x_units);
+    size_t capacity = 0;
+    long taken = 0;
+    double row[64];
+    int in_row = 0;
+    while ((line = strtok(NULL, "\n")) != NULL) {
+        for (char *p = line;;) {
+            while (*p == ',' || isspace((unsigned char)*p)) p++;
+            if (!*p) break;
+            char *end;
+            double value = strtod(p, &end);
+            if (end == p) {
+                snprintf(error, size, "%s: non-numeric value in the data", path);
+                return -1;
+            }
+            p = end;
+            if (in_row < 64) row[in_row] = value;
+            if (++in_row == channels) {
+                double x = (x0 + dx * (double)taken) * x_scale;
+                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right]) != 0) {
+                    snprintf(error, size, "%s: out of memory", path);
+                    return -1;
+                }
+                in_row = 0;
+                taken++;
+            }
+        }
+    }
+    if (taken != scans || in_row != 0) {
+        snprintf(error, size,
+            "%s: unequal or truncated tracks: %ld numbers where the header promises %ld samples x %d channels",
+            path, taken * channels + in_row, scans, channels);
+        return -1;
+    }
+    return 0;
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* "at data row N (line M)" for CSV (M counted as profile_io counts it), "at sample N" for ERD. */
+static const char *where(char *buffer, size_t size, size_t index, size_t header_lines)
+{
+    if (header_lines) snprintf(buffer, size, "at data row %zu (line %zu)", index + 1, index + 1 + header_lines);
+    else snprintf(buffer, size, "at sample %zu", index + 1);
+    return buffer;
+}
+
+/* The checks every profile passes, in profile_io._checked's order and words: enough samples,
+ * finite values, road heights, uniform increasing stations (judged against the median step). */
+static int check_profile(const Road *r, const char *path, size_t header_lines, char *error, size_t size)
+{
+    char a[64], at[96];
+    if (r->n < 2) {
+        snprintf(error, size, "%s: a profile needs at least 2 samples, got %zu", path, r->n);
+        return -1;
+    }
+    const double *const tracks[3] = {r->x, r->left, r->right};
+    static const char *const NAMES[3] = {"x", "left", "right"};
+    for (int k = 0; k < 3; k++)
+        for (size_t i = 0; i < r->n; i++)
+            if (!isfinite(tracks[k][i])) {
+                snprintf(error, size, "%s: non-finite %s %s %s", path, NAMES[k],
+                    repr(a, sizeof a, tracks[k][i]), where(at, sizeof at, i, header_lines));
+                return -1;
+            }
+    for (int k = 1; k < 3; k++)
+        for (size_t i = 0; i < r->n; i++)
+            if (fabs(tracks[k][i]) > MAX_ROAD_HEIGHT) {
+                snprintf(error, size,
+                    "%s: %s height %.6g m %s is beyond +-10000 m: not a road height in metres"
+                    " (check the units)",
+                    path, NAMES[k], tracks[k][i], where(at, sizeof at, i, header_lines));
+                return -1;
+            }
+    double *steps = malloc((r->n - 1) * sizeof(double));
+    if (steps == NULL) {
+        snprintf(error, size, "%s: out of memory", path);
+        return -1;
+    }
+    for (size_t i = 1; i < r->n; i++) steps[i - 1] = r->x[i] - r->x[i - 1];
+    qsort(steps, r->n - 1, sizeof(double), compare_doubles);
+    size_t m = r->n - 1;
+    double median = m % 2 ? steps[m / 2] : 0.5 * (steps[m / 2 - 1] + steps[m / 2]);
+    free(steps);
+    if (!(median > 0)) {
+        snprintf(error, size, "%s: stations must increase", path);
+        return -1;
+    }
+    size_t worst = 0;
+    for (size_t i = 1; i < m; i++)
+        if (fabs(r->x[i + 1] - r->x[i] - median) > fabs(r->x[worst + 1] - r->x[worst] - median)) worst = i;
+    double step = r->x[worst + 1] - r->x[worst];
+    if (fabs(step - median) > 1e-3 * median) {
+        snprintf(error, size, "%s: non-uniform spacing: step %.6g m at x = %.6g m where the rest are %.6g m",
+            path, step, r->x[worst], median);
+        return -1;
+    }
+    return 0;
+}
+
+static int load(Road *r, char *error, size_t size)
+{
+    char path[4096];
+    if (r->profile && r->profile[0]) snprintf(path, sizeof path, "%s", r->profile);
+    else snprintf(path, sizeof path, "%s/profile.csv", r->resources ? r->resources : ".");
+    size_t length = 0;
+    char *text = read_file(path, &length);
+    if (text == NULL) {
+        snprintf(error, size, "%s: no such file", path);
+        return -1;
+    }
+    r->n = 0;
+    size_t n = strlen(path);
+    int erd = n > 4 && !strcasecmp(path + n - 4, ".erd");
+    size_t header_lines = 0;
+    int status = erd ? read_erd(r, path, text, error, size) : read_csv(r, path, text, error, size, &header_lines);
+    free(text);
+    if (status == 0) status = check_profile(r, path, header_lines, error, size);
+    return status;
+}
+
+/* The heights at time_s; -1 when the front axle is past the end of the profile. */
+static int heights_at(Road *r, double time_s)
+{
+    double x = r->x[0] + r->speed * (time_s - r->start_time);
+    double spacing = (r->x[r->n - 1] - r->x[0]) / (double)(r->n - 1);
+    if (x > r->x[r->n - 1] + 1e-6 * spacing) return -1;
+    double position = (x - r->x[0]) / spacing;
+    size_t i = position <= 0 ? 0 : (size_t)position;
+    if (i >= r->n - 1) i = r->n - 2;
+    double w = position - (double)i;
+    if (w < 0) w = 0;
+    if (w > 1) w = 1;
+    r->outputs[0] = (1 - w) * r->left[i] + w * r->left[i + 1];
+    r->outputs[1] = (1 - w) * r->right[i] + w * r->right[i + 1];
+    r->outputs[2] = x;
+    return 0;
+}
+
+static int prepare(Road *r, char *error, size_t size)
+{
+    if (r->loaded) return 0;
+    char value[64];
+    if (!(isfinite(r->speed) && r->speed > 0)) {
+        snprintf(error, size, "ParameterError: parameter 'speed' must be > 0 m/s, got %s",
+            repr(value, sizeof value, r->speed));
+        return -1;
+    }
+    strcpy(error, "ProfileFileError: ");
+    size_t used = strlen(error);
+    if (load(r, error + used, size - used) != 0) return -1;
+    heights_at(r, r->start_time);
+    r->loaded = 1;
+    return 0;
+}
+
+/* ----- FMI 2.0 ------------------------------------------------------------------------------ */
+
+static void defaults(Road *r)
+{
+    r->speed = DEFAULT_SPEED;
+    r->crossfall = 0.0;
+    free(r->profile);
+    r->profile = strdup("");
+    r->phase = INSTANTIATED;
+    r->loaded = 0;
+    memset(r->outputs, 0, sizeof r->outputs);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+    fmi2Boolean loggingOn)
+{
+    (void)visible;
+    Road *r = calloc(1, sizeof *r);
+    if (r == NULL) return NULL;
+    fmu_base_init(&r->base, instanceName, functions, loggingOn);
+    if (fmuType != fmi2CoSimulation) {
+        fmu_log(&r->base, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
+    } else if (fmuGUID != NULL && strcmp(fmuGUID, MODEL_GUID) != 0) {
+        fmu_log(&r->base, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
+    } else {
+        r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
+        char path[4096];
+        size_t length = 0;
+        snprintf(path, sizeof path, "%s/road.txt", r->resources);
+        r->description = read_file(path, &length);
+        if (r->description == NULL) r->description = strdup("");
+        char *end = r->description + strlen(r->description);
+        while (end > r->description && isspace((unsigned char)end[-1])) *--end = '\0';
+        defaults(r);
+        return r;
+    }
+    free(r->base.name);
+    free(r);
+    return NULL;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    Road *r = c;
+    if (r == NULL) return;
+    free(r->x);
+    free(r->left);
+    free(r->right);
+    free(r->profile);
+    free(r->resources);
+    free(r->description);
+    free(r->base.name);
+    free(r);
+}
+
+#define ROAD(c) Road *r = (Road *)(c); if (r == NULL) return fmi2Error
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+    fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
+    ROAD(c);
+    r->start_time = startTime;
+    r->base.last_successful_time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    ROAD(c);
+    r->phase = INITIALISATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    ROAD(c);
+    char error[2048];
+    if (prepare(r, error, sizeof error) != 0) {
+        fmu_log(&r->base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
+        return fmi2Error;
+    }
+    r->phase = STEPPING;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    ROAD(c);
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    ROAD(c);
+    defaults(r);
+    return fmi2OK;
+}
+
+static fmi2Status refuse_fixed(Road *r, const char *call, const char *name)
+{
+    fmu_log(&r->base, fmi2Error,
+        "%s: FixedParameterError: parameter '%s' is fixed and cannot be changed after"
+        " initialisation; the instance goes on with its old value",
+        call, name);
+    return fmi2Error;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    ROAD(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_speed && vr[i] != VR_crossfall) {
+            fmu_log(&r->base, fmi2Error, "fmi2SetReal: ValueError: value reference %u is not a Real parameter", vr[i]);
+            return fmi2Error;
+        }
+        if (r->phase == STEPPING) return refuse_fixed(r, "fmi2SetReal", vr[i] == VR_speed ? "speed" : "crossfall");
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] == VR_speed) r->speed = value[i];
+        else r->crossfall = value[i];
+    }
+    r->loaded = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    ROAD(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] == VR_road_left || vr[i] == VR_road_right || vr[i] == VR_x_front) {
+            char error[2048];
+            if (prepare(r, error, sizeof error) != 0) {
+                fmu_log(&r->base, fmi2Error, "fmi2GetReal: %s", error);
+                return fmi2Error;
+            }
+            value[i] = r->outputs[vr[i] == VR_road_left ? 0 : vr[i] == VR_road_right ? 1 : 2];
+        } else if (vr[i] == VR_speed) {
+            value[i] = r->speed;
+        } else if (vr[i] == VR_crossfall) {
+            value[i] = r->crossfall;
+        } else {
+            fmu_log(&r->base, fmi2Error, "fmi2GetReal: ValueError: value reference %u is not a Real", vr[i]);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    ROAD(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_profile) {
+            fmu_log(&r->base, fmi2Error, "fmi2SetString: ValueError: value reference %u is not a String parameter", vr[i]);
+            return fmi2Error;
+        }
+        if (r->phase == STEPPING) return refuse_fixed(r, "fmi2SetString", "profile");
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        free(r->profile);
+        r->profile = strdup(value[i] ? value[i] : "");
+    }
+    r->loaded = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    ROAD(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] == VR_profile) value[i] = r->profile;
+        else if (vr[i] == VR_road) value[i] = r->description;
+        else {
+            fmu_log(&r->base, fmi2Error, "fmi2GetString: ValueError: value reference %u is not a String", vr[i]);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+    fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ROAD(c);
+    char a[64], b[64], t[64];
+    if (r->phase != STEPPING) {
+        fmu_log(&r->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
+        return fmi2Error;
+    }
+    if (!(communicationStepSize > 0.0)) {
+        fmu_log(&r->base, fmi2Error, "communication step must be > 0 s, got %s", repr(a, sizeof a, communicationStepSize));
+        return fmi2Discard;
+    }
+    double end = currentCommunicationPoint + communicationStepSize;
+    if (heights_at(r, end) != 0) {
+        double x = r->x[0] + r->speed * (end - r->start_time);
+        fmu_log(&r->base, fmi2Error,
+            "the front axle has run past the end of the profile: x_front = %s m > %s m at t = %s s",
+            repr(a, sizeof a, x), repr(b, sizeof b, r->x[r->n - 1]), repr(t, sizeof t, end));
+        return fmi2Error;
+    }
+    r->base.last_successful_time = end;
+    return fmi2OK;
+}

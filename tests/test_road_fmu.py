@@ -1,0 +1,214 @@
+"""RoadProfile.fmu: the road as an FMU without Python (fmu_src/native/road_profile.c).
+
+Its C reader is held to harness/road/profile_io.py: the same heights from the same files, the
+same refusals in the same words. Past the end of the road it fails, never plays zeros.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from helpers import HandDriven, run_harness
+from test_profile_io import MALFORMED_CSV, MALFORMED_ERD
+
+from harness.road.generator import RoadSpec, generate
+from harness.road.profile_io import read_profile, write_profile
+
+SPEED = 80 / 3.6
+
+
+@pytest.fixture(scope="module")
+def profile():
+    return generate(RoadSpec(iri=4.0, seed=5, length_m=30.0))
+
+
+def play(fmu, steps: int, profile_file=None, speed: float = SPEED, step: float | None = None):
+    """(road_left, road_right, x_front) after each of `steps` steps, the last status, the log."""
+    road = HandDriven(fmu)
+    if profile_file is not None:
+        road.fmu.setString([road.vr["profile"]], [str(profile_file)])
+    status = road.initialise(speed=speed)
+    rows = [road.get("road_left", "road_right", "x_front")] if status == 0 else []
+    step = step or 0.01 / speed  # one 10 mm sample per step
+    for k in range(steps if status == 0 else 0):
+        status = road.status(
+            "doStep", currentCommunicationPoint=k * step, communicationStepSize=step
+        )
+        if status != 0:
+            break
+        rows.append(road.get("road_left", "road_right", "x_front"))
+    road.free()
+    return np.array(rows), status, road.log
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".erd"])
+def test_plays_a_file_as_the_harness_reads_it(road_fmu, profile, tmp_path, suffix):
+    path = write_profile(profile, tmp_path / f"road{suffix}")
+    expected = read_profile(path)
+    rows, status, log = play(road_fmu, expected.x.size - 1, path)
+    assert status == 0, log
+    assert rows[:, 0] == pytest.approx(expected.left, rel=1e-12, abs=1e-15)
+    assert rows[:, 1] == pytest.approx(expected.right, rel=1e-12, abs=1e-15)
+    assert rows[:, 2] == pytest.approx(expected.x, abs=1e-9)
+
+
+def test_an_erd_in_mm_with_three_channels_takes_the_named_tracks(road_fmu, tmp_path):
+    rows = "\n".join(f" {i * 0.1:.3f}, {i * 0.2:.3f}, {i * 0.3:.3f}" for i in range(50))
+    path = tmp_path / "ltpp.erd"
+    path.write_text(
+        "ERDFILEV2.00\n      3,     50,     -1,      1,      5,       0.0250,     -1,\n"
+        "TITLE   LTPP-like section\nSHORTNAMLeft    Centre  Right\nUNITSNAMmm      mm      mm\n"
+        f"XUNITS  m\nEND\n{rows}\n"
+    )
+    expected = read_profile(path)
+    played, status, log = play(road_fmu, 49, path, step=0.025 / SPEED)
+    assert status == 0, log
+    assert played[10, 0] == pytest.approx(1.0e-3) and played[10, 1] == pytest.approx(3.0e-3)
+    assert played[:, 0] == pytest.approx(expected.left) and played[:, 1] == pytest.approx(
+        expected.right
+    )
+
+
+def test_between_samples_it_interpolates_and_at_half_speed_it_plays_each_sample_twice(
+    road_fmu, profile, tmp_path
+):
+    path = write_profile(profile, tmp_path / "road.csv")
+    expected = read_profile(path)
+    rows, status, log = play(road_fmu, 200, path, speed=SPEED / 2, step=0.01 / SPEED)
+    assert status == 0, log
+    midpoints = 0.5 * (expected.left[:100] + expected.left[1:101])
+    assert rows[1::2, 0] == pytest.approx(midpoints, rel=1e-9, abs=1e-15)
+    assert rows[::2, 0] == pytest.approx(expected.left[:101], rel=1e-9, abs=1e-15)
+
+
+def test_past_the_end_of_the_road_it_fails_instead_of_playing_zeros(road_fmu, profile, tmp_path):
+    path = write_profile(profile, tmp_path / "road.csv")
+    samples = read_profile(path).x.size
+    rows, status, log = play(road_fmu, samples + 5, path)
+    assert status == 3  # fmi2Error
+    assert len(rows) == samples  # every sample played, then the error
+    assert any("past the end of the profile" in line for line in log), log
+
+
+@pytest.mark.parametrize("text, message", MALFORMED_CSV)
+def test_a_malformed_csv_is_refused_in_the_words_of_the_harness(road_fmu, tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    _, status, log = play(road_fmu, 1, path)
+    assert status == 3
+    assert any(re.search(message, line) for line in log), log
+
+
+@pytest.mark.parametrize("text, message", MALFORMED_ERD)
+def test_a_malformed_erd_is_refused_in_the_words_of_the_harness(road_fmu, tmp_path, text, message):
+    path = tmp_path / "bad.erd"
+    path.write_text(text)
+    _, status, log = play(road_fmu, 1, path)
+    assert status == 3
+    assert any(re.search(message, line) for line in log), log
+
+
+def test_a_missing_file_and_a_bad_speed_are_named(road_fmu, tmp_path):
+    _, status, log = play(road_fmu, 1, tmp_path / "none.csv")
+    assert status == 3 and any("none.csv: no such file" in line for line in log), log
+    _, status, log = play(road_fmu, 1, None, speed=0.0, step=1e-3)
+    assert status == 3 and any("'speed' must be > 0 m/s, got 0.0" in line for line in log), log
+
+
+def test_its_parameters_are_fixed_after_initialisation(road_fmu):
+    road = HandDriven(road_fmu)
+    assert road.initialise() == 0
+    assert road.set(speed=10.0) == 3
+    assert road.get("speed") == [pytest.approx(SPEED)]
+    assert road.status("doStep", currentCommunicationPoint=0.0, communicationStepSize=1e-3) == 0
+    road.free()
+
+
+def test_the_default_build_ships_the_generated_iri_2_road(road_fmu):
+    expected = generate(RoadSpec(iri=2.0, seed=0))
+    rows, status, log = play(road_fmu, 300)
+    assert status == 0, log
+    assert rows[:, 0] == pytest.approx(expected.left[:301], rel=1e-12, abs=1e-15)
+    assert rows[:, 1] == pytest.approx(expected.right[:301], rel=1e-12, abs=1e-15)
+    road = HandDriven(road_fmu)
+    description = road.fmu.getString([road.vr["road"]])[0].decode()
+    road.free()
+    assert description.startswith("generated by harness: IRI 2 m/km, seed 0, 1000 m")
+
+
+def test_it_links_no_python_and_fmpy_finds_it_valid(road_fmu, tmp_path):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(road_fmu)) == []
+    with zipfile.ZipFile(road_fmu) as archive:
+        archive.extract("binaries/linux64/RoadProfile.so", tmp_path)
+    symbols = subprocess.run(
+        ["nm", "-D", "--undefined-only", str(tmp_path / "binaries/linux64/RoadProfile.so")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    assert "Py" not in symbols
+
+
+# ----- python -m harness road-fmu ----------------------------------------------------------------
+def test_road_fmu_ships_a_generated_road_with_the_numbers_of_harness_profile(road_fmu, tmp_path):
+    out = tmp_path / "rough.fmu"
+    done = run_harness(
+        "road-fmu", "--iri", "6", "--seed", "3", "--length", "40", "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    done = run_harness(
+        "profile", "--iri", "6", "--seed", "3", "--length", "40", "--out", tmp_path / "p.csv",
+        timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    written = read_profile(tmp_path / "p.csv")  # harness profile writes 9 significant digits
+    rows, status, log = play(out, written.x.size - 1)
+    assert status == 0, log
+    assert rows[:, 0] == pytest.approx(written.left, rel=1e-8, abs=1e-12)
+    assert rows[:, 1] == pytest.approx(written.right, rel=1e-8, abs=1e-12)
+    exact = generate(RoadSpec(iri=6.0, seed=3, length_m=40.0))
+    assert rows[:, 0] == pytest.approx(exact.left, rel=1e-12, abs=1e-14)  # full precision
+
+
+def test_road_fmu_ships_a_measured_file(road_fmu, profile, tmp_path):
+    erd = write_profile(profile, tmp_path / "measured.erd")
+    out = tmp_path / "measured.fmu"
+    done = run_harness("road-fmu", "--road", erd, "--road-fmu", road_fmu, "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "from measured.erd" in done.stdout
+    rows, status, log = play(out, 100)
+    assert status == 0, log
+    assert rows[:, 1] == pytest.approx(read_profile(erd).right[:101], rel=1e-12, abs=1e-15)
+    with zipfile.ZipFile(out) as shipped, zipfile.ZipFile(road_fmu) as base:
+        binary = "binaries/linux64/RoadProfile.so"
+        assert shipped.read(binary) == base.read(binary)
+
+
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        (["--out", "x.fmu"], "give either --road FILE or --iri"),
+        (["--iri", "2", "--road", "r.csv", "--out", "x.fmu"], "give either --road FILE or --iri"),
+        (["--iri", "2", "--out", "x.ssp"], "ends in .fmu"),
+        (["--iri", "-1", "--out", "x.fmu"], "IRI must be > 0"),
+        (["--iri", "2", "--length", "0", "--out", "x.fmu"], "length must be > 0"),
+        (["--road", "nowhere.csv", "--out", "x.fmu"], "nowhere.csv: no such file"),
+        (["--iri", "2", "--road-fmu", "README.md", "--out", "x.fmu"], "not a RoadProfile FMU"),
+        (["--iri", "2", "--seed", "-3", "--out", "x.fmu"], "seed"),
+    ],
+)
+def test_road_fmu_refuses_bad_arguments_in_one_line(tmp_path, arguments, message):
+    arguments = [str(tmp_path / a) if a.endswith((".fmu", ".ssp")) else a for a in arguments]
+    arguments = [str(ROOT / a) if a == "README.md" else a for a in arguments]
+    done = run_harness("road-fmu", *arguments, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert not list(tmp_path.glob("*.fmu"))
