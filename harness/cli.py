@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 
-from . import demo, drive, interrupts, study_commands
+from . import demo, drive, interrupts, road_fmu, ssp, ssp_check, study_commands
 from .cli_common import OneLineParser, UsageError, help_text
 from .contract import ContractError
 from .fmu_runner import FmuRunError, FmuSetupError, RunInputError
@@ -68,6 +68,15 @@ def build_parser() -> OneLineParser:
         study_commands.add_sweep_arguments,
     )
     command("drive", "a vehicle FMU over a measured profile (CSV or ERD)", drive.add_arguments)
+    command(
+        "road-fmu", "a road profile as an FMU without Python (RoadProfile)", road_fmu.add_arguments
+    )
+    command("ssp", "a road and a vehicle FMU as an SSP system for any SSP host", ssp.add_arguments)
+    command(
+        "ssp-check",
+        "an .ssp of 'ssp' run in fmpy, libcosim and ecos, beside 'drive' on its road",
+        ssp_check.add_arguments,
+    )
     command(
         "compare",
         "vehicle FMUs on one grid against the last one; answers Future Work 5",

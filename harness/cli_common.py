@@ -10,7 +10,9 @@ import argparse
 import math
 from pathlib import Path
 
-DEFAULT_FMU = Path(__file__).resolve().parent.parent / "build" / "Truck9DoF.fmu"
+BUILD = Path(__file__).resolve().parent.parent / "build"
+DEFAULT_FMU = BUILD / "Truck9DoF.fmu"
+NATIVE_FMU = BUILD / "Truck9DoFNative.fmu"
 
 
 class UsageError(ValueError):
@@ -49,10 +51,10 @@ def help_text(text: str) -> str:
     return text.replace("%", "%%")
 
 
-def add_fmu_argument(parser: argparse.ArgumentParser, what: str = "vehicle FMU") -> None:
-    parser.add_argument(
-        "--fmu", type=Path, default=DEFAULT_FMU, help=f"{what} (default: %(default)s)"
-    )
+def add_fmu_argument(
+    parser: argparse.ArgumentParser, what: str = "vehicle FMU", default: Path = DEFAULT_FMU
+) -> None:
+    parser.add_argument("--fmu", type=Path, default=default, help=f"{what} (default: %(default)s)")
 
 
 def add_override_argument(parser: argparse.ArgumentParser) -> None:
@@ -137,6 +139,6 @@ def output_file(path: Path, option: str = "--out") -> Path:
 
 def existing_fmu(path: Path) -> Path:
     if not path.is_file():
-        hint = " (build it with 'python build.py')" if path == DEFAULT_FMU else ""
+        hint = " (build it with 'python build.py')" if path.parent == BUILD else ""
         raise UsageError(f"no FMU at {path}{hint}")
     return path

@@ -24,6 +24,7 @@ from .cli_common import (
     parse_overrides,
 )
 from .fmu_runner import FmuRunner
+from .road.generator import RoadProfile
 from .road.profile_io import read_profile
 from .runs import drive_section, finite_criteria, wheelbase_of
 
@@ -43,6 +44,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(handler=run)
 
 
+def test_section(profile: RoadProfile, wheelbase_m: float, name: str) -> tuple[float, float]:
+    """From x = 0 (or the first station) to where the rear axle still has road [m]."""
+    start = 0.0 if profile.x[0] < 0 <= profile.x[-1] else float(profile.x[0])
+    end = float(profile.x[-1]) - wheelbase_m - profile.spacing_m
+    if end <= start:
+        raise UsageError(f"{name}: the profile is shorter than the wheelbase")
+    return start, end
+
+
 def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
@@ -55,10 +65,7 @@ def run(args: argparse.Namespace) -> int:
     parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0, **overrides}
     runner.check_parameters(parameters)
     wheelbase = wheelbase_of(runner, parameters)
-    start = 0.0 if profile.x[0] < 0 <= profile.x[-1] else float(profile.x[0])
-    end = float(profile.x[-1]) - wheelbase - profile.spacing_m
-    if end <= start:
-        raise UsageError(f"{args.road}: the profile is shorter than the wheelbase")
+    start, end = test_section(profile, wheelbase, str(args.road))
     section, _ = drive_section(
         runner,
         profile.x,

@@ -1,0 +1,281 @@
+"""`python -m harness ssp`: a road and a vehicle as an SSP 1.0 system that any SSP host runs.
+
+The package holds SystemStructure.ssd (two components, `road` and `truck`, the road's heights
+connected to the vehicle's inputs, the default experiment), the RoadProfile FMU with the road
+in its resources, the vehicle FMU and two parameter sets with the speed and the crossfall:
+
+- resources/parameters.ssv ('road-damage'), bound to both components. Its names are the FMU's
+  own (`speed`), as libcosim and ecos look them up; both FMUs have both parameters.
+- resources/fmpy-parameters.ssv, the same values named `road.speed`, `truck.speed`: fmpy's
+  simulate_ssp ignores ParameterBindings and takes a parameter set whose names carry the
+  component (docs/toolchains.md).
+
+The default experiment lasts until the front axle reaches the end of the road. The master
+step, spacing / speed, feeds the vehicle one road sample per step as `harness drive` does; it
+is in the OSP fixed-step annotation (libcosim reads it) and must be given to other hosts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+import sys
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
+
+from fmpy import read_model_description
+
+from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
+from .contract import ROAD_INPUTS, TYRE_FORCES, check_contract
+from .fmu_archive import write_fixed_zip
+from .road.generator import RoadProfile
+from .road_fmu import MODEL_IDENTIFIER, add_road_arguments, road_fmu_bytes, road_of
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+ROAD, VEHICLE = "road", "truck"
+PARAMETER_SET = "road-damage"
+PARAMETERS = "resources/parameters.ssv"
+FMPY_PARAMETERS = "resources/fmpy-parameters.ssv"
+ROAD_OUTPUTS = ("road_left", "road_right")
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{prefix}:{tag}"
+
+
+def _connector(parent: Element, name: str, kind: str, unit: str | None = None) -> None:
+    connector = SubElement(parent, _q("ssd", "Connector"), name=name, kind=kind)
+    SubElement(connector, _q("ssc", "Real"), {"unit": unit} if unit else {})
+
+
+def system_structure(vehicle_source: str, stop_time_s: float, step_s: float) -> bytes:
+    """SystemStructure.ssd of the road driving the vehicle."""
+    root = Element(
+        _q("ssd", "SystemStructureDescription"),
+        {f"xmlns:{k}": NS[k] for k in ("ssd", "ssc", "osp")},
+        version="1.0",
+        name="road-damage",
+        generationTool="road-damage toolkit (python -m harness ssp)",
+    )
+    system = SubElement(root, _q("ssd", "System"), name="system")
+    elements = SubElement(system, _q("ssd", "Elements"))
+    components = (
+        (ROAD, f"resources/{MODEL_IDENTIFIER}.fmu", [(n, "output", "m") for n in ROAD_OUTPUTS]),
+        (
+            VEHICLE,
+            vehicle_source,
+            [(n, "input", "m") for n in ROAD_INPUTS] + [(n, "output", "N") for n in TYRE_FORCES],
+        ),
+    )
+    for name, source, connectors in components:
+        component = SubElement(
+            elements,
+            _q("ssd", "Component"),
+            name=name,
+            source=source,
+            type="application/x-fmu-sharedlibrary",
+        )
+        box = SubElement(component, _q("ssd", "Connectors"))
+        for connector, kind, unit in connectors:
+            _connector(box, connector, kind, unit)
+        _connector(box, "speed", "parameter", "m/s")
+        _connector(box, "crossfall", "parameter", "1")
+        bindings = SubElement(component, _q("ssd", "ParameterBindings"))
+        SubElement(bindings, _q("ssd", "ParameterBinding"), source=PARAMETERS)
+    connections = SubElement(system, _q("ssd", "Connections"))
+    for output, input_ in zip(ROAD_OUTPUTS, ROAD_INPUTS):
+        SubElement(
+            connections,
+            _q("ssd", "Connection"),
+            startElement=ROAD,
+            startConnector=output,
+            endElement=VEHICLE,
+            endConnector=input_,
+        )
+    experiment = SubElement(
+        root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(stop_time_s)
+    )
+    annotation = SubElement(
+        SubElement(experiment, _q("ssd", "Annotations")),
+        _q("ssc", "Annotation"),
+        type="com.opensimulationplatform",
+    )
+    algorithm = SubElement(annotation, _q("osp", "Algorithm"))  # no attributes: libcosim
+    SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), baseStepSize=repr(step_s))
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+
+
+def parameter_values(speed_m_s: float, crossfall: float, prefixes: tuple[str, ...]) -> bytes:
+    """A parameter set with speed and crossfall, once per prefix ("" or "road.", "truck.")."""
+    root = Element(
+        _q("ssv", "ParameterSet"),
+        {f"xmlns:{k}": NS[k] for k in ("ssv", "ssc")},
+        version="1.0",
+        name=PARAMETER_SET,
+    )
+    parameters = SubElement(root, _q("ssv", "Parameters"))
+    for prefix in prefixes:
+        for name, value in (("speed", speed_m_s), ("crossfall", crossfall)):
+            parameter = SubElement(parameters, _q("ssv", "Parameter"), name=prefix + name)
+            SubElement(parameter, _q("ssv", "Real"), value=repr(value))
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+
+
+def communication_step(profile: RoadProfile, speed_m_s: float) -> float:
+    """One road sample per master step, in whole nanoseconds (libcosim's unit of time) [s]."""
+    return round(profile.spacing_m / speed_m_s, 9)
+
+
+def stop_time(profile: RoadProfile, speed_m_s: float) -> float:
+    """Half a step before the last whole step that keeps the front axle on the road [s].
+
+    A host that rounds the step count up and one that rounds it down then both stop on the
+    road; the one that rounds down takes one step fewer (`ssp-check` cuts the test section to
+    the shorter run).
+    """
+    step = communication_step(profile, speed_m_s)
+    steps = math.floor((profile.x[-1] - profile.x[0]) / (speed_m_s * step) + 1e-9)
+    return round((steps - 0.5) * step, 9)
+
+
+def write_ssp(
+    profile: RoadProfile,
+    vehicle_fmu: Path,
+    road_base_fmu: Path,
+    speed_m_s: float,
+    crossfall: float,
+    out: Path,
+) -> Path:
+    """The .ssp of `vehicle_fmu` on `profile` (shipped in a copy of road_base_fmu)."""
+    vehicle_source = f"resources/{vehicle_fmu.name}"
+    step = communication_step(profile, speed_m_s)
+    entries = {
+        "SystemStructure.ssd": system_structure(
+            vehicle_source, stop_time(profile, speed_m_s), step
+        ),
+        PARAMETERS: parameter_values(speed_m_s, crossfall, ("",)),
+        FMPY_PARAMETERS: parameter_values(speed_m_s, crossfall, (f"{ROAD}.", f"{VEHICLE}.")),
+        f"resources/{MODEL_IDENTIFIER}.fmu": road_fmu_bytes(road_base_fmu, profile),
+        vehicle_source: vehicle_fmu.read_bytes(),
+    }
+    return write_fixed_zip(out, entries)
+
+
+@dataclass(frozen=True)
+class SystemPackage:
+    """What an .ssp written by write_ssp holds, read back (for checks of a host's run)."""
+
+    path: Path
+    step_s: float
+    stop_time_s: float
+    speed_m_s: float
+    crossfall: float
+    vehicle_entry: str  # the vehicle FMU inside the package
+    profile_csv: bytes  # the road the RoadProfile FMU plays
+
+    def extract_vehicle(self, folder: Path) -> Path:
+        """The vehicle FMU, copied out of the package into folder."""
+        target = folder / Path(self.vehicle_entry).name
+        with zipfile.ZipFile(self.path) as package:
+            target.write_bytes(package.read(self.vehicle_entry))
+        return target
+
+
+def read_system(path: Path) -> SystemPackage:
+    """Read back an .ssp of `harness ssp`; UsageError when it is something else."""
+    try:
+        with zipfile.ZipFile(path) as package:
+            ssd = fromstring(package.read("SystemStructure.ssd"))
+            ssv = fromstring(package.read(PARAMETERS))
+            road = package.read(f"resources/{MODEL_IDENTIFIER}.fmu")
+        values = {
+            p.get("name"): float(p.find("ssv:Real", NS).get("value"))
+            for p in ssv.iter(f"{{{NS['ssv']}}}Parameter")
+        }
+        experiment = ssd.find("ssd:DefaultExperiment", NS)
+        step = experiment.find(".//osp:FixedStepAlgorithm", NS).get("baseStepSize")
+        components = {c.get("name"): c.get("source") for c in ssd.iter(f"{{{NS['ssd']}}}Component")}
+        with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
+            profile = road_fmu.read("resources/profile.csv")
+        return SystemPackage(
+            path=path,
+            step_s=float(step),
+            stop_time_s=float(experiment.get("stopTime")),
+            speed_m_s=values["speed"],
+            crossfall=values["crossfall"],
+            vehicle_entry=components[VEHICLE],
+            profile_csv=profile,
+        )
+    except (
+        OSError,
+        zipfile.BadZipFile,
+        ParseError,
+        KeyError,
+        AttributeError,
+        TypeError,
+        ValueError,
+    ) as error:
+        raise UsageError(
+            f"{path}: not an SSP package written by 'harness ssp' ({error})"
+        ) from error
+
+
+# ----- the command -------------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_road_arguments(parser)
+    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0)")
+    parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
+    add_fmu_argument(parser, "vehicle FMU; the native one runs in any host", NATIVE_FMU)
+    parser.add_argument("--out", type=Path, required=True, help="the .ssp to write")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (math.isfinite(args.speed) and args.speed > 0):
+        raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
+    if not (math.isfinite(args.crossfall) and abs(args.crossfall) <= 15):
+        raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
+    vehicle = existing_fmu(args.fmu)
+    try:
+        description = read_model_description(str(vehicle), validate=False)
+    except Exception as error:  # fmpy raises bare Exceptions for broken archives
+        raise UsageError(f"{vehicle} is not a readable FMU: {error}") from error
+    check_contract(description, str(vehicle))
+    road_base = existing_fmu(args.road_fmu)
+    profile = road_of(args)
+    out = output_file(args.out)
+    speed = args.speed / 3.6
+    path = write_ssp(profile, vehicle, road_base, speed, args.crossfall / 100.0, out)
+    print(
+        f"wrote {path}: {vehicle.name} on {MODEL_IDENTIFIER} ({profile.x.size} stations),"
+        f" speed {speed:.6g} m/s, crossfall {args.crossfall:g} %, step"
+        f" {communication_step(profile, speed):.6g} s, stop time {stop_time(profile, speed):.6g} s,"
+        f" parameter set '{PARAMETER_SET}'"
+    )
+    start = max(abs(profile.left[0]), abs(profile.right[0]))
+    if start > 0:
+        print(
+            f"warning: the road starts {start * 1e3:.3g} mm off zero: fmpy's simulate_ssp starts"
+            " every input at 0 and gives the truck that step at t = 0 (libcosim and ecos pass the"
+            " first height in initialisation; docs/toolchains.md)",
+            file=sys.stderr,
+        )
+    step = communication_step(profile, speed)
+    drift = abs(step - profile.spacing_m / speed) * speed * (profile.x.size - 1)
+    if drift > 1e-6 * profile.spacing_m:
+        print(
+            f"warning: spacing / speed is not a whole number of nanoseconds; hosts step"
+            f" {step:.9f} s, so the front axle ends {drift * 1e3:.2g} mm off the road's last"
+            " station and the road FMU interpolates between samples (docs/toolchains.md)",
+            file=sys.stderr,
+        )
+    return 0
