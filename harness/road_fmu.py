@@ -15,8 +15,11 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, SubElement, tostring
 
+import numpy as np
+
 from .atomic_file import write_atomically
 from .cli_common import UsageError, non_negative_int, output_file
+from .contract import MAX_ROAD_HEIGHT_M
 from .fmu_archive import fixed_zip
 from .road.generator import RELATIONS, RoadProfile, RoadSpec, generate
 from .road.profile_io import read_profile
@@ -168,8 +171,15 @@ def add_road_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--road", type=Path, help="profile file (.csv or .erd)")
     parser.add_argument("--iri", type=float, help="or a generated road of this IRI [m/km]")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="its seed (default 0)")
-    parser.add_argument("--length", type=float, default=1000.0, help="its test section [m]")
-    parser.add_argument("--relation", choices=RELATIONS, default="calibrated")
+    parser.add_argument(
+        "--length", type=float, default=1000.0, help="its test section [m] (default 1000)"
+    )
+    parser.add_argument(
+        "--relation",
+        choices=RELATIONS,
+        default="calibrated",
+        help="IRI to PSD relation, as for 'harness profile' (default calibrated)",
+    )
     parser.add_argument(
         "--road-fmu",
         type=Path,
@@ -184,9 +194,16 @@ def road_of(args: argparse.Namespace) -> RoadProfile:
         raise UsageError("give either --road FILE or --iri (with --seed, --length)")
     if args.road is not None:
         return read_profile(args.road)
-    return generate(
+    profile = generate(
         RoadSpec(iri=args.iri, seed=args.seed, length_m=args.length, relation=args.relation)
     )
+    highest = float(max(np.max(np.abs(profile.left)), np.max(np.abs(profile.right))))
+    if highest > MAX_ROAD_HEIGHT_M:  # the limit every vehicle FMU and profile file keeps to
+        raise UsageError(
+            f"--iri {args.iri:g}: that road reaches {highest:.3g} m, beyond"
+            f" +-{MAX_ROAD_HEIGHT_M:g} m (real roads stay below about 20 m/km)"
+        )
+    return profile
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

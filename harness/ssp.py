@@ -31,9 +31,12 @@ from fmpy import read_model_description
 
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
 from .contract import ROAD_INPUTS, TYRE_FORCES, check_contract
+from .drive import test_section
 from .fmu_archive import write_fixed_zip
+from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road_fmu import MODEL_IDENTIFIER, add_road_arguments, road_fmu_bytes, road_of
+from .runs import wheelbase_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -232,8 +235,10 @@ def read_system(path: Path) -> SystemPackage:
 # ----- the command -------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_road_arguments(parser)
-    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0)")
-    parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
+    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0, default 80)")
+    parser.add_argument(
+        "--crossfall", type=float, default=0.0, help="%%, + = left side lower (default 0)"
+    )
     add_fmu_argument(parser, "vehicle FMU; the native one runs in any host", NATIVE_FMU)
     parser.add_argument("--out", type=Path, required=True, help="the .ssp to write")
     parser.set_defaults(handler=run)
@@ -252,14 +257,21 @@ def run(args: argparse.Namespace) -> int:
     check_contract(description, str(vehicle))
     road_base = existing_fmu(args.road_fmu)
     profile = road_of(args)
+    runner = FmuRunner(vehicle)
+    parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0}
+    runner.check_parameters(parameters)
+    section = test_section(profile, wheelbase_of(runner, parameters), "the road")
     out = output_file(args.out)
+    if out.suffix.lower() != ".ssp":
+        raise UsageError(f"--out {out}: an SSP package's file name ends in .ssp (hosts go by it)")
     speed = args.speed / 3.6
     path = write_ssp(profile, vehicle, road_base, speed, args.crossfall / 100.0, out)
     print(
         f"wrote {path}: {vehicle.name} on {MODEL_IDENTIFIER} ({profile.x.size} stations),"
         f" speed {speed:.6g} m/s, crossfall {args.crossfall:g} %, step"
         f" {communication_step(profile, speed):.6g} s, stop time {stop_time(profile, speed):.6g} s,"
-        f" parameter set '{PARAMETER_SET}'"
+        f" parameter set '{PARAMETER_SET}'; drive's test section {section[0]:g} to"
+        f" {section[1]:.6g} m"
     )
     start = max(abs(profile.left[0]), abs(profile.right[0]))
     if start > 0:

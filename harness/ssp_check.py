@@ -154,7 +154,7 @@ def run_ecos(package: SystemPackage, workdir: Path) -> HostTrace:
         done = subprocess.run(
             command,
             cwd=workdir,
-            env=ecos_environment(package),
+            env={**ecos_environment(package), "TMPDIR": str(workdir)},  # it leaves its copy
             capture_output=True,
             text=True,
             timeout=600,

@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -114,3 +115,52 @@ def test_an_error_status_of_any_call_in_the_loop_fails_the_run(flaky, call, name
     ):
         flaky.run(np.zeros(1000), np.zeros(1000), 1e-3, {"failing_call": float(call)})
     assert flaky.run(np.zeros(100), np.zeros(100), 1e-3).outputs["Fz_fl"][-1] > 0
+
+
+def _interrupted_after(seconds: float, *arguments) -> tuple[int, str, float]:
+    """Run `python -m harness ARGUMENTS`, Ctrl-C its process group after `seconds`."""
+    import os
+    import signal
+    import sys
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "harness", *map(str, arguments)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    time.sleep(seconds)
+    os.killpg(process.pid, signal.SIGINT)
+    started = time.monotonic()
+    _, stderr = process.communicate(timeout=60)
+    return process.returncode, stderr, time.monotonic() - started
+
+
+def test_ctrl_c_while_the_libraries_load_is_a_quiet_130():
+    """numpy, scipy and pandas take about a second to load: no traceback from in there."""
+    rc, stderr, _ = _interrupted_after(0.15, "profile", "--help")
+    assert rc == 130 or (rc == 0 and not stderr), stderr
+    assert "Traceback" not in stderr, stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("host", ["fmpy", "libcosim", "ecos"])
+def test_ctrl_c_stops_ssp_check_in_any_host_and_leaves_nothing(
+    road_fmu, native_fmu, tmp_path, host
+):
+    """2.5 s in, each host is running the 1 km system (they take 2-10 s): it stops at once, and
+    no temporary folder or ecos process is left."""
+    from harness.road.generator import RoadSpec, generate
+    from harness.ssp import write_ssp
+
+    profile = generate(RoadSpec(iri=2.0, seed=0, length_m=1000.0))
+    system = write_ssp(profile, native_fmu, road_fmu, 80 / 3.6, 0.02, tmp_path / "system.ssp")
+    before = set(Path("/tmp").glob("ssp-check-*"))
+    rc, stderr, stopping = _interrupted_after(2.5, "ssp-check", system, "--host", host)
+    assert rc == 130 and stderr.strip().endswith("interrupted"), stderr
+    assert stopping < 2.0
+    assert set(Path("/tmp").glob("ssp-check-*")) <= before
+    ecos = subprocess.run(["pgrep", "-f", "ecos simulate"], capture_output=True, text=True)
+    assert ecos.stdout == ""

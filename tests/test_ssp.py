@@ -85,9 +85,11 @@ def _assert_equal_to_drive(table: pd.DataFrame, host: str) -> None:
 
 @pytest.mark.slow
 def test_the_native_truck_gives_drive_s_criteria_in_libcosim_ecos_and_fmpy(native_system):
+    ecos_copies = set(Path("/tmp").glob("ecos_ssp_*"))  # ecos unpacks into $TMPDIR, keeps it
     table = _check(native_system, ["libcosim", "ecos", "fmpy"])
     for host in ("libcosim", "ecos", "fmpy"):
         _assert_equal_to_drive(table, host)
+    assert set(Path("/tmp").glob("ecos_ssp_*")) <= ecos_copies
 
 
 @pytest.mark.slow
@@ -134,6 +136,10 @@ def test_the_command_prints_the_table_and_writes_it(native_system, tmp_path):
         (["ssp", "--iri", "2", "--fmu", "ROAD"], "road_left"),
         (["ssp", "--iri", "2", "--fmu", "nowhere.fmu"], "no FMU at"),
         (["ssp", "--out", "x.ssp"], "give either --road FILE or --iri"),
+        (["ssp", "--iri", "2", "--out", "x.zip"], "ends in .ssp"),
+        (["ssp", "--iri", "2", "--length", "1"], "shorter than the wheelbase"),
+        (["ssp", "--iri", "1e9", "--length", "10"], "beyond +-10000 m"),
+        (["ssp", "--road", "README"], "not a readable CSV"),
         (["ssp-check", "nowhere.ssp"], "no SSP package at"),
         (["ssp-check", "ROAD"], "not an SSP package written by 'harness ssp'"),
         (["ssp-check", "README"], "not an SSP package written by 'harness ssp'"),
@@ -142,9 +148,12 @@ def test_the_command_prints_the_table_and_writes_it(native_system, tmp_path):
 def test_bad_arguments_get_one_line(tmp_path, road_fmu, command, message):
     substitutes = {"ROAD": str(road_fmu), "README": str(ROOT / "README.md")}
     command = [substitutes.get(a, a) for a in command]
-    if command[0] == "ssp" and "--out" not in command:
-        command += ["--out", str(tmp_path / "x.ssp"), "--road-fmu", str(road_fmu)]
+    command = [str(tmp_path / a) if a.startswith("x.") else a for a in command]
+    if command[0] == "ssp":
+        command += ["--road-fmu", str(road_fmu)]
+        if "--out" not in command:
+            command += ["--out", str(tmp_path / "x.ssp")]
     done = run_harness(*command, timeout=120)
     assert done.returncode == 2, done.stdout + done.stderr
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
-    assert not (tmp_path / "x.ssp").exists()
+    assert not list(tmp_path.glob("x.*"))
