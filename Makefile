@@ -6,13 +6,14 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 # OS packages, each with the check that it is there: a C compiler and the Python headers for the
-# FMUs' binaries (fmu_src/bridge, fmu_src/native), valgrind for one test, libtbb12 for the ecos
-# command-line tool that tests the native FMU in a host without Python. Installed with apt-get
-# when missing and we may (root on Debian/Ubuntu); otherwise build.py and the tests say what is
-# missing. (gcc-mingw-w64-x86-64, if installed, adds a win64 binary to the native FMU.)
+# FMUs' binaries (fmu_src/bridge, fmu_src/native), the MinGW cross compiler for the native FMUs'
+# win64 DLLs, valgrind for one test, libtbb12 for the ecos command-line tool that tests the
+# native FMUs in a host without Python. Installed with apt-get when missing and we may (root on
+# Debian/Ubuntu); otherwise build.py and the tests say what is missing.
 HAS_PYTHON_H := $(shell $(PYTHON) -c "import os, sysconfig; print(int(os.path.isfile(os.path.join(sysconfig.get_paths()['include'], 'Python.h'))))")
 OS_CHECKS := gcc:"command -v cc" valgrind:"command -v valgrind" \
-	libtbb12:"/sbin/ldconfig -p | grep -q libtbb.so.12" python3-dev:"test $(HAS_PYTHON_H) = 1"
+	libtbb12:"/sbin/ldconfig -p | grep -q libtbb.so.12" python3-dev:"test $(HAS_PYTHON_H) = 1" \
+	gcc-mingw-w64-x86-64-win32:"command -v x86_64-w64-mingw32-gcc"
 
 .PHONY: run test build lint benchmark clean os-packages
 
@@ -42,7 +43,10 @@ run: build
 	$(PY) -m harness validate --out $(OUT)/validation
 	$(PY) -m harness compare --fmu build/QuarterCar.fmu --fmu build/PitchPlane.fmu \
 	    --fmu build/Truck9DoF.fmu --out $(OUT)/compare
-	@echo "main job done: $(OUT)/reproduce/README.md, $(OUT)/validation/report.html and $(OUT)/compare/report.html"
+	$(PY) -m harness ssp --iri 2 --seed 0 --length 1000 --speed 80 --crossfall 2 \
+	    --out $(OUT)/toolchain/system.ssp
+	$(PY) -m harness ssp-check $(OUT)/toolchain/system.ssp --out $(OUT)/toolchain/check.csv
+	@echo "main job done: $(OUT)/reproduce/README.md, $(OUT)/validation/report.html, $(OUT)/compare/report.html and $(OUT)/toolchain/check.csv"
 
 test: build
 	$(PY) -m pytest -q

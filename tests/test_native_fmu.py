@@ -146,6 +146,35 @@ def test_the_binary_needs_no_python(native_fmu, tmp_path):
     assert {"sources/truck9dof_native.c", "sources/truck9dof_model.h"} <= set(names)
 
 
+@pytest.mark.parametrize("which", ["truck", "road"])
+def test_the_win64_dll_exports_what_the_linux_binary_does_and_needs_only_the_c_runtime(
+    native_fmu, road_fmu, tmp_path, which
+):
+    """make installs the MinGW cross compiler; the DLL is built, not run (no Windows here)."""
+    fmu, name = (native_fmu, "Truck9DoFNative") if which == "truck" else (road_fmu, "RoadProfile")
+    assert shutil.which(build.WINDOWS_COMPILER), "make installs gcc-mingw-w64-x86-64-win32"
+    with zipfile.ZipFile(fmu) as archive:
+        dll = archive.read(f"binaries/win64/{name}.dll")
+        archive.extract(f"binaries/linux64/{name}.so", tmp_path)
+    header = int.from_bytes(dll[0x3C:0x40], "little")
+    assert dll[:2] == b"MZ" and dll[header : header + 6] == b"PE\0\0\x64\x86"  # x86-64 PE
+    (tmp_path / "x.dll").write_bytes(dll)
+    objdump = build.WINDOWS_COMPILER.replace("gcc", "objdump")
+    table = subprocess.run(
+        [objdump, "-p", str(tmp_path / "x.dll")], capture_output=True, text=True, check=True
+    ).stdout
+    linux = subprocess.run(
+        ["nm", "-D", "--defined-only", str(tmp_path / "binaries" / "linux64" / f"{name}.so")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    exported = {word for word in linux.split() if word.startswith("fmi2")}
+    assert len(exported) == 34 and all(f"] {symbol}\n" in table for symbol in exported)
+    imports = {line.split(":")[1].strip() for line in table.splitlines() if "DLL Name" in line}
+    assert imports == {"KERNEL32.dll", "msvcrt.dll"}
+
+
 def test_the_build_is_reproducible_and_the_generated_c_follows_the_equations(native_fmu, tmp_path):
     again = build.build_native("Truck9DoFNative", tmp_path)
     assert build.sha256(again) == build.sha256(native_fmu)

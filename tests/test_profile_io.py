@@ -25,14 +25,19 @@ def test_round_trip(profile, tmp_path, suffix):
     assert back.spacing_m == pytest.approx(0.01)
 
 
+#: A profiler's ERD: three channels in mm, every 25 mm, the right track the third channel.
+THREE_CHANNEL_ERD = (
+    "ERDFILEV2.00\n      3,     50,     -1,      1,      5,       0.0250,     -1,\n"
+    "TITLE   LTPP-like section\nSHORTNAMLeft    Centre  Right\nUNITSNAMmm      mm      mm\n"
+    "XUNITS  m\nEND\n"
+    + "\n".join(f" {i * 0.1:.3f}, {i * 0.2:.3f}, {i * 0.3:.3f}" for i in range(50))
+    + "\n"
+)
+
+
 def test_erd_from_a_profiler_with_three_channels_in_mm(tmp_path):
-    rows = "\n".join(f" {i * 0.1:.3f}, {i * 0.2:.3f}, {i * 0.3:.3f}" for i in range(50))
     path = tmp_path / "ltpp.erd"
-    path.write_text(
-        "ERDFILEV2.00\n      3,     50,     -1,      1,      5,       0.0250,     -1,\n"
-        "TITLE   LTPP-like section\nSHORTNAMLeft    Centre  Right\nUNITSNAMmm      mm      mm\n"
-        f"XUNITS  m\nEND\n{rows}\n"
-    )
+    path.write_text(THREE_CHANNEL_ERD)
     back = read_profile(path)
     assert back.spacing_m == pytest.approx(0.025)
     assert back.left[10] == pytest.approx(1.0e-3)  # 1.0 mm

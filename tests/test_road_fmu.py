@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from helpers import HandDriven, run_harness
-from test_profile_io import MALFORMED_CSV, MALFORMED_ERD
+from test_profile_io import MALFORMED_CSV, MALFORMED_ERD, THREE_CHANNEL_ERD
 
 from harness.road.generator import RoadSpec, generate
 from harness.road.profile_io import read_profile, write_profile
@@ -58,13 +58,8 @@ def test_plays_a_file_as_the_harness_reads_it(road_fmu, profile, tmp_path, suffi
 
 
 def test_an_erd_in_mm_with_three_channels_takes_the_named_tracks(road_fmu, tmp_path):
-    rows = "\n".join(f" {i * 0.1:.3f}, {i * 0.2:.3f}, {i * 0.3:.3f}" for i in range(50))
     path = tmp_path / "ltpp.erd"
-    path.write_text(
-        "ERDFILEV2.00\n      3,     50,     -1,      1,      5,       0.0250,     -1,\n"
-        "TITLE   LTPP-like section\nSHORTNAMLeft    Centre  Right\nUNITSNAMmm      mm      mm\n"
-        f"XUNITS  m\nEND\n{rows}\n"
-    )
+    path.write_text(THREE_CHANNEL_ERD)
     expected = read_profile(path)
     played, status, log = play(road_fmu, 49, path, step=0.025 / SPEED)
     assert status == 0, log
@@ -95,18 +90,14 @@ def test_past_the_end_of_the_road_it_fails_instead_of_playing_zeros(road_fmu, pr
     assert any("past the end of the profile" in line for line in log), log
 
 
-@pytest.mark.parametrize("text, message", MALFORMED_CSV)
-def test_a_malformed_csv_is_refused_in_the_words_of_the_harness(road_fmu, tmp_path, text, message):
-    path = tmp_path / "bad.csv"
-    path.write_text(text)
-    _, status, log = play(road_fmu, 1, path)
-    assert status == 3
-    assert any(re.search(message, line) for line in log), log
-
-
-@pytest.mark.parametrize("text, message", MALFORMED_ERD)
-def test_a_malformed_erd_is_refused_in_the_words_of_the_harness(road_fmu, tmp_path, text, message):
-    path = tmp_path / "bad.erd"
+@pytest.mark.parametrize(
+    "suffix, text, message",
+    [(".csv", *case) for case in MALFORMED_CSV] + [(".erd", *case) for case in MALFORMED_ERD],
+)
+def test_a_malformed_file_is_refused_in_the_words_of_the_harness(
+    road_fmu, tmp_path, suffix, text, message
+):
+    path = tmp_path / f"bad{suffix}"
     path.write_text(text)
     _, status, log = play(road_fmu, 1, path)
     assert status == 3

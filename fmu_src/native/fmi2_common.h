@@ -1,7 +1,10 @@
 /*
- * What the native FMUs share: the FMI face every instance has (logging, the status functions,
- * and the answers to the calls a model does not support), and number formatting. An instance
- * struct begins with an FmuBase, so that these functions can take any fmi2Component.
+ * What the native FMUs share: the FMI face every instance has (logging, the life cycle, the
+ * status functions, and the answers to the calls a model does not support), and number
+ * formatting. An instance struct begins with an FmuBase, so that these functions can take any
+ * fmi2Component. A model defines model_prepare (check the set-up and compute the initial
+ * outputs; called on leaving initialisation mode) and model_defaults (the state of a fresh
+ * instance; called by fmi2Reset).
  */
 #ifndef NATIVE_FMI2_COMMON_H
 #define NATIVE_FMI2_COMMON_H
@@ -14,12 +17,18 @@
 
 #include "fmi2Functions.h"
 
+typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
+
 typedef struct {
     fmi2CallbackFunctions callbacks;
     char *name;
     int logging_on;
-    double last_successful_time;
+    Phase phase;
+    double start_time, last_successful_time;
 } FmuBase;
+
+static int model_prepare(fmi2Component c, char *error, size_t size);
+static void model_defaults(fmi2Component c);
 
 static void fmu_base_init(FmuBase *b, fmi2String name, const fmi2CallbackFunctions *f, fmi2Boolean on)
 {
@@ -80,6 +89,49 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n,
     (void)n, (void)categories;
     BASE(c);
     base->logging_on = loggingOn == fmi2True;
+    return fmi2OK;
+}
+
+/* ----- the life cycle ------------------------------------------------------------------------ */
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+    fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
+    BASE(c);
+    base->start_time = base->last_successful_time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    BASE(c);
+    base->phase = INITIALISATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    BASE(c);
+    char error[2048];
+    if (model_prepare(c, error, sizeof error) != 0) {
+        fmu_log(base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
+        return fmi2Error;
+    }
+    base->phase = STEPPING;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    BASE(c);
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    BASE(c);
+    model_defaults(c);
     return fmi2OK;
 }
 

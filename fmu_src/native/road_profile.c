@@ -26,11 +26,8 @@
 #error "MODEL_GUID must be defined by the build"
 #endif
 
-typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
-
 typedef struct {
     FmuBase base;
-    Phase phase;
     double speed, crossfall;
     char *profile;     /* path parameter; "" = the one in the resources */
     char *resources;   /* the FMU's resources folder */
@@ -38,7 +35,7 @@ typedef struct {
     double *x, *left, *right;
     size_t n;
     int loaded;
-    double start_time, outputs[3];
+    double outputs[3];
 } Road;
 
 #define MAX_ROAD_HEIGHT 1.0e4
@@ -376,7 +373,7 @@ static int load(Road *r, char *error, size_t size)
 /* The heights at time_s; -1 when the front axle is past the end of the profile. */
 static int heights_at(Road *r, double time_s)
 {
-    double x = r->x[0] + r->speed * (time_s - r->start_time);
+    double x = r->x[0] + r->speed * (time_s - r->base.start_time);
     double spacing = (r->x[r->n - 1] - r->x[0]) / (double)(r->n - 1);
     if (x > r->x[r->n - 1] + 1e-6 * spacing) return -1;
     double position = (x - r->x[0]) / spacing;
@@ -391,8 +388,9 @@ static int heights_at(Road *r, double time_s)
     return 0;
 }
 
-static int prepare(Road *r, char *error, size_t size)
+static int model_prepare(fmi2Component c, char *error, size_t size)
 {
+    Road *r = c;
     if (r->loaded) return 0;
     char value[64];
     if (!(isfinite(r->speed) && r->speed > 0)) {
@@ -403,20 +401,21 @@ static int prepare(Road *r, char *error, size_t size)
     strcpy(error, "ProfileFileError: ");
     size_t used = strlen(error);
     if (load(r, error + used, size - used) != 0) return -1;
-    heights_at(r, r->start_time);
+    heights_at(r, r->base.start_time);
     r->loaded = 1;
     return 0;
 }
 
 /* ----- FMI 2.0 ------------------------------------------------------------------------------ */
 
-static void defaults(Road *r)
+static void model_defaults(fmi2Component c)
 {
+    Road *r = c;
     r->speed = DEFAULT_SPEED;
     r->crossfall = 0.0;
     free(r->profile);
     r->profile = strdup("");
-    r->phase = INSTANTIATED;
+    r->base.phase = INSTANTIATED;
     r->loaded = 0;
     memset(r->outputs, 0, sizeof r->outputs);
 }
@@ -442,7 +441,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         if (r->description == NULL) r->description = strdup("");
         char *end = r->description + strlen(r->description);
         while (end > r->description && isspace((unsigned char)end[-1])) *--end = '\0';
-        defaults(r);
+        model_defaults(r);
         return r;
     }
     free(r->base.name);
@@ -466,48 +465,6 @@ void fmi2FreeInstance(fmi2Component c)
 
 #define ROAD(c) Road *r = (Road *)(c); if (r == NULL) return fmi2Error
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-    fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
-    ROAD(c);
-    r->start_time = startTime;
-    r->base.last_successful_time = startTime;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    ROAD(c);
-    r->phase = INITIALISATION;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    ROAD(c);
-    char error[2048];
-    if (prepare(r, error, sizeof error) != 0) {
-        fmu_log(&r->base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
-        return fmi2Error;
-    }
-    r->phase = STEPPING;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c)
-{
-    ROAD(c);
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    ROAD(c);
-    defaults(r);
-    return fmi2OK;
-}
-
 static fmi2Status refuse_fixed(Road *r, const char *call, const char *name)
 {
     fmu_log(&r->base, fmi2Error,
@@ -525,7 +482,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             fmu_log(&r->base, fmi2Error, "fmi2SetReal: ValueError: value reference %u is not a Real parameter", vr[i]);
             return fmi2Error;
         }
-        if (r->phase == STEPPING) return refuse_fixed(r, "fmi2SetReal", vr[i] == VR_speed ? "speed" : "crossfall");
+        if (r->base.phase == STEPPING) return refuse_fixed(r, "fmi2SetReal", vr[i] == VR_speed ? "speed" : "crossfall");
     }
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_speed) r->speed = value[i];
@@ -541,7 +498,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_road_left || vr[i] == VR_road_right || vr[i] == VR_x_front) {
             char error[2048];
-            if (prepare(r, error, sizeof error) != 0) {
+            if (model_prepare(r, error, sizeof error) != 0) {
                 fmu_log(&r->base, fmi2Error, "fmi2GetReal: %s", error);
                 return fmi2Error;
             }
@@ -566,7 +523,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
             fmu_log(&r->base, fmi2Error, "fmi2SetString: ValueError: value reference %u is not a String parameter", vr[i]);
             return fmi2Error;
         }
-        if (r->phase == STEPPING) return refuse_fixed(r, "fmi2SetString", "profile");
+        if (r->base.phase == STEPPING) return refuse_fixed(r, "fmi2SetString", "profile");
     }
     for (size_t i = 0; i < nvr; i++) {
         free(r->profile);
@@ -596,7 +553,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentPoint;
     ROAD(c);
     char a[64], b[64], t[64];
-    if (r->phase != STEPPING) {
+    if (r->base.phase != STEPPING) {
         fmu_log(&r->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
         return fmi2Error;
     }
@@ -606,7 +563,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     }
     double end = currentCommunicationPoint + communicationStepSize;
     if (heights_at(r, end) != 0) {
-        double x = r->x[0] + r->speed * (end - r->start_time);
+        double x = r->x[0] + r->speed * (end - r->base.start_time);
         fmu_log(&r->base, fmi2Error,
             "the front axle has run past the end of the profile: x_front = %s m > %s m at t = %s s",
             repr(a, sizeof a, x), repr(b, sizeof b, r->x[r->n - 1]), repr(t, sizeof t, end));

@@ -25,8 +25,6 @@
 #define LENGTH (OPERAND + N_Y)   /* the operand's successor, then the outputs */
 #define N_GAMMAS 8
 
-typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
-
 typedef struct {
     double end, left, right; /* offset from the step's start where the piece ends [s] */
 } Piece;
@@ -46,7 +44,6 @@ typedef struct {
 
 typedef struct {
     FmuBase base; /* first: the shared functions take any instance as an FmuBase */
-    Phase phase;
     double p[N_PARAMETERS];
     double road_left, road_right;
     int prepared; /* the model below matches p and the initial road */
@@ -338,9 +335,10 @@ static int start(Truck *t, char *error, size_t size)
 
 /* Build the model and put the truck at rest, unless that is done for the current set-up. An error
  * is "<Python exception type>: <message>", as the pythonfmu truck reports it. */
-static int prepare(Truck *t, char *error, size_t size)
+static int model_prepare(fmi2Component c, char *error, size_t size)
 {
-    if (t->phase == STEPPING || t->prepared) return 0;
+    Truck *t = c;
+    if (t->base.phase == STEPPING || t->prepared) return 0;
     const char *names[2] = {"road_left", "road_right"};
     double heights[2] = {t->road_left, t->road_right};
     for (int i = 0; i < 2; i++)
@@ -546,11 +544,12 @@ static int step(Truck *t, double time_s, double step_s, double left, double righ
 
 /* ----- FMI 2.0 ------------------------------------------------------------------------------ */
 
-static void defaults(Truck *t)
+static void model_defaults(fmi2Component c)
 {
+    Truck *t = c;
     for (int k = 0; k < N_PARAMETERS; k++) t->p[k] = PARAMETER_TABLE[k].start;
     t->road_left = t->road_right = 0.0;
-    t->phase = INSTANTIATED;
+    t->base.phase = INSTANTIATED;
     t->prepared = 0;
     memset(t->outputs, 0, sizeof t->outputs);
 }
@@ -568,7 +567,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     } else if (fmuGUID != NULL && strcmp(fmuGUID, MODEL_GUID) != 0) {
         fmu_log(&t->base, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
     } else {
-        defaults(t);
+        model_defaults(t);
         return t;
     }
     free(t->base.name);
@@ -590,47 +589,6 @@ void fmi2FreeInstance(fmi2Component c)
 
 #define TRUCK(c) Truck *t = (Truck *)(c); if (t == NULL) return fmi2Error
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-    fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
-    TRUCK(c);
-    t->base.last_successful_time = startTime;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    TRUCK(c);
-    t->phase = INITIALISATION;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    TRUCK(c);
-    char error[2048];
-    if (prepare(t, error, sizeof error) != 0) {
-        fmu_log(&t->base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
-        return fmi2Error;
-    }
-    t->phase = STEPPING;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c)
-{
-    TRUCK(c);
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    TRUCK(c);
-    defaults(t);
-    return fmi2OK;
-}
-
 static int is_parameter(fmi2ValueReference vr) { return vr >= VR_FIRST_PARAMETER && vr < VR_FIRST_PARAMETER + N_PARAMETERS; }
 static int is_output(fmi2ValueReference vr) { return vr >= VR_FIRST_OUTPUT && vr < VR_FIRST_OUTPUT + N_OUTPUTS; }
 static int is_input(fmi2ValueReference vr) { return vr == VR_ROAD_LEFT || vr == VR_ROAD_RIGHT; }
@@ -648,7 +606,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             fmu_log(&t->base, fmi2Error, "fmi2SetReal: KeyError: 'no variable with value reference %u'", vr[i]);
             return fmi2Error;
         }
-        if (t->phase == STEPPING && is_parameter(vr[i])) {
+        if (t->base.phase == STEPPING && is_parameter(vr[i])) {
             fmu_log(&t->base, fmi2Error,
                 "fmi2SetReal: FixedParameterError: parameter '%s' is fixed and cannot be changed"
                 " after initialisation; the instance goes on with its old value",
@@ -661,7 +619,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         else if (vr[i] == VR_ROAD_RIGHT) t->road_right = value[i];
         else t->p[vr[i] - VR_FIRST_PARAMETER] = value[i];
     }
-    if (t->phase != STEPPING) t->prepared = 0;
+    if (t->base.phase != STEPPING) t->prepared = 0;
     return fmi2OK;
 }
 
@@ -671,7 +629,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
             char error[2048];
-            if (prepare(t, error, sizeof error) != 0) {
+            if (model_prepare(t, error, sizeof error) != 0) {
                 fmu_log(&t->base, fmi2Error, "fmi2GetReal: %s", error);
                 return fmi2Error;
             }
@@ -697,7 +655,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     TRUCK(c);
     double time = currentCommunicationPoint, h = communicationStepSize;
     char a[64], b[64], s[64];
-    if (t->phase != STEPPING) {
+    if (t->base.phase != STEPPING) {
         fmu_log(&t->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
         return fmi2Error;
     }

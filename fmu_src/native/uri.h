@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* file:///a%20b/resources -> /a b/resources */
+/* file:///a%20b/resources -> /a b/resources; on Windows file:///C:/x/resources -> C:/x/resources */
 static char *resource_path(const char *uri)
 {
     const char *path = uri;
@@ -27,6 +27,9 @@ static char *resource_path(const char *uri)
         }
     }
     *o = '\0';
+#ifdef _WIN32
+    if (out[0] == '/' && out[1] && out[2] == ':') memmove(out, out + 1, strlen(out));
+#endif
     size_t n = strlen(out);
     while (n > 1 && out[n - 1] == '/') out[--n] = '\0';
     return out;
