@@ -49,7 +49,8 @@ def check_contract(md: ModelDescription, source: str) -> ContractCheck:
                 problems.append(f"missing {causality} '{name}'")
             elif variable.causality != causality:
                 problems.append(
-                    f"'{name}' is a {variable.causality}, the contract needs {causality}"
+                    f"'{name}' is {_article(variable.causality)} {variable.causality}, the"
+                    f" contract needs {causality}"
                 )
             elif variable.type != "Real":
                 problems.append(f"'{name}' is {variable.type}, the contract needs Real")
@@ -65,3 +66,7 @@ def check_contract(md: ModelDescription, source: str) -> ContractCheck:
         has_liftoff=LIFTOFF in outputs,
         parameters=tuple(v.name for v in md.modelVariables if v.causality == "parameter"),
     )
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"

@@ -27,10 +27,8 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
-from fmpy import read_model_description
-
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
-from .contract import ROAD_INPUTS, TYRE_FORCES, check_contract
+from .contract import ROAD_INPUTS, TYRE_FORCES
 from .drive import test_section
 from .fmu_archive import write_fixed_zip
 from .fmu_runner import FmuRunner
@@ -250,14 +248,9 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.crossfall) and abs(args.crossfall) <= 15):
         raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
     vehicle = existing_fmu(args.fmu)
-    try:
-        description = read_model_description(str(vehicle), validate=False)
-    except Exception as error:  # fmpy raises bare Exceptions for broken archives
-        raise UsageError(f"{vehicle} is not a readable FMU: {error}") from error
-    check_contract(description, str(vehicle))
+    runner = FmuRunner(vehicle)  # refuses an FMU that breaks the contract
     road_base = existing_fmu(args.road_fmu)
     profile = road_of(args)
-    runner = FmuRunner(vehicle)
     parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0}
     runner.check_parameters(parameters)
     section = test_section(profile, wheelbase_of(runner, parameters), "the road")

@@ -131,7 +131,7 @@ def test_contract_breach_is_named(tmp_path):
         FmuRunner(fmu)
     message = str(error.value)
     assert "missing output 'Fz_rr'" in message
-    assert "'speed' is a input, the contract needs parameter" in message
+    assert "'speed' is an input, the contract needs parameter" in message
 
 
 def test_reproduce_refuses_a_missing_fmu(tmp_path):
