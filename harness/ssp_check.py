@@ -11,6 +11,7 @@ coupling (what the vehicle sees of the road in each step) is what the comparison
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import io
 import math
 import os
@@ -177,6 +178,12 @@ def run_ecos(package: SystemPackage, workdir: Path) -> HostTrace:
 
 
 HOSTS = {"fmpy": run_fmpy, "libcosim": run_libcosim, "ecos": run_ecos}
+#: The Python package each host comes in (libcosimpy and ecospy are in the dev extra).
+HOST_PACKAGES = {"fmpy": "fmpy", "libcosim": "libcosimpy", "ecos": "ecospy"}
+
+
+def installed(host: str) -> bool:
+    return importlib.util.find_spec(HOST_PACKAGES[host]) is not None
 
 
 # ----- the comparison ----------------------------------------------------------------------------
@@ -317,7 +324,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--host",
         action="append",
         choices=list(HOSTS),
-        help="host to run it in (repeatable; default: all three)",
+        help="host to run it in (repeatable; default: each one installed)",
     )
     parser.add_argument("--out", type=Path, help="CSV of every criterion, drive and each host")
     parser.set_defaults(handler=run)
@@ -328,7 +335,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"no SSP package at {args.system}")
     package = read_system(args.system)
     out = output_file(args.out) if args.out else None
-    hosts = list(dict.fromkeys(args.host or HOSTS))
+    hosts = list(dict.fromkeys(args.host or [h for h in HOSTS if installed(h)]))
+    for host in HOSTS:
+        if not args.host and host not in hosts:
+            print(f"skipped {host}: pip install {HOST_PACKAGES[host]}", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="ssp-check-") as folder:
         try:
             table = compare(package, hosts, Path(folder))

@@ -128,6 +128,17 @@ def test_the_command_prints_the_table_and_writes_it(native_system, tmp_path):
     assert list(table.columns) == ["drive", "one step late", "libcosim"]
 
 
+def test_hosts_that_are_not_installed_are_skipped_by_name(native_system, monkeypatch, capsys):
+    from harness.cli import main
+
+    monkeypatch.setattr(ssp_check, "installed", lambda host: host == "fmpy")
+    assert main(["ssp-check", str(native_system)]) == 0
+    captured = capsys.readouterr()
+    assert "skipped libcosim: pip install libcosimpy" in captured.err
+    assert "skipped ecos: pip install ecospy" in captured.err
+    assert "fmpy - drive" in captured.out and "ecos - drive" not in captured.out
+
+
 @pytest.mark.parametrize(
     "command, message",
     [
