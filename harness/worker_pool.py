@@ -3,7 +3,7 @@
 Workers are spawned (each loads the FMU itself; no FMI library state crosses a fork) and never
 raise on SIGINT: a simulation they run stops at its next step (`interrupts`), and idle ones
 wait for the parent. On an interruption the parent cancels what has not started, signals the
-running workers, gives them WORKER_GRACE_S to stop and terminates any that has not.
+running workers, gives them WORKER_GRACE_S to stop and kills any that has not.
 """
 
 from __future__ import annotations
@@ -52,6 +52,6 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     for process in processes:
         process.join(max(0.0, deadline - time.monotonic()))
     for process in processes:
-        if process.is_alive():
-            process.terminate()
+        if process.is_alive():  # busy in a call that never asks pending(): SIGTERM only sets
+            process.kill()  # the flag there too (interrupts), so only SIGKILL stops it
             process.join(1.0)
