@@ -21,7 +21,7 @@ from .road import commands as road_commands
 from .road.generator import RoadSpecError
 from .road.profile_io import ProfileFileError
 from .runs import CriteriaError
-from .sweep import SchedulerUnreachableError, SweepInterrupted
+from .sweep import SchedulerUnreachableError
 
 #: Exceptions that mean "the input is wrong": exit code 2.
 BAD_INPUT = (
@@ -103,11 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     interrupts.install()
     try:
         return args.handler(args)
-    except SweepInterrupted as stop:
-        print(
-            f"interrupted; {stop.stored} of {stop.total} runs stored, resume with the same command",
-            file=sys.stderr,
-        )
+    except interrupts.BatchInterrupted as stop:
+        print(f"interrupted; {stop}, resume with the same command", file=sys.stderr)
         return interrupts.exit_code()
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -23,6 +23,14 @@ class Interrupted(KeyboardInterrupt):
     """A run stopped at a step boundary because the user interrupted the harness."""
 
 
+class BatchInterrupted(KeyboardInterrupt):
+    """The user stopped batch work; `stored` of `total` items (runs, cases) are kept on disk."""
+
+    def __init__(self, stored: int, total: int, unit: str = "runs") -> None:
+        super().__init__(f"{stored} of {total} {unit} stored")
+        self.stored, self.total, self.unit = stored, total, unit
+
+
 class _State:
     pending = False  # a signal arrived and has not been acted on
     signal_number = 0  # the last one, for the exit code (128 + n)

@@ -28,6 +28,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
+from . import interrupts
 from .atomic_file import write_atomically
 from .fmu_runner import file_sha256
 from .runs import PROVENANCE_COLUMNS, RESULT_COLUMNS, RunFailure, RunSpec, run_one
@@ -37,14 +38,6 @@ from .worker_pool import worker_pool
 RUN_FORMAT = "road-damage run 2"
 #: Seconds to wait for a Dask scheduler before giving up.
 SCHEDULER_TIMEOUT_S = 10
-
-
-class SweepInterrupted(KeyboardInterrupt):
-    """The user stopped the sweep; `stored` of `total` runs are in the store."""
-
-    def __init__(self, stored: int, total: int) -> None:
-        super().__init__(f"{stored} of {total} runs stored")
-        self.stored, self.total = stored, total
 
 
 class SchedulerUnreachableError(ConnectionError):
@@ -156,7 +149,7 @@ def execute(
 ) -> tuple[list[str], list[RunFailure]]:
     """Run every spec not yet in the store. Returns (keys of all specs, failures).
 
-    Raises SweepInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
+    Raises interrupts.BatchInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
     """
     fmu_path = Path(fmu_path).resolve()
     sha = file_sha256(fmu_path)
@@ -191,7 +184,7 @@ def execute(
                         failures.append(RunFailure(spec=spec, message=outcome, key=key))
                     bar.update()
     except KeyboardInterrupt:
-        raise SweepInterrupted(stored, len(specs)) from None
+        raise interrupts.BatchInterrupted(stored, len(specs)) from None
     finally:
         bar.close()
     store.write_csv(keys)  # results.csv: the runs of this sweep

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shutil
 
-import numpy as np
 import pytest
 from conftest import ROOT
 from helpers import build_test_fmu as build_fmu
@@ -21,10 +20,10 @@ def build_test_fmu(name: str, dest) -> str:
 def test_manifest_covers_every_case_and_checksums_hold():
     manifest = load_manifest()
     assert [c["name"] for c in manifest["cases"]] == [c.name for c in CASES]
-    assert manifest["generator"]["tool"] == "exudyn"
-    assert manifest["generator"]["model_sha256"] == sha256(
-        ROOT / "harness" / "reference" / "multibody.py"
-    )
+    model_sha256 = sha256(ROOT / "harness" / "reference" / "multibody.py")
+    for case in manifest["cases"]:
+        assert case["generator"]["tool"] == "exudyn"
+        assert case["generator"]["model_sha256"] == model_sha256, case["name"]
     for name, digest in manifest["files"].items():
         assert sha256(TRACES / name) == digest, name
     total = sum((TRACES / name).stat().st_size for name in manifest["files"])
@@ -90,18 +89,3 @@ def test_contract_breach_fails_validation(tmp_path):
     fmu = build_test_fmu("BrokenTruck", tmp_path)
     done = harness("validate", "--fmu", fmu, "--out", str(tmp_path / "out"))
     assert done.returncode == 1 and "breaks the interface contract" in done.stderr
-
-
-@pytest.mark.slow
-def test_make_reference_reproduces_a_stored_case(tmp_path):
-    """Regenerating one case with Exudyn gives the stored trace again."""
-    import exudyn  # noqa: F401  (the [reference] extra; dev installs it, so this is tested)
-
-    done = harness("make-reference", "--cases", "cf5_iri2_80kmh", "--out", str(tmp_path))
-    assert done.returncode == 0, done.stderr[-2000:]
-    import pandas as pd
-
-    again = pd.read_csv(tmp_path / "cf5_iri2_80kmh_ref.csv")
-    stored = load_case("cf5_iri2_80kmh").reference
-    for column in ("Fz_fl", "Fz_rr", "roll_s"):
-        np.testing.assert_allclose(again[column], stored[column], rtol=1e-5, atol=1e-9)

@@ -1,28 +1,43 @@
-"""`python -m harness make-reference`: regenerate the reference traces with the Exudyn model."""
+"""`python -m harness make-reference`: regenerate the reference traces with the Exudyn model.
+
+Each case is stored with its manifest entry as soon as it is done, so a killed run keeps what it
+finished, and the same command resumes: a case whose entry (parameters, road, generator) is
+unchanged and whose files match their checksums is skipped.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
+from concurrent.futures import as_completed
 from pathlib import Path
 
 import numpy as np
 
 from ..cli_common import UsageError, add_fmu_argument, existing_fmu, output_folder, positive_int
 from ..fmu_runner import FmuRunner
+from ..interrupts import BatchInterrupted
 from ..road.generator import RoadSpec, generate
 from ..worker_pool import worker_pool
 from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
-from .traces import TRACES, write_case, write_manifest
+from .traces import TRACES, case_files, generator_record, recorded, sha256, store_case
+
+SOLVER = "TrapezoidalIndex2, 0.5 ms"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=TRACES, help="trace folder")
+    parser.add_argument(
+        "--out", type=Path, default=TRACES, help="trace folder (default: reference_data/traces)"
+    )
     add_fmu_argument(parser, "FMU whose parameter defaults (Table C.1) describe the truck")
     parser.add_argument("--cases", help="comma-separated case names (default: all)")
     parser.add_argument(
         "--workers", type=positive_int, default=None, help="processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--force", action="store_true", help="regenerate cases that are already up to date"
     )
     parser.set_defaults(handler=run)
 
@@ -42,18 +57,11 @@ def case_road(case: Case, wheelbase_m: float):
     )
 
 
-def _make(case: Case, defaults: dict, out: Path) -> dict:
-    from .multibody import simulate
-
+def planned_entry(case: Case, defaults: dict, generator: dict) -> dict:
+    """The manifest entry the case gets: everything its traces depend on."""
     parameters = {**defaults, **case.parameters()}
     road = case_road(case, parameters["a"] + parameters["b"])
-    step = ROAD_SPACING_M / parameters["speed"]
-    time = np.arange(road.x.size) * step
-    result = simulate(parameters, time, road.left, road.right, RECORD_EVERY_S)
-    write_case(
-        out, case.name, time, road.left, road.right, result.time_s, result.outputs, RECORD_EVERY_S
-    )
-    return {
+    entry = {
         "name": case.name,
         "speed_kmh": case.speed_kmh,
         "iri": case.iri,
@@ -63,10 +71,37 @@ def _make(case: Case, defaults: dict, out: Path) -> dict:
         "tables": list(case.tables),
         "parameters": parameters,
         "road": dict(road.metadata),
-        "input_step_s": step,
+        "input_step_s": ROAD_SPACING_M / parameters["speed"],
         "lead_in_m": LEAD_IN_M,
         "section_m": SECTION_M,
+        "generator": generator,
     }
+    return json.loads(json.dumps(entry))  # as the manifest will read back: lists, not tuples
+
+
+def up_to_date(entry: dict, out: Path) -> bool:
+    """The stored case has this entry and its files still match their checksums."""
+    cases, hashes = recorded(out)
+    name = entry["name"]
+    files = [f"{name}_in.csv", f"{name}_ref.csv", f"{name}_ref.opt"]
+    return cases.get(name) == entry and all(
+        (out / f).is_file() and hashes.get(f) == sha256(out / f) for f in files
+    )
+
+
+def _make(case: Case, entry: dict, out: Path) -> str:
+    """Simulate one case with Exudyn and store it (files and manifest entry together)."""
+    from .multibody import simulate
+
+    parameters = entry["parameters"]
+    road = case_road(case, parameters["a"] + parameters["b"])
+    time = np.arange(road.x.size) * entry["input_step_s"]
+    result = simulate(parameters, time, road.left, road.right, RECORD_EVERY_S)
+    files = case_files(
+        case.name, time, road.left, road.right, result.time_s, result.outputs, RECORD_EVERY_S
+    )
+    store_case(out, entry, files, [c.name for c in CASES])
+    return case.name
 
 
 def run(args: argparse.Namespace) -> int:
@@ -84,24 +119,26 @@ def run(args: argparse.Namespace) -> int:
     chosen = [c for c in CASES if not names or c.name in names]
     defaults = FmuRunner(existing_fmu(args.fmu)).defaults()
     output_folder(args.out)
-    with worker_pool(args.workers) as pool:
-        futures = [pool.submit(_make, case, defaults, args.out) for case in chosen]
-        metas = []
-        for case, future in zip(chosen, futures):
-            metas.append(future.result())
-            print(f"reference case {case.name} done", file=sys.stderr, flush=True)
-    previous = {}
-    manifest_path = args.out / "manifest.json"
-    if manifest_path.is_file() and args.cases:
-        import json
-
-        previous = {c["name"]: c for c in json.loads(manifest_path.read_text())["cases"]}
-    merged = {**previous, **{m["name"]: m for m in metas}}
-    ordered = [merged[c.name] for c in CASES if c.name in merged]
-    path = write_manifest(
-        args.out,
-        ordered,
-        {"tool": "exudyn", "version": exudyn.__version__, "solver": "TrapezoidalIndex2, 0.5 ms"},
-    )
-    print(f"wrote {len(metas)} cases and {path}")
+    generator = generator_record("exudyn", exudyn.__version__, SOLVER)
+    entries = {c.name: planned_entry(c, defaults, generator) for c in chosen}
+    todo = [c for c in chosen if args.force or not up_to_date(entries[c.name], args.out)]
+    done = len(chosen) - len(todo)
+    if done:
+        print(
+            f"{done} of {len(chosen)} cases up to date in {args.out} (--force regenerates them)",
+            file=sys.stderr,
+        )
+    try:
+        with worker_pool(args.workers) as pool:
+            futures = [pool.submit(_make, c, entries[c.name], args.out) for c in todo]
+            for future in as_completed(futures):
+                done += 1
+                print(
+                    f"reference case {future.result()} stored ({done} of {len(chosen)})",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    except KeyboardInterrupt:
+        raise BatchInterrupted(done, len(chosen), "cases") from None
+    print(f"{len(chosen)} cases in {args.out / 'manifest.json'}")
     return 0

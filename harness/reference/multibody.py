@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import interrupts
 from ..contract import DIAGNOSTICS, TYRE_FORCES
 
 SPRING_LENGTH_M = 0.5
@@ -250,7 +251,7 @@ def simulate(
         while state["next"] < record_times.size and record_times[state["next"]] <= t + 1e-9:
             record(t)
             state["next"] += 1
-        return True
+        return not interrupts.pending()  # False stops the solver: Ctrl-C acts at the next step
 
     mbs.Assemble()
     static = exu.SimulationSettings()
@@ -276,6 +277,8 @@ def simulate(
     settings.solutionSettings.writeSolutionToFile = False
     settings.timeIntegration.generalizedAlpha.spectralRadius = 1.0
     mbs.SolveDynamic(settings, solverType=exu.DynamicSolverType.TrapezoidalIndex2)
+    if interrupts.pending():
+        raise interrupts.Interrupted("the reference simulation was stopped")
     count = min(len(recorded["Fz_fl"]), record_times.size)
     return ReferenceResult(
         record_times[:count], {k: np.asarray(v[:count]) for k, v in recorded.items()}

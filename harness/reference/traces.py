@@ -3,14 +3,18 @@
 reference_data/traces/<case>_in.csv   time, road_left, road_right (front axle, held per sample)
 reference_data/traces/<case>_ref.csv  time and the reference outputs
 reference_data/traces/<case>_ref.opt  StartTime, StopTime, StepSize, RelTol
-reference_data/traces/manifest.json   generator, model hash, parameters, seeds, sha256 per file
+reference_data/traces/manifest.json   per case: generator (tool, model hash), parameters, road
+                                      (seed); sha256 per file
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import platform
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,44 +47,80 @@ class StoredCase:
     meta: dict
 
 
-def write_case(
-    directory: Path, name: str, time_in, left, right, ref_time, outputs: dict, step_s: float
-) -> list[Path]:
-    directory.mkdir(parents=True, exist_ok=True)
+def case_files(
+    name: str, time_in, left, right, ref_time, outputs: dict, step_s: float
+) -> dict[str, bytes]:
+    """The three files of one case, file name -> contents."""
     inputs = pd.DataFrame({"time": time_in, "road_left": left, "road_right": right})
     reference = pd.DataFrame({"time": ref_time, **outputs})
-    paths = [
-        directory / f"{name}_in.csv",
-        directory / f"{name}_ref.csv",
-        directory / f"{name}_ref.opt",
-    ]
-    inputs.to_csv(paths[0], index=False, float_format="%.7g")
-    reference.to_csv(paths[1], index=False, float_format="%.7g")
-    paths[2].write_text(
+    options = (
         f"StartTime, 0.0\nStopTime, {float(ref_time[-1]):.9g}\nStepSize, {step_s:.9g}\n"
-        "RelTol, 1e-6\n",
-        encoding="ascii",
+        "RelTol, 1e-6\n"
     )
-    return paths
+    return {
+        f"{name}_in.csv": inputs.to_csv(index=False, float_format="%.7g").encode("ascii"),
+        f"{name}_ref.csv": reference.to_csv(index=False, float_format="%.7g").encode("ascii"),
+        f"{name}_ref.opt": options.encode("ascii"),
+    }
 
 
-def write_manifest(directory: Path, cases: list[dict], generator: dict) -> Path:
-    files = {
-        p.name: sha256(p) for p in sorted(directory.glob("*_*.*")) if p.suffix in (".csv", ".opt")
-    }
-    manifest = {
-        "generator": {
-            **generator,
-            "python": platform.python_version(),
-            "model_file": MODEL_FILE.name,
-            "model_sha256": sha256(MODEL_FILE),
-        },
-        "cases": cases,
-        "files": files,
-    }
-    path = directory / "manifest.json"
-    write_atomically(path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+def recorded(directory: Path) -> tuple[dict[str, dict], dict[str, str]]:
+    """The cases (name -> entry) and file checksums the manifest holds; none if it is unreadable."""
+    try:
+        manifest = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))
+        return {case["name"]: case for case in manifest["cases"]}, dict(manifest["files"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}, {}
+
+
+@contextlib.contextmanager
+def _manifest_lock(directory: Path) -> Iterator[None]:
+    """Exclusive use of the folder's manifest, so that two make-reference processes merge.
+
+    The lock is on the folder itself (flock on its descriptor), so it leaves no file behind.
+    """
+    import fcntl  # POSIX; only make-reference writes traces
+
+    descriptor = os.open(directory, os.O_RDONLY)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(descriptor)
+
+
+def store_case(directory: Path, entry: dict, files: dict[str, bytes], order: list[str]) -> Path:
+    """Put one case's files and its manifest entry in place, under the folder's lock.
+
+    Each file is replaced atomically and the manifest last, so a kill leaves every other case
+    sound; at worst this case's files no longer match the manifest, which `load_case` refuses
+    and make-reference computes again. Cases are listed in `order` (others after, by name).
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    with _manifest_lock(directory):
+        cases, hashes = recorded(directory)
+        for file_name, payload in files.items():
+            write_atomically(directory / file_name, payload)
+        cases[entry["name"]] = entry
+        hashes.update({n: hashlib.sha256(payload).hexdigest() for n, payload in files.items()})
+        rank = {name: index for index, name in enumerate(order)}
+        names = sorted(cases, key=lambda n: (rank.get(n, len(rank)), n))
+        manifest = {"cases": [cases[n] for n in names], "files": dict(sorted(hashes.items()))}
+        path = directory / "manifest.json"
+        write_atomically(path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return path
+
+
+def generator_record(tool: str, version: str, solver: str) -> dict:
+    """What made a case: tool, solver, Python and the multibody model's sha256."""
+    return {
+        "tool": tool,
+        "version": version,
+        "solver": solver,
+        "python": platform.python_version(),
+        "model_file": MODEL_FILE.name,
+        "model_sha256": sha256(MODEL_FILE),
+    }
 
 
 def load_manifest(directory: Path = TRACES) -> dict:
