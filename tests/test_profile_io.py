@@ -69,10 +69,25 @@ MALFORMED_CSV = [
     ("x,left,right\n0,0,0\n0.01,-25000,0\n0.02,0,0\n", "check the units"),
     ("x,left,right\n0,0,0\n0.01,0,0\n0.05,0,0\n0.06,0,0\n", "non-uniform spacing"),
     ("x,left,right\n0,0,0\n0.01,abc,0\n0.02,0,0\n", "non-numeric value 'abc' in column 'left'"),
+    (  # blank lines are skipped but counted: the line is the one an editor shows
+        "x,left,right\n\n0,0,0\n  \n0.01, abc ,0\n0.02,0,0\n",
+        "non-numeric value 'abc' in column 'left' at data row 2 \\(line 5\\)",
+    ),
+    ("x,left,right\n0,0,0\n\n\n0.01,0,nan\n", "non-finite right nan at data row 2 \\(line 5\\)"),
     ("x,left\n0,0\n0.01,0\n", "missing right"),
     ("x,left,right\n0,0,0\n", "at least 2 samples"),
     ("x,left,right\n0.02,0,0\n0.01,0,0\n0,0,0\n", "stations must increase"),
 ]
+#: CSV as spreadsheets and other tools write it, which must read as x = 0, 0.01, 0.02 with
+#: left = 1, 2, 3 mm and right = -1, -2, -3 mm; tests/test_road_fmu.py plays each in the FMU.
+SPREADSHEET_CSV = {
+    "quoted": '"x","left","right"\n"0","0.001","-0.001"\n"0.01","0.002","-0.002"\n'
+    '"0.02","0.003","-0.003"\n',
+    "bom, crlf, blank lines": "\ufeffx,left,right\r\n0,0.001,-0.001\r\n\r\n"
+    "0.01,0.002,-0.002\r\n0.02,0.003,-0.003\r\n",
+    "other order, extra column, spaces": " Right , X ,note, LEFT \n-0.001, 0,a,0.001\n"
+    "-0.002,0.01,b,0.002\n-0.003,0.02,c,0.003\n",
+}
 MALFORMED_ERD = [
     ("ERDFILEV2.00\n 2, 3, 1, -1, -1, 0.01, 0\nEND\n 0 0\n 0 0\n 0\n", "unequal or truncated"),
     ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nEND\n 0 x\n 0 0\n", "non-numeric"),
@@ -91,6 +106,14 @@ MALFORMED_ERD = [
 def test_malformed_csv_is_refused_with_the_reason(tmp_path, text, message):
     with pytest.raises(ProfileFileError, match=message):
         read_profile(_csv(tmp_path, text))
+
+
+@pytest.mark.parametrize("text", SPREADSHEET_CSV.values(), ids=SPREADSHEET_CSV)
+def test_csv_as_spreadsheets_write_it_is_read(tmp_path, text):
+    profile = read_profile(_csv(tmp_path, text))
+    assert profile.x == pytest.approx([0, 0.01, 0.02])
+    assert profile.left == pytest.approx([1e-3, 2e-3, 3e-3])
+    assert profile.right == pytest.approx([-1e-3, -2e-3, -3e-3])
 
 
 @pytest.mark.parametrize("text, message", MALFORMED_ERD)

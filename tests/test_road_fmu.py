@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from helpers import HandDriven, run_harness
-from test_profile_io import MALFORMED_CSV, MALFORMED_ERD, THREE_CHANNEL_ERD
+from test_profile_io import MALFORMED_CSV, MALFORMED_ERD, SPREADSHEET_CSV, THREE_CHANNEL_ERD
 
 from harness.road.generator import RoadSpec, generate
 from harness.road.profile_io import read_profile, write_profile
@@ -55,6 +55,16 @@ def test_plays_a_file_as_the_harness_reads_it(road_fmu, profile, tmp_path, suffi
     assert rows[:, 0] == pytest.approx(expected.left, rel=1e-12, abs=1e-15)
     assert rows[:, 1] == pytest.approx(expected.right, rel=1e-12, abs=1e-15)
     assert rows[:, 2] == pytest.approx(expected.x, abs=1e-9)
+
+
+@pytest.mark.parametrize("text", SPREADSHEET_CSV.values(), ids=SPREADSHEET_CSV)
+def test_plays_a_csv_as_spreadsheets_write_it_as_the_harness_reads_it(road_fmu, tmp_path, text):
+    path = tmp_path / "sheet.csv"
+    path.write_bytes(text.encode("utf-8"))
+    rows, status, log = play(road_fmu, 2, path)
+    assert status == 0, log
+    assert rows[:, 0] == pytest.approx(read_profile(path).left, rel=1e-12)
+    assert rows[:, 1] == pytest.approx([-1e-3, -2e-3, -3e-3], rel=1e-12)
 
 
 def test_an_erd_in_mm_with_three_channels_takes_the_named_tracks(road_fmu, tmp_path):

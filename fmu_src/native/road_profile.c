@@ -33,6 +33,7 @@ typedef struct {
     char *resources;   /* the FMU's resources folder */
     char *description; /* resources/road.txt: what the shipped road is */
     double *x, *left, *right;
+    size_t *line; /* CSV: the file line of each sample, for messages; 0 for ERD */
     size_t n;
     int loaded;
     double outputs[3];
@@ -58,7 +59,7 @@ static char *read_file(const char *path, size_t *size)
     return text;
 }
 
-static int append(Road *r, size_t *capacity, double x, double left, double right)
+static int append(Road *r, size_t *capacity, double x, double left, double right, size_t line)
 {
     if (r->n == *capacity) {
         size_t grown = *capacity ? 2 * *capacity : 4096;
@@ -68,12 +69,15 @@ static int append(Road *r, size_t *capacity, double x, double left, double right
         if (nl) r->left = nl;
         double *nr = realloc(r->right, grown * sizeof(double));
         if (nr) r->right = nr;
-        if (!nx || !nl || !nr) return -1;
+        size_t *nline = realloc(r->line, grown * sizeof(size_t));
+        if (nline) r->line = nline;
+        if (!nx || !nl || !nr || !nline) return -1;
         *capacity = grown;
     }
     r->x[r->n] = x;
     r->left[r->n] = left;
     r->right[r->n] = right;
+    r->line[r->n] = line;
     r->n++;
     return 0;
 }
@@ -86,17 +90,34 @@ static char *trim(char *s)
     return s;
 }
 
+/* A CSV field without its surrounding blanks and double quotes, as pandas reads "1.5". */
+static char *unquote(char *field)
+{
+    char *s = trim(field);
+    size_t n = strlen(s);
+    if (n >= 2 && s[0] == '"' && s[n - 1] == '"') {
+        s[n - 1] = '\0';
+        s = trim(s + 1);
+    }
+    return s;
+}
+
 /* Plain CSV with a header naming x, left and right (any order), or the older form whose first
- * line is "# {json}". */
-static int read_csv(Road *r, const char *path, char *text, char *error, size_t size, size_t *header_lines)
+ * line is "# {json}". As pandas reads it: a UTF-8 byte-order mark, blank lines and quotes around
+ * fields are skipped, and line numbers count every line of the file. */
+static int read_csv(Road *r, const char *path, char *text, char *error, size_t size)
 {
     size_t capacity = 0, line_number = 0;
     int column[3] = {-1, -1, -1}, header = 0;
-    for (char *line = strtok(text, "\n"); line != NULL; line = strtok(NULL, "\n")) {
+    if (!strncmp(text, "\xEF\xBB\xBF", 3)) text += 3;
+    /* strtok would merge the empty lines between two newlines, so lines are split here */
+    for (char *line = text, *next; line != NULL; line = next) {
+        next = strchr(line, '\n');
+        if (next != NULL) *next++ = '\0';
         line_number++;
         char *content = trim(line);
         if (!*content) continue;
-        if (!header && content[0] == '#') continue;
+        if (line_number == 1 && content[0] == '#') continue;
         char *fields[64];
         int n = 0;
         for (char *p = content; n < 64;) {
@@ -108,7 +129,7 @@ static int read_csv(Road *r, const char *path, char *text, char *error, size_t s
         }
         if (!header) {
             for (int i = 0; i < n; i++) {
-                char *name = trim(fields[i]);
+                char *name = unquote(fields[i]);
                 for (char *c = name; *c; c++) *c = (char)tolower((unsigned char)*c);
                 if (!strcmp(name, "x")) column[0] = i;
                 if (!strcmp(name, "left")) column[1] = i;
@@ -126,13 +147,12 @@ static int read_csv(Road *r, const char *path, char *text, char *error, size_t s
                 return -1;
             }
             header = 1;
-            *header_lines = line_number;
             continue;
         }
         double value[3];
         static const char *const NAMES[3] = {"x", "left", "right"};
         for (int k = 0; k < 3; k++) {
-            char *field = column[k] < n ? trim(fields[column[k]]) : (char *)"";
+            char *field = column[k] < n ? unquote(fields[column[k]]) : (char *)"";
             char *end;
             if (!*field) {
                 snprintf(error, size, "%s: missing value in column '%s' at data row %zu (line %zu)",
@@ -146,7 +166,7 @@ static int read_csv(Road *r, const char *path, char *text, char *error, size_t s
                 return -1;
             }
         }
-        if (append(r, &capacity, value[0], value[1], value[2]) != 0) {
+        if (append(r, &capacity, value[0], value[1], value[2], line_number) != 0) {
             snprintf(error, size, "%s: out of memory", path);
             return -1;
         }
@@ -264,7 +284,7 @@ static int read_erd(Road *r, const char *path, char *text, char *error, size_t s
             if (in_row < 64) row[in_row] = value;
             if (++in_row == channels) {
                 double x = (x0 + dx * (double)taken) * x_scale;
-                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right]) != 0) {
+                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right], 0) != 0) {
                     snprintf(error, size, "%s: out of memory", path);
                     return -1;
                 }
@@ -288,17 +308,17 @@ static int compare_doubles(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* "at data row N (line M)" for CSV (M counted as profile_io counts it), "at sample N" for ERD. */
-static const char *where(char *buffer, size_t size, size_t index, size_t header_lines)
+/* "at data row N (line M)" for CSV, "at sample N" for ERD. */
+static const char *where(char *buffer, size_t size, const Road *r, size_t index, int csv)
 {
-    if (header_lines) snprintf(buffer, size, "at data row %zu (line %zu)", index + 1, index + 1 + header_lines);
+    if (csv) snprintf(buffer, size, "at data row %zu (line %zu)", index + 1, r->line[index]);
     else snprintf(buffer, size, "at sample %zu", index + 1);
     return buffer;
 }
 
 /* The checks every profile passes, in profile_io._checked's order and words: enough samples,
  * finite values, road heights, uniform increasing stations (judged against the median step). */
-static int check_profile(const Road *r, const char *path, size_t header_lines, char *error, size_t size)
+static int check_profile(const Road *r, const char *path, int csv, char *error, size_t size)
 {
     char a[64], at[96];
     if (r->n < 2) {
@@ -311,7 +331,7 @@ static int check_profile(const Road *r, const char *path, size_t header_lines, c
         for (size_t i = 0; i < r->n; i++)
             if (!isfinite(tracks[k][i])) {
                 snprintf(error, size, "%s: non-finite %s %s %s", path, NAMES[k],
-                    repr(a, sizeof a, tracks[k][i]), where(at, sizeof at, i, header_lines));
+                    repr(a, sizeof a, tracks[k][i]), where(at, sizeof at, r, i, csv));
                 return -1;
             }
     for (int k = 1; k < 3; k++)
@@ -320,7 +340,7 @@ static int check_profile(const Road *r, const char *path, size_t header_lines, c
                 snprintf(error, size,
                     "%s: %s height %.6g m %s is beyond +-10000 m: not a road height in metres"
                     " (check the units)",
-                    path, NAMES[k], tracks[k][i], where(at, sizeof at, i, header_lines));
+                    path, NAMES[k], tracks[k][i], where(at, sizeof at, r, i, csv));
                 return -1;
             }
     double *steps = malloc((r->n - 1) * sizeof(double));
@@ -363,10 +383,9 @@ static int load(Road *r, char *error, size_t size)
     r->n = 0;
     size_t n = strlen(path);
     int erd = n > 4 && !strcasecmp(path + n - 4, ".erd");
-    size_t header_lines = 0;
-    int status = erd ? read_erd(r, path, text, error, size) : read_csv(r, path, text, error, size, &header_lines);
+    int status = erd ? read_erd(r, path, text, error, size) : read_csv(r, path, text, error, size);
     free(text);
-    if (status == 0) status = check_profile(r, path, header_lines, error, size);
+    if (status == 0) status = check_profile(r, path, !erd, error, size);
     return status;
 }
 
@@ -454,6 +473,7 @@ void fmi2FreeInstance(fmi2Component c)
     Road *r = c;
     if (r == NULL) return;
     free(r->x);
+    free(r->line);
     free(r->left);
     free(r->right);
     free(r->profile);

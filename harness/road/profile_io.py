@@ -100,6 +100,7 @@ def _read_csv(path: Path) -> RoadProfile:
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise ProfileFileError(f"{path}: not a readable CSV ({error})") from error
     table.columns = [str(c).strip().lower() for c in table.columns]
+    lines = _data_lines(path, header_lines)
     missing = [c for c in ("x", "left", "right") if c not in table.columns]
     if missing:
         raise ProfileFileError(f"{path}: needs columns x,left,right; missing {', '.join(missing)}")
@@ -112,16 +113,21 @@ def _read_csv(path: Path) -> RoadProfile:
         for problem, bad in (("missing value", missing_value), ("non-numeric value", non_numeric)):
             if bad.any():
                 row = int(np.argmax(bad))
-                shown = f" {table[name].iloc[row]!r}" if problem == "non-numeric value" else ""
+                shown = f" {text.iloc[row]!r}" if problem == "non-numeric value" else ""
                 raise ProfileFileError(
                     f"{path}: {problem}{shown} in column '{name}' at data row {row + 1}"
-                    f" (line {row + 1 + header_lines})"
+                    f" (line {lines[row]})"
                 )
         columns[name] = values
     metadata.setdefault("source", str(path))
-    return _checked(
-        columns["x"], columns["left"], columns["right"], metadata, path, first_line=header_lines
-    )
+    return _checked(columns["x"], columns["left"], columns["right"], metadata, path, lines)
+
+
+def _data_lines(path: Path, header_lines: int) -> np.ndarray:
+    """The file line (from 1) of each data row: pandas skips blank lines, the messages do not."""
+    with path.open(encoding="utf-8", errors="replace") as handle:
+        filled = (n for n, line in enumerate(handle, 1) if n >= header_lines and line.strip())
+        return np.fromiter(filled, dtype=np.int64)[1:]  # the first is the header
 
 
 # ----- ERD ---------------------------------------------------------------------------------------
@@ -214,12 +220,13 @@ def _unit_scale(unit: str, path: Path) -> float:
 
 
 # ----- shared checks -------------------------------------------------------------------------
-def _checked(x, left, right, metadata, path, first_line: int | None = None) -> RoadProfile:
-    """Refuse what no road can be; rows are data rows (and file lines, for CSV) from 1."""
+def _checked(x, left, right, metadata, path, lines: np.ndarray | None = None) -> RoadProfile:
+    """Refuse what no road can be; rows are data rows from 1 (and, for CSV, their file lines)."""
 
     def where(index: int) -> str:
-        line = f" (line {index + 1 + first_line})" if first_line is not None else ""
-        return f"at {'data row' if first_line is not None else 'sample'} {index + 1}{line}"
+        if lines is None:
+            return f"at sample {index + 1}"
+        return f"at data row {index + 1} (line {lines[index]})"
 
     if x.size < 2:
         raise ProfileFileError(f"{path}: a profile needs at least 2 samples, got {x.size}")
