@@ -5,6 +5,7 @@ The harness checks an FMU against it before driving it, and names whatever is mi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from fmpy.model_description import ModelDescription
@@ -18,6 +19,17 @@ LIFTOFF = "liftoff_time"
 #: Road heights the contract admits [m]: finite and within +-10 km of the datum. A vehicle FMU
 #: discards a step with anything else; the harness refuses such a road before it starts.
 MAX_ROAD_HEIGHT_M = 1.0e4
+#: Forward speeds the harness drives at [km/h]: above 0 and at most this. No road vehicle runs
+#: faster; a larger number is a slip of a digit (800 for 80) or of the units, and at 1e9 km/h a
+#: run used to give criteria of a truck standing still.
+MAX_SPEED_KMH = 250.0
+
+
+def speed_problem(speed_kmh: float) -> str | None:
+    """Why the harness will not drive at this speed [km/h], or None."""
+    if math.isfinite(speed_kmh) and 0 < speed_kmh <= MAX_SPEED_KMH:
+        return None
+    return f"must be > 0 and at most {MAX_SPEED_KMH:g} km/h, got {speed_kmh:g}"
 
 
 class ContractError(ValueError):

@@ -23,6 +23,7 @@ from .cli_common import (
     output_file,
     parse_overrides,
 )
+from .contract import speed_problem
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road.profile_io import read_profile
@@ -37,7 +38,7 @@ PRINTED += ("A4_L_p95", "A4_R_p95", "pd_A4_p95")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--road", type=Path, required=True, help="profile file (.csv or .erd)")
     add_fmu_argument(parser)
-    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0)")
+    parser.add_argument("--speed", type=float, default=80.0, help="km/h (0-250, default 80)")
     parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
     add_override_argument(parser)
     parser.add_argument("--out", type=Path, help="CSV file for the criteria row")
@@ -54,8 +55,8 @@ def test_section(profile: RoadProfile, wheelbase_m: float, name: str) -> tuple[f
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
+    if problem := speed_problem(args.speed):
+        raise UsageError(f"--speed {problem}")
     if not math.isfinite(args.crossfall):
         raise UsageError(f"--crossfall must be a finite number, got {args.crossfall}")
     overrides = parse_overrides(args.set, GRID_OPTIONS)

@@ -7,19 +7,12 @@ build.py for every FMU it builds and by `harness road-fmu` and `harness ssp`.
 from __future__ import annotations
 
 import io
-import tempfile
 import zipfile
 from pathlib import Path
 
+from .atomic_file import write_atomically
+
 FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
-
-
-def _current_umask() -> int:
-    import os
-
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def fixed_zip(entries: dict[str, bytes]) -> bytes:
@@ -36,14 +29,4 @@ def fixed_zip(entries: dict[str, bytes]) -> bytes:
 
 def write_fixed_zip(path: Path, entries: dict[str, bytes]) -> Path:
     """Write the archive of entries to path atomically."""
-    path = Path(path)
-    with tempfile.NamedTemporaryFile(dir=path.parent, delete=False, suffix=".tmp") as handle:
-        temporary = Path(handle.name)
-    try:
-        temporary.write_bytes(fixed_zip(entries))
-        temporary.chmod(0o666 & ~_current_umask())  # not the 0600 of a temporary file
-        temporary.replace(path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomically(Path(path), fixed_zip(entries))

@@ -16,7 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from .code_version import code_version
-from .contract import LIFTOFF, TYRE_FORCES
+from .contract import LIFTOFF, TYRE_FORCES, speed_problem
 from .criteria import TYRES, align_to_stations, criteria
 from .fmu_runner import FmuRunner, communication_step
 from .road.generator import RoadSpec, generate
@@ -53,7 +53,9 @@ class RunSpec:
         for name in ("speed_kmh", "iri", "crossfall_pct", "length_m", "spacing_m"):
             object.__setattr__(self, name, float(getattr(self, name)))
         object.__setattr__(self, "overrides", tuple((k, float(v)) for k, v in self.overrides))
-        for name in ("speed_kmh", "iri", "length_m", "spacing_m"):
+        if problem := speed_problem(self.speed_kmh):
+            raise ValueError(f"speed {problem}")
+        for name in ("iri", "length_m", "spacing_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value}")

@@ -28,7 +28,7 @@ from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
-from .contract import ROAD_INPUTS, TYRE_FORCES
+from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from .drive import test_section
 from .fmu_archive import write_fixed_zip
 from .fmu_runner import FmuRunner
@@ -233,7 +233,7 @@ def read_system(path: Path) -> SystemPackage:
 # ----- the command -------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_road_arguments(parser)
-    parser.add_argument("--speed", type=float, default=80.0, help="km/h (> 0, default 80)")
+    parser.add_argument("--speed", type=float, default=80.0, help="km/h (0-250, default 80)")
     parser.add_argument(
         "--crossfall", type=float, default=0.0, help="%%, + = left side lower (default 0)"
     )
@@ -243,8 +243,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise UsageError(f"--speed must be > 0 km/h, got {args.speed}")
+    if problem := speed_problem(args.speed):
+        raise UsageError(f"--speed {problem}")
     if not (math.isfinite(args.crossfall) and abs(args.crossfall) <= 15):
         raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
     vehicle = existing_fmu(args.fmu)

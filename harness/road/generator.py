@@ -25,6 +25,9 @@ from .iri import expected_iri
 from .spectrum import g_n0_from_iri_source, iso8608_psd, isotropic_coherency
 
 N_MIN, N_MAX, DN = 0.01, 10.0, 0.001  # [1/m], source section 2.1.2
+#: Most samples in one generated road: 100 km at 0.01 m, about 2 GB while it is made (a
+#: 10 000 km road once took all 23 GB of a machine and was killed without a word).
+MAX_SAMPLES = 10_000_000
 LEAD_IN_M = 50.0
 RELATIONS = ("calibrated", "source")
 
@@ -58,6 +61,12 @@ class RoadSpec:
                 f" got {self.spacing_m}"
             )
         steps = self.length_m / self.spacing_m
+        if steps > MAX_SAMPLES:
+            raise RoadSpecError(
+                f"a road of {steps:.3g} samples (length {self.length_m:g} m / spacing"
+                f" {self.spacing_m:g} m) is beyond the {MAX_SAMPLES:.0e} the generator holds in"
+                " memory (100 km at 0.01 m takes 2 GB); generate shorter sections with other seeds"
+            )
         if abs(steps - round(steps)) > 1e-6:
             raise RoadSpecError(
                 f"spacing {self.spacing_m} m does not divide the length {self.length_m} m"
