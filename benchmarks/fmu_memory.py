@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 import build  # noqa: E402
 
 CYCLE = """
-import gc, json, sys
+import gc, json, shutil, sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 fmu, cycles = sys.argv[1], int(sys.argv[2])
@@ -50,6 +50,7 @@ for _ in range(cycles):
 gc.collect()
 kib, path = (rss_kib() - before) / cycles, (len(sys.path) - path_before) / cycles
 print(json.dumps({"kib": kib, "path": path}))
+shutil.rmtree(unzipped, ignore_errors=True)
 """
 
 

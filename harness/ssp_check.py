@@ -66,12 +66,18 @@ def run_fmpy(package: SystemPackage, workdir: Path) -> HostTrace:
     from fmpy.ssp.ssd import read_ssv
 
     parameters = read_ssv(str(package.path), resource=FMPY_PARAMETERS)
-    result = simulate_ssp(
-        str(package.path),
-        stop_time=package.stop_time_s,
-        step_size=package.step_s,
-        parameter_set=parameters,
-    )
+    # fmpy unpacks the package and each FMU with tempfile.mkdtemp and removes them only when
+    # it finishes; in workdir they go with it, also on Ctrl-C
+    saved, tempfile.tempdir = tempfile.tempdir, str(workdir)
+    try:
+        result = simulate_ssp(
+            str(package.path),
+            stop_time=package.stop_time_s,
+            step_size=package.step_s,
+            parameter_set=parameters,
+        )
+    finally:
+        tempfile.tempdir = saved
     # one row after each step; its time column adds up the step, so count the steps instead
     steps = np.arange(1, result.size + 1) * package.step_s
     return HostTrace(steps, {name: result[f"{VEHICLE}.{name}"] for name in TYRE_FORCES})

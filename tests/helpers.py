@@ -122,9 +122,10 @@ class HandDriven:
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = _LOG_TO_CURRENT_RUN  # lives as long as the process
         addLoggerProxy(ctypes.byref(self.callbacks))
+        self.unzip_dir = extract(str(fmu_path))  # removed by free()
         self.fmu = FMU2Slave(
             guid=self.md.guid,
-            unzipDirectory=extract(str(fmu_path)),
+            unzipDirectory=self.unzip_dir,
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=instance_name,
         )
@@ -153,5 +154,8 @@ class HandDriven:
         return self.fmu.getReal([self.vr[k] for k in names])
 
     def free(self) -> None:
+        import shutil
+
         self.fmu.freeInstance()
         self._collect.__exit__(None, None, None)
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)  # a loaded library may be unlinked

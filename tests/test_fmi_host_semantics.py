@@ -82,12 +82,13 @@ def test_the_fmu_file_and_its_binary_are_readable_by_everyone(truck_fmu):
 
 
 LIFECYCLE = textwrap.dedent("""
-    import sys
+    import sys, tempfile
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    fmu = sys.argv[1]
+    fmu, scratch = sys.argv[1], sys.argv[2]
     md = read_model_description(fmu)  # fmpy's default: validating (lxml loaded)
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu),
+    unzipped = extract(fmu, unzipdir=tempfile.mkdtemp(dir=scratch))  # the test's, not /tmp
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="life")
     vr = {v.name: v.valueReference for v in md.modelVariables}
     slave.instantiate()
@@ -112,7 +113,7 @@ def test_the_full_lifecycle_exits_cleanly_in_30_fresh_processes(truck_fmu, tmp_p
     script.write_text(LIFECYCLE)
     processes = [
         subprocess.Popen(
-            [sys.executable, str(script), str(truck_fmu)],
+            [sys.executable, str(script), str(truck_fmu), str(tmp_path)],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -133,7 +134,14 @@ def test_no_invalid_memory_access_in_the_fmu_binary_over_its_lifecycle(truck_fmu
     script = tmp_path / "lifecycle.py"
     script.write_text(LIFECYCLE)
     done = subprocess.run(
-        ["valgrind", "--error-limit=no", sys.executable, str(script), str(truck_fmu)],
+        [
+            "valgrind",
+            "--error-limit=no",
+            sys.executable,
+            str(script),
+            str(truck_fmu),
+            str(tmp_path),
+        ],
         capture_output=True,
         text=True,
         timeout=600,

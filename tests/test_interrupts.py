@@ -117,8 +117,11 @@ def test_an_error_status_of_any_call_in_the_loop_fails_the_run(flaky, call, name
     assert flaky.run(np.zeros(100), np.zeros(100), 1e-3).outputs["Fz_fl"][-1] > 0
 
 
-def _interrupted_after(seconds: float, *arguments) -> tuple[int, str, float]:
-    """Run `python -m harness ARGUMENTS`, Ctrl-C its process group after `seconds`."""
+def _interrupted_after(
+    seconds: float, *arguments, temporary: Path | None = None
+) -> tuple[int, str, float]:
+    """Run `python -m harness ARGUMENTS` (with TMPDIR=temporary if given), Ctrl-C its process
+    group after `seconds`."""
     import os
     import signal
     import sys
@@ -130,6 +133,7 @@ def _interrupted_after(seconds: float, *arguments) -> tuple[int, str, float]:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        env={**os.environ, "TMPDIR": str(temporary)} if temporary else None,
     )
     time.sleep(seconds)
     os.killpg(process.pid, signal.SIGINT)
@@ -151,16 +155,22 @@ def test_ctrl_c_stops_ssp_check_in_any_host_and_leaves_nothing(
     road_fmu, native_fmu, tmp_path, host
 ):
     """2.5 s in, each host is running the 1 km system (they take 2-10 s): it stops at once, and
-    no temporary folder or ecos process is left."""
+    no temporary folder or ecos process is left (only this test's count: another ssp-check may
+    be running on the machine)."""
     from harness.road.generator import RoadSpec, generate
     from harness.ssp import write_ssp
 
     profile = generate(RoadSpec(iri=2.0, seed=0, length_m=1000.0))
     system = write_ssp(profile, native_fmu, road_fmu, 80 / 3.6, 0.02, tmp_path / "system.ssp")
-    before = set(Path("/tmp").glob("ssp-check-*"))
-    rc, stderr, stopping = _interrupted_after(2.5, "ssp-check", system, "--host", host)
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    rc, stderr, stopping = _interrupted_after(
+        2.5, "ssp-check", system, "--host", host, temporary=temporary
+    )
     assert rc == 130 and stderr.strip().endswith("interrupted"), stderr
     assert stopping < 2.0
-    assert set(Path("/tmp").glob("ssp-check-*")) <= before
-    ecos = subprocess.run(["pgrep", "-f", "ecos simulate"], capture_output=True, text=True)
+    assert not list(temporary.iterdir())
+    ecos = subprocess.run(
+        ["pgrep", "-f", f"ecos simulate --path {system.resolve()}"], capture_output=True, text=True
+    )
     assert ecos.stdout == ""

@@ -91,6 +91,16 @@ def test_between_samples_it_interpolates_and_at_half_speed_it_plays_each_sample_
     assert rows[::2, 0] == pytest.approx(expected.left[:101], rel=1e-9, abs=1e-15)
 
 
+def test_the_test_driver_leaves_no_unpacked_copy_behind(road_fmu, tmp_path, monkeypatch):
+    """Each HandDriven unpacks the FMU (2 MB with its road); 100 copies a run piled up in /tmp."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    _, status, log = play(road_fmu, 3)
+    assert status == 0, log
+    assert not list(tmp_path.iterdir())
+
+
 def test_past_the_end_of_the_road_it_fails_instead_of_playing_zeros(road_fmu, profile, tmp_path):
     path = write_profile(profile, tmp_path / "road.csv")
     samples = read_profile(path).x.size

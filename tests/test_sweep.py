@@ -40,8 +40,10 @@ def test_key_changes_with_fmu_parameters_and_road():
 
 
 def test_bad_specs_are_refused():
-    with pytest.raises(ValueError, match="speed_kmh must be > 0"):
+    with pytest.raises(ValueError, match="speed must be > 0"):
         RunSpec(speed_kmh=0, iri=2, crossfall_pct=0)
+    with pytest.raises(ValueError, match="at most 250 km/h, got 800"):  # a digit too many
+        RunSpec(speed_kmh=800, iri=2, crossfall_pct=0)
     with pytest.raises(ValueError, match="iri must be > 0"):
         RunSpec(speed_kmh=80, iri=-1, crossfall_pct=0)
 
