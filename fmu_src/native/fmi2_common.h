@@ -4,7 +4,7 @@
  * formatting. An instance struct begins with an FmuBase, so that these functions can take any
  * fmi2Component. A model defines model_prepare (check the set-up and compute the initial
  * outputs; called on leaving initialisation mode) and model_defaults (the state of a fresh
- * instance; called by fmi2Reset).
+ * instance; called by fmi2Reset). The build defines MODEL_GUID, which fmi2Instantiate checks.
  */
 #ifndef NATIVE_FMI2_COMMON_H
 #define NATIVE_FMI2_COMMON_H
@@ -16,6 +16,10 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+
+#ifndef MODEL_GUID
+#error "MODEL_GUID must be defined by the build"
+#endif
 
 typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
 
@@ -57,6 +61,21 @@ static void fmu_log(const FmuBase *b, fmi2Status status, const char *format, ...
         : status == fmi2Warning               ? "logStatusWarning"
                                                : "logAll";
     b->callbacks.logger(b->callbacks.componentEnvironment, b->name, status, category, escaped);
+}
+
+/* What every native fmi2Instantiate refuses, logged: model exchange, and another FMU's GUID.
+ * 1 when refused. */
+static int fmu_instantiate_refused(const FmuBase *b, fmi2Type type, fmi2String guid)
+{
+    if (type != fmi2CoSimulation) {
+        fmu_log(b, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
+        return 1;
+    }
+    if (guid != NULL && strcmp(guid, MODEL_GUID) != 0) {
+        fmu_log(b, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", guid, MODEL_GUID);
+        return 1;
+    }
+    return 0;
 }
 
 /* A double as Python's repr writes it: the shortest digits that read back the same, in fixed
@@ -216,53 +235,6 @@ static fmi2Status unsupported(fmi2Component c, const char *what)
     return fmi2Error;
 }
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-    const fmi2Integer order[], const fmi2Real value[])
-{
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return unsupported(c, "fmi2SetRealInputDerivatives");
-}
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-    const fmi2Integer order[], fmi2Real value[])
-{
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return unsupported(c, "fmi2GetRealOutputDerivatives");
-}
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
-{
-    (void)state;
-    return unsupported(c, "fmi2GetFMUstate");
-}
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
-{
-    (void)state;
-    return unsupported(c, "fmi2SetFMUstate");
-}
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
-{
-    (void)state;
-    return unsupported(c, "fmi2FreeFMUstate");
-}
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
-{
-    (void)state, (void)size;
-    return unsupported(c, "fmi2SerializedFMUstateSize");
-}
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
-{
-    (void)state, (void)bytes, (void)size;
-    return unsupported(c, "fmi2SerializeFMUstate");
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
-{
-    (void)bytes, (void)size, (void)state;
-    return unsupported(c, "fmi2DeSerializeFMUstate");
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-    const fmi2ValueReference k[], size_t nk, const fmi2Real dk[], fmi2Real du[])
-{
-    (void)u, (void)nu, (void)k, (void)nk, (void)dk, (void)du;
-    return unsupported(c, "fmi2GetDirectionalDerivative");
-}
+#include "fmi2_unsupported.h"
 
 #endif

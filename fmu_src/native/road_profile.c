@@ -22,10 +22,6 @@
 #include "road_variables.h"
 #include "uri.h"
 
-#ifndef MODEL_GUID
-#error "MODEL_GUID must be defined by the build"
-#endif
-
 typedef struct {
     FmuBase base;
     double speed, crossfall;
@@ -447,11 +443,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Road *r = calloc(1, sizeof *r);
     if (r == NULL) return NULL;
     fmu_base_init(&r->base, instanceName, functions, loggingOn);
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&r->base, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
-    } else if (fmuGUID != NULL && strcmp(fmuGUID, MODEL_GUID) != 0) {
-        fmu_log(&r->base, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
-    } else {
+    if (!fmu_instantiate_refused(&r->base, fmuType, fmuGUID)) {
         r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
         char path[4096];
         size_t length = 0;

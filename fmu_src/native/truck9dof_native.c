@@ -15,10 +15,6 @@
 #include "linalg.h"
 #include "truck9dof_model.h"
 
-#ifndef MODEL_GUID
-#error "MODEL_GUID must be defined by the build"
-#endif
-
 #define N N_STATES
 #define N_Y (4 + N_DIAGNOSTICS)  /* tyre forces and diagnostics */
 #define OPERAND (N + 7)          /* [d, u_front(2), u_rear_a(2), u_rear_b(2), 1] */
@@ -562,11 +558,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Truck *t = calloc(1, sizeof *t);
     if (t == NULL) return NULL;
     fmu_base_init(&t->base, instanceName, functions, loggingOn);
-    if (fmuType != fmi2CoSimulation) {
-        fmu_log(&t->base, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
-    } else if (fmuGUID != NULL && strcmp(fmuGUID, MODEL_GUID) != 0) {
-        fmu_log(&t->base, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID, MODEL_GUID);
-    } else {
+    if (!fmu_instantiate_refused(&t->base, fmuType, fmuGUID)) {
         model_defaults(t);
         return t;
     }
