@@ -6,7 +6,7 @@ vehicle_fmi.slave.VehicleSlave, the contract and the parameters are Truck9DoF's.
 
 from pitchplane_lib.model import pitch_plane_stepper
 from truck9dof_lib.parameters import PARAMETERS
-from vehicle_fmi.slave import VehicleSlave
+from vehicle_fmi.slave import DIAGNOSTIC_OUTPUTS, VehicleSlave
 
 NO_PHYSICS = "0: the pitch-plane model has no roll or lateral dynamics"
 
@@ -22,9 +22,6 @@ class PitchPlane(VehicleSlave):
     libraries = ("pitchplane_lib", "truck9dof_lib")
     absent_diagnostics = {
         "pitch_s": "sprung-mass pitch angle, mean of the two paths (+ = nose down)",
-        **{
-            name: NO_PHYSICS
-            for name in ("roll_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
-        },
+        **{name: NO_PHYSICS for name, _, _ in DIAGNOSTIC_OUTPUTS if name != "pitch_s"},
     }
     make_stepper = staticmethod(pitch_plane_stepper)

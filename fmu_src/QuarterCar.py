@@ -6,7 +6,7 @@ vehicle_fmi.slave.VehicleSlave, the contract and the parameters are Truck9DoF's.
 
 from quartercar_lib.model import quarter_car_stepper
 from truck9dof_lib.parameters import PARAMETERS
-from vehicle_fmi.slave import VehicleSlave
+from vehicle_fmi.slave import DIAGNOSTIC_OUTPUTS, VehicleSlave
 
 NO_PHYSICS = "0: the quarter-car model has no roll, pitch or lateral dynamics"
 
@@ -20,17 +20,5 @@ class QuarterCar(VehicleSlave):
     )
     parameters = PARAMETERS
     libraries = ("quartercar_lib", "truck9dof_lib")
-    absent_diagnostics = {
-        name: NO_PHYSICS
-        for name in (
-            "roll_s",
-            "pitch_s",
-            "roll_uf",
-            "roll_ur",
-            "Fy_f",
-            "Fy_r",
-            "M_arb_f",
-            "M_arb_r",
-        )
-    }
+    absent_diagnostics = {name: NO_PHYSICS for name, _, _ in DIAGNOSTIC_OUTPUTS}
     make_stepper = staticmethod(quarter_car_stepper)
