@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -49,3 +51,30 @@ def truck_runner(truck_fmu):
 def road_fmu(tmp_path_factory) -> Path:
     """RoadProfile.fmu compiled from this checkout, shipping build.py's default road."""
     return build.build_road(tmp_path_factory.mktemp("road"))
+
+
+@pytest.fixture(scope="session")
+def light_truck_fmu(tmp_path_factory) -> Path:
+    """Truck9DoF.fmu built by build.py from a copy of this checkout with a 7.5 t body instead of
+    12.5 t: another build of the same model identifier."""
+    root = tmp_path_factory.mktemp("light")
+    tree = root / "tree"
+    shutil.copytree(
+        ROOT / "fmu_src", tree / "fmu_src", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    shutil.copy(ROOT / "build.py", tree)
+    parameters = tree / "fmu_src" / "truck9dof_lib" / "parameters.py"
+    source = parameters.read_text()
+    assert 'ParameterSpec("m_s", 12500.0,' in source
+    parameters.write_text(
+        source.replace('ParameterSpec("m_s", 12500.0,', 'ParameterSpec("m_s", 7500.0,')
+    )
+    done = subprocess.run(
+        [sys.executable, "build.py", "--dest", str(root / "build")],
+        cwd=tree,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    return root / "build" / "Truck9DoF.fmu"

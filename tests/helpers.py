@@ -23,6 +23,16 @@ def appendix_e(table: str) -> pd.DataFrame:
     return data[data["table"] == table]
 
 
+def published_static_loads(crossfall_pct: int) -> list[float]:
+    """Median over speeds of the IRI 0.5 mean forces (Tables E.1, E.2): fl, fr, rl, rr [N]."""
+    loads = []
+    for table in ("E.1", "E.2"):
+        rows = appendix_e(table)
+        rows = rows[(rows.crossfall_pct == crossfall_pct) & (rows.iri == 0.5)]
+        loads += [rows[rows.group == group].value.median() for group in sorted(rows.group.unique())]
+    return loads
+
+
 def flat_road(seconds: float, step_s: float = STEP_80) -> tuple[np.ndarray, np.ndarray]:
     n = int(round(seconds / step_s))
     return np.zeros(n), np.zeros(n)

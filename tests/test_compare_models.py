@@ -4,14 +4,11 @@ and the FMUs it must refuse or tell apart."""
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 import zipfile
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT
 from helpers import build_test_fmu, run_harness
 
 from harness.model_compare.grid import compare_specs
@@ -163,31 +160,12 @@ def test_a_plain_pythonfmu_fmu_beside_one_of_its_identifier_is_refused(truck_fmu
 
 
 @pytest.mark.slow
-def test_two_builds_of_one_model_are_compared_side_by_side(truck_fmu, tmp_path):
-    tree = tmp_path / "tree"
-    shutil.copytree(
-        ROOT / "fmu_src", tree / "fmu_src", ignore=shutil.ignore_patterns("__pycache__")
-    )
-    shutil.copy(ROOT / "build.py", tree)
-    parameters = tree / "fmu_src" / "truck9dof_lib" / "parameters.py"
-    parameters.write_text(
-        parameters.read_text().replace(
-            'ParameterSpec("m_s", 12500.0,', 'ParameterSpec("m_s", 7500.0,'
-        )
-    )
-    built = subprocess.run(
-        [sys.executable, "build.py", "--dest", str(tmp_path / "light")],
-        cwd=tree,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert built.returncode == 0, built.stderr
+def test_two_builds_of_one_model_are_compared_side_by_side(truck_fmu, light_truck_fmu, tmp_path):
     out = tmp_path / "out"
     done = run_harness(
         "compare",
         "--fmu",
-        tmp_path / "light" / "Truck9DoF.fmu",
+        light_truck_fmu,
         "--fmu",
         truck_fmu,
         "--speeds",

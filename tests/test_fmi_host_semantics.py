@@ -15,22 +15,12 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 from conftest import ROOT
-from helpers import HandDriven, appendix_e, build_test_fmu
+from helpers import HandDriven, build_test_fmu, published_static_loads
 
 from harness.contract import TYRE_FORCES
 from harness.fmu_runner import FmuRunner, FmuSetupError
 
 OK, ERROR = 0, 3
-
-
-def published_static_loads(crossfall_pct: int) -> list[float]:
-    """Median over speeds of the IRI 0.5 mean forces (Tables E.1, E.2): fl, fr, rl, rr [N]."""
-    loads = []
-    for table in ("E.1", "E.2"):
-        rows = appendix_e(table)
-        rows = rows[(rows.crossfall_pct == crossfall_pct) & (rows.iri == 0.5)]
-        loads += [rows[rows.group == group].value.median() for group in sorted(rows.group.unique())]
-    return loads
 
 
 def test_outputs_read_in_initialisation_mode_are_the_static_loads(truck_fmu):
@@ -215,29 +205,10 @@ def test_reset_gives_a_fresh_instance(truck_fmu):
 
 
 @pytest.mark.slow
-def test_two_builds_of_one_model_in_one_process_keep_their_own_code(truck_fmu, tmp_path):
+def test_two_builds_of_one_model_in_one_process_keep_their_own_code(truck_fmu, light_truck_fmu):
     """A changed copy of Truck9DoF (7.5 t body, same model identifier) beside the real one: each
     runs its own modules, though both are called Truck9DoF and ship truck9dof_lib."""
-    tree = tmp_path / "tree"
-    shutil.copytree(
-        ROOT / "fmu_src", tree / "fmu_src", ignore=shutil.ignore_patterns("__pycache__")
-    )
-    shutil.copy(ROOT / "build.py", tree)
-    parameters = tree / "fmu_src" / "truck9dof_lib" / "parameters.py"
-    source = parameters.read_text()
-    assert 'ParameterSpec("m_s", 12500.0,' in source
-    parameters.write_text(
-        source.replace('ParameterSpec("m_s", 12500.0,', 'ParameterSpec("m_s", 7500.0,')
-    )
-    done = subprocess.run(
-        [sys.executable, "build.py", "--dest", str(tmp_path / "light")],
-        cwd=tree,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr
-    light = tmp_path / "light" / "Truck9DoF.fmu"
+    light = light_truck_fmu
     road = np.zeros(10)
     loads = {}
     for name, fmu in (("real", truck_fmu), ("light", light), ("real again", truck_fmu)):

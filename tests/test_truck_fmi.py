@@ -7,7 +7,6 @@ import shutil
 import subprocess
 import sys
 
-import pytest
 from conftest import ROOT
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -52,27 +51,6 @@ def test_follows_the_interface_contract(truck_fmu):
 def test_build_is_reproducible(truck_fmu, tmp_path):
     again = build.build("Truck9DoF", build.fmu_sources()["Truck9DoF"], tmp_path)
     assert build.sha256(again) == build.sha256(truck_fmu)
-
-
-@pytest.mark.slow
-def test_runs_under_libcosim_like_under_fmpy(truck_fmu, truck_runner):
-    """The README's libcosim example gives the forces fmpy gives for the same scenario."""
-    import numpy as np
-
-    done = subprocess.run(
-        [sys.executable, str(ROOT / "docs" / "examples" / "run_with_libcosim.py"), str(truck_fmu)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
-    cosim = [float(v) for v in done.stdout.split(":")[-1].split()]
-    left = np.where(np.arange(2000) >= 200, 0.01, 0.0)
-    out = truck_runner.run(left, np.zeros(2000), 5e-4, {"crossfall": 0.02}).outputs
-    ours = [out[f][-1] for f in TYRE_FORCES]
-    # libcosim applies the override at the step it was made, fmpy one step later at most.
-    assert cosim == pytest.approx(ours, rel=2e-3)
-    assert cosim[0] > cosim[1]
 
 
 def test_fmpy_example_of_the_readme_runs(truck_fmu):

@@ -17,7 +17,7 @@ import pytest
 from conftest import ROOT
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
-from helpers import HandDriven, appendix_e
+from helpers import HandDriven, appendix_e, published_static_loads
 
 from harness.contract import TYRE_FORCES, check_contract
 from harness.fmu_runner import FmuRunner, FmuSetupError
@@ -30,16 +30,6 @@ STEP = 0.01 / SPEED
 @pytest.fixture(scope="module")
 def runners(vehicle_fmus):
     return {name: FmuRunner(vehicle_fmus[name]) for name in MODELS}
-
-
-def published_static_loads(crossfall_pct: int) -> list[float]:
-    """Median over speeds of the IRI 0.5 mean forces (Tables E.1, E.2): fl, fr, rl, rr [N]."""
-    loads = []
-    for table in ("E.1", "E.2"):
-        rows = appendix_e(table)
-        rows = rows[(rows.crossfall_pct == crossfall_pct) & (rows.iri == 0.5)]
-        loads += [rows[rows.group == group].value.median() for group in sorted(rows.group.unique())]
-    return loads
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -232,8 +222,9 @@ def test_bad_input_as_for_the_truck(vehicle_fmus, model):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["QuarterCar", "PitchPlane"])
+@pytest.mark.parametrize("model", MODELS)
 def test_runs_under_libcosim_like_under_fmpy(vehicle_fmus, runners, model):
+    """The README's libcosim example gives the forces fmpy gives for the same scenario."""
     done = subprocess.run(
         [
             sys.executable,
@@ -248,4 +239,6 @@ def test_runs_under_libcosim_like_under_fmpy(vehicle_fmus, runners, model):
     cosim = [float(v) for v in done.stdout.split(":")[-1].split()]
     left = np.where(np.arange(2000) >= 200, 0.01, 0.0)
     out = runners[model].run(left, np.zeros(2000), 5e-4, {"crossfall": 0.02}).outputs
+    # libcosim applies the override at the step it was made, fmpy one step later at most.
     assert cosim == pytest.approx([out[f][-1] for f in TYRE_FORCES], rel=2e-3)
+    assert cosim[0] > cosim[1]
