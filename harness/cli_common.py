@@ -102,8 +102,8 @@ def _finite_number(text: str, where: str) -> float:
 
 
 def number_list(text: str, option: str, integers: bool = False) -> list[float]:
-    """'40, 60,80' -> [40.0, 60.0, 80.0]; refuses empty lists, non-numbers, for integers
-    fractions and negatives, and for --speeds what the harness will not drive at."""
+    """'40, 60,80' -> [40.0, 60.0, 80.0]; refuses empty lists, non-numbers and, for integers,
+    fractions and negatives."""
     parts = [part.strip() for part in text.split(",")]
     if not any(parts):
         raise UsageError(f"{option}: the list is empty")
@@ -117,10 +117,15 @@ def number_list(text: str, option: str, integers: bool = False) -> list[float]:
         values.append(int(value) if integers else value)
     if len(set(values)) != len(values):
         raise UsageError(f"{option} {text!r}: a value is repeated")
-    if option == "--speeds":
-        for value in values:
-            if problem := speed_problem(value):
-                raise UsageError(f"--speeds {text!r}: a speed {problem}")
+    return values
+
+
+def speed_list(text: str, option: str = "--speeds") -> list[float]:
+    """number_list of speeds [km/h], each one the harness drives at (contract.speed_problem)."""
+    values = number_list(text, option)
+    for value in values:
+        if problem := speed_problem(value):
+            raise UsageError(f"{option} {text!r}: a speed {problem}")
     return values
 
 

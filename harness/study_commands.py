@@ -18,6 +18,7 @@ from .cli_common import (
     output_folder,
     parse_overrides,
     positive_int,
+    speed_list,
 )
 from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
 from .figures import write_figures
@@ -149,7 +150,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
 def run_sweep(args: argparse.Namespace) -> int:
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     grid = {
-        "speeds": number_list(args.speeds, "--speeds"),
+        "speeds": speed_list(args.speeds),
         "iris": number_list(args.iris, "--iris"),
         "crossfalls": number_list(args.crossfalls, "--crossfalls"),
         "seeds": number_list(args.seeds, "--seeds", integers=True),

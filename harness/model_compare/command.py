@@ -24,6 +24,7 @@ from ..cli_common import (
     output_folder,
     parse_overrides,
     positive_int,
+    speed_list,
 )
 from ..contract import ContractError
 from ..fmu_runner import FmuRunError, FmuRunner
@@ -107,14 +108,15 @@ def _python_modules_share_names(runner: FmuRunner) -> bool:
 
 def _grid(args) -> tuple[dict[str, list], bool]:
     """The grid of the options, and whether the default speed slice is added."""
-    defaults = default_grid()
+
+    def parsed(name: str, text: str) -> list:
+        if name == "speeds":
+            return speed_list(text)
+        return number_list(text, f"--{name}", integers=name == "seeds")
+
     grid = {
-        name: (
-            number_list(getattr(args, name), f"--{name}", integers=name == "seeds")
-            if getattr(args, name) is not None
-            else list(values)
-        )
-        for name, values in defaults.items()
+        name: parsed(name, getattr(args, name)) if getattr(args, name) is not None else list(values)
+        for name, values in default_grid().items()
     }
     return grid, args.speeds is None
 
