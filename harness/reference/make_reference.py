@@ -22,7 +22,15 @@ from ..interrupts import BatchInterrupted
 from ..road.generator import RoadSpec, generate
 from ..worker_pool import worker_pool
 from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
-from .traces import TRACES, case_files, generator_record, recorded, sha256, store_case
+from .traces import (
+    CASE_FILE_SUFFIXES,
+    TRACES,
+    case_files,
+    file_problem,
+    generator_record,
+    recorded,
+    store_case,
+)
 
 SOLVER = "TrapezoidalIndex2, 0.5 ms"
 
@@ -83,9 +91,8 @@ def up_to_date(entry: dict, out: Path) -> bool:
     """The stored case has this entry and its files still match their checksums."""
     cases, hashes = recorded(out)
     name = entry["name"]
-    files = [f"{name}_in.csv", f"{name}_ref.csv", f"{name}_ref.opt"]
-    return cases.get(name) == entry and all(
-        (out / f).is_file() and hashes.get(f) == sha256(out / f) for f in files
+    return cases.get(name) == entry and not any(
+        file_problem(out / f"{name}{suffix}", hashes) for suffix in CASE_FILE_SUFFIXES
     )
 
 

@@ -26,6 +26,8 @@ from ..atomic_file import write_atomically
 ROOT = Path(__file__).resolve().parents[2]
 TRACES = ROOT / "reference_data" / "traces"
 MODEL_FILE = Path(__file__).resolve().parent / "multibody.py"
+#: The files of a case, <name><suffix>: inputs, reference outputs, their options.
+CASE_FILE_SUFFIXES = ("_in.csv", "_ref.csv", "_ref.opt")
 #: Keys of each manifest case that validation reads.
 CASE_KEYS = ("name", "parameters", "lead_in_m", "section_m", "tables", "published")
 
@@ -57,11 +59,12 @@ def case_files(
         f"StartTime, 0.0\nStopTime, {float(ref_time[-1]):.9g}\nStepSize, {step_s:.9g}\n"
         "RelTol, 1e-6\n"
     )
-    return {
-        f"{name}_in.csv": inputs.to_csv(index=False, float_format="%.7g").encode("ascii"),
-        f"{name}_ref.csv": reference.to_csv(index=False, float_format="%.7g").encode("ascii"),
-        f"{name}_ref.opt": options.encode("ascii"),
-    }
+    contents = (
+        inputs.to_csv(index=False, float_format="%.7g").encode("ascii"),
+        reference.to_csv(index=False, float_format="%.7g").encode("ascii"),
+        options.encode("ascii"),
+    )
+    return {f"{name}{suffix}": data for suffix, data in zip(CASE_FILE_SUFFIXES, contents)}
 
 
 def recorded(directory: Path) -> tuple[dict[str, dict], dict[str, str]]:
@@ -153,6 +156,18 @@ def load_manifest(directory: Path = TRACES) -> dict:
     return manifest
 
 
+def file_problem(path: Path, hashes: dict[str, str]) -> str | None:
+    """Why a case file cannot be trusted (missing, or not the sha256 the manifest holds)."""
+    if not path.is_file():
+        return f"{path} is missing"
+    if hashes.get(path.name) != sha256(path):
+        return (
+            f"{path} does not match its sha256 in manifest.json: the reference trace has"
+            " been changed or damaged; regenerate it with 'python -m harness make-reference'"
+        )
+    return None
+
+
 def load_case(name: str, directory: Path = TRACES, manifest: dict | None = None) -> StoredCase:
     """Read one case after checking every file's sha256 against the manifest."""
     manifest = manifest or load_manifest(directory)
@@ -160,16 +175,10 @@ def load_case(name: str, directory: Path = TRACES, manifest: dict | None = None)
     if meta is None:
         raise TraceError(f"no case {name!r} in {directory / 'manifest.json'}")
     frames = {}
-    for suffix in ("_in.csv", "_ref.csv", "_ref.opt"):
+    for suffix in CASE_FILE_SUFFIXES:
         path = directory / f"{name}{suffix}"
-        expected = manifest["files"].get(path.name)
-        if not path.is_file():
-            raise TraceError(f"{path} is missing")
-        if expected is None or sha256(path) != expected:
-            raise TraceError(
-                f"{path} does not match its sha256 in manifest.json: the reference trace has"
-                " been changed or damaged; regenerate it with 'python -m harness make-reference'"
-            )
+        if problem := file_problem(path, manifest["files"]):
+            raise TraceError(problem)
         if suffix.endswith(".csv"):
             frames[suffix] = pd.read_csv(path)
     return StoredCase(
