@@ -9,9 +9,12 @@ Only the text form is read (binary ERD keeps its data in a separate .bin file).
 from __future__ import annotations
 
 import contextlib
+import functools
+import itertools
 import json
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +103,7 @@ def _read_csv(path: Path) -> RoadProfile:
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise ProfileFileError(f"{path}: not a readable CSV ({error})") from error
     table.columns = [str(c).strip().lower() for c in table.columns]
-    lines = _data_lines(path, header_lines)
+    line_of = functools.partial(_file_line, path, header_lines)  # read only for a message
     missing = [c for c in ("x", "left", "right") if c not in table.columns]
     if missing:
         raise ProfileFileError(f"{path}: needs columns x,left,right; missing {', '.join(missing)}")
@@ -116,18 +119,19 @@ def _read_csv(path: Path) -> RoadProfile:
                 shown = f" {text.iloc[row]!r}" if problem == "non-numeric value" else ""
                 raise ProfileFileError(
                     f"{path}: {problem}{shown} in column '{name}' at data row {row + 1}"
-                    f" (line {lines[row]})"
+                    f" (line {line_of(row)})"
                 )
         columns[name] = values
     metadata.setdefault("source", str(path))
-    return _checked(columns["x"], columns["left"], columns["right"], metadata, path, lines)
+    return _checked(columns["x"], columns["left"], columns["right"], metadata, path, line_of)
 
 
-def _data_lines(path: Path, header_lines: int) -> np.ndarray:
-    """The file line (from 1) of each data row: pandas skips blank lines, the messages do not."""
+def _file_line(path: Path, header_lines: int, row: int) -> int:
+    """The file line (from 1) of data row `row` (from 0): pandas skips blank lines, the messages
+    do not."""
     with path.open(encoding="utf-8", errors="replace") as handle:
         filled = (n for n, line in enumerate(handle, 1) if n >= header_lines and line.strip())
-        return np.fromiter(filled, dtype=np.int64)[1:]  # the first is the header
+        return next(itertools.islice(filled, row + 1, None))  # the first is the header
 
 
 # ----- ERD ---------------------------------------------------------------------------------------
@@ -220,13 +224,15 @@ def _unit_scale(unit: str, path: Path) -> float:
 
 
 # ----- shared checks -------------------------------------------------------------------------
-def _checked(x, left, right, metadata, path, lines: np.ndarray | None = None) -> RoadProfile:
+def _checked(
+    x, left, right, metadata, path, line_of: Callable[[int], int] | None = None
+) -> RoadProfile:
     """Refuse what no road can be; rows are data rows from 1 (and, for CSV, their file lines)."""
 
     def where(index: int) -> str:
-        if lines is None:
+        if line_of is None:
             return f"at sample {index + 1}"
-        return f"at data row {index + 1} (line {lines[index]})"
+        return f"at data row {index + 1} (line {line_of(index)})"
 
     if x.size < 2:
         raise ProfileFileError(f"{path}: a profile needs at least 2 samples, got {x.size}")
