@@ -11,6 +11,7 @@ import os
 import sys
 
 from . import demo, drive, interrupts, road_fmu, ssp, ssp_check, study_commands
+from .archive import ArchiveError
 from .cli_common import OneLineParser, UsageError, help_text
 from .contract import ContractError
 from .fmu_runner import FmuRunError, FmuSetupError, RunInputError
@@ -26,6 +27,7 @@ from .sweep import SchedulerUnreachableError
 #: Exceptions that mean "the input is wrong": exit code 2.
 BAD_INPUT = (
     UsageError,
+    ArchiveError,
     FileNotFoundError,
     ProfileFileError,
     RoadSpecError,

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -35,6 +35,7 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 
 from . import interrupts
+from .archive import extract_checked
 from .contract import MAX_ROAD_HEIGHT_M, ROAD_INPUTS, TYRE_FORCES, check_contract
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -106,18 +107,18 @@ class FmuRunner:
             raise FileNotFoundError(f"no FMU at {path}")
         self.path = path
         self.sha256 = file_sha256(path)
+        if self.sha256 not in self._extracted:  # checked first: nothing unpacks outside target
+            target = tempfile.mkdtemp(prefix=f"fmu_{path.stem}_")
+            atexit.register(shutil.rmtree, target, ignore_errors=True)
+            self._extracted[self.sha256] = str(extract_checked(path, Path(target)))
+        self.unzip_dir = self._extracted[self.sha256]
         try:
-            self.md = read_model_description(str(path), validate=False)
+            self.md = read_model_description(self.unzip_dir, validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
             raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
         self.contract = check_contract(self.md, str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
-        if self.sha256 not in self._extracted:
-            target = tempfile.mkdtemp(prefix=f"fmu_{path.stem}_")
-            atexit.register(shutil.rmtree, target, ignore_errors=True)
-            self._extracted[self.sha256] = extract(str(path), unzipdir=target)
-        self.unzip_dir = self._extracted[self.sha256]
 
     def defaults(self) -> dict[str, float]:
         """Parameter start values from modelDescription.xml."""

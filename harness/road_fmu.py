@@ -17,6 +17,7 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 
 import numpy as np
 
+from .archive import check_archive
 from .atomic_file import write_atomically
 from .cli_common import UsageError, non_negative_int, output_file
 from .contract import MAX_ROAD_HEIGHT_M
@@ -152,9 +153,12 @@ def road_resources(profile: RoadProfile) -> dict[str, bytes]:
 
 def road_fmu_bytes(base_fmu: Path, profile: RoadProfile) -> bytes:
     """The RoadProfile FMU base_fmu with `profile` in its resources (its binary unchanged)."""
+    checked = check_archive(base_fmu, "--road-fmu")
     try:
         with zipfile.ZipFile(base_fmu) as base:
-            entries = {n: base.read(n) for n in base.namelist() if not n.startswith("resources/")}
+            entries = {
+                i.filename: base.read(i) for i in checked if not i.filename.startswith("resources/")
+            }
         guid = _guid_of(entries["modelDescription.xml"])
     except (zipfile.BadZipFile, KeyError, ValueError) as error:
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py") from error

@@ -27,6 +27,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
+from .archive import check_archive
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
 from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from .drive import test_section
@@ -192,7 +193,9 @@ class SystemPackage:
 
 
 def read_system(path: Path) -> SystemPackage:
-    """Read back an .ssp of `harness ssp`; UsageError when it is something else."""
+    """Read back an .ssp of `harness ssp`; UsageError when it is something else, ArchiveError
+    when its entries are unsafe to unpack."""
+    names = {info.filename for info in check_archive(path, "SSP package")}
     try:
         with zipfile.ZipFile(path) as package:
             ssd = fromstring(package.read("SystemStructure.ssd"))
@@ -207,6 +210,11 @@ def read_system(path: Path) -> SystemPackage:
         components = {c.get("name"): c.get("source") for c in ssd.iter(f"{{{NS['ssd']}}}Component")}
         with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
             profile = road_fmu.read("resources/profile.csv")
+        if components[VEHICLE] not in names:
+            raise UsageError(
+                f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not in"
+                " the package"
+            )
         return SystemPackage(
             path=path,
             step_s=float(step),

@@ -24,14 +24,15 @@ import tempfile
 import time
 import warnings
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .archive import checked_copy
 from .atomic_file import write_atomically
-from .cli_common import UsageError, output_file
+from .cli_common import output_file
 from .contract import TYRE_FORCES
 from .criteria import align_to_stations
 from .drive import test_section
@@ -49,6 +50,10 @@ SHOWN = ("mean_fl", "mean_rr", "dlc_fl", "dlc_rl", "A4_L_p95", "A4_R_p95", "pd_A
 
 class HostError(RuntimeError):
     """A host that is missing or failed to run the system; the message says which and why."""
+
+
+class PackageRefusedError(HostError):
+    """A host that would not load the package: the input is at fault (exit code 2)."""
 
 
 @dataclass(frozen=True)
@@ -92,7 +97,10 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
     except ImportError as error:
         raise HostError("libcosim: libcosimpy is not installed (pip install libcosimpy)") from error
     log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_ssp_file(str(package.path))
+    try:
+        execution = CosimExecution.from_ssp_file(str(package.path))
+    except AssertionError as error:  # libcosimpy's way of saying that the C library refused it
+        raise PackageRefusedError(f"libcosim cannot load the package: {error}") from None
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     truck = next(s.index for s in execution.slave_infos() if s.name.decode() == VEHICLE)
@@ -337,8 +345,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.system.is_file():
-        raise UsageError(f"no SSP package at {args.system}")
     package = read_system(args.system)
     out = output_file(args.out) if args.out else None
     hosts = list(dict.fromkeys(args.host or [h for h in HOSTS if installed(h)]))
@@ -346,11 +352,13 @@ def run(args: argparse.Namespace) -> int:
         if not args.host and host not in hosts:
             print(f"skipped {host}: pip install {HOST_PACKAGES[host]}", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="ssp-check-") as folder:
+        # the hosts get a fresh archive of the checked entries, never the user's file
+        copy = checked_copy(args.system, Path(folder) / args.system.name)
         try:
-            table = compare(package, hosts, Path(folder))
+            table = compare(replace(package, path=copy), hosts, Path(folder))
         except HostError as error:
             print(f"error: ssp-check: {error}", file=sys.stderr)
-            return 1
+            return 2 if isinstance(error, PackageRefusedError) else 1
     columns = [LATE, *hosts]
     print(f"{'criterion':28s}{'drive':>12s}" + "".join(f"{c + ' - drive':>22s}" for c in columns))
     for key in [*SHOWN, *FACTS]:

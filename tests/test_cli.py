@@ -79,7 +79,7 @@ BAD = [
     (["drive", "--road", "{f}/road.csv", "--set", "eccentricity=300"], "cannot stand"),
     (["drive", "--road", "{f}/road.csv", "--set", "speed=10"], "use --speed"),
     (["drive", "--road", "{f}/road.csv", "--set", "crossfall=0.02"], "use --crossfall"),
-    (["drive", "--road", "{f}/road.csv", "--fmu", "{f}/some.csv"], "not a readable FMU"),
+    (["drive", "--road", "{f}/road.csv", "--fmu", "{f}/some.csv"], "not a zip archive"),
     (["drive", "--road", "{f}/road.csv", "--fmu", "{f}/none.fmu"], "no FMU at"),
     (["drive", "--road", "{f}/road.csv", "--speed", "-5"], "--speed must be > 0"),
     (["drive", "--road", "{f}/road.csv", "--speed", "nan"], "--speed must be > 0"),
