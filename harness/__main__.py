@@ -1,11 +1,22 @@
-"""python -m harness: the command-line entry point."""
+"""python -m harness: the command-line entry point.
 
-import sys
+Until `cli.main` takes the signals over (`interrupts.install`), Ctrl-C or SIGTERM ends the
+process at once with a quiet 128 + n: nothing has started, and a KeyboardInterrupt raised
+while numpy, scipy or matplotlib initialise their C extensions can abort the interpreter.
+"""
 
-try:
-    from .cli import main
-except KeyboardInterrupt:  # Ctrl-C while the libraries load: nothing has started
-    print("interrupted", file=sys.stderr)
-    raise SystemExit(130) from None
+import os
+import signal
+
+
+def _stop_quietly(signal_number: int, _frame) -> None:
+    os.write(2, b"interrupted\n")
+    os._exit(128 + signal_number)
+
+
+for _number in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_number, _stop_quietly)
+
+from .cli import main  # noqa: E402
 
 raise SystemExit(main())

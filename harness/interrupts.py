@@ -1,17 +1,25 @@
-"""Ctrl-C (SIGINT) and SIGTERM that never land inside an FMU call.
+"""Ctrl-C (SIGINT) and SIGTERM that never land inside an FMU call or a library's loading.
 
 A pythonfmu FMU runs its Python code in the harness's own interpreter, so a KeyboardInterrupt
 raised at an arbitrary moment may surface inside the FMU: the FMI call then fails half-done
 (pythonfmu's binary even segfaults on it), and a getReal that fails leaves the previous step's
-numbers in the output buffer. Inside `deferred()` a signal only sets a flag; the driving loop
-asks `pending()` between FMI calls and raises `Interrupted` once the instance is freed.
-Outside it, the signal raises KeyboardInterrupt as usual (or, in pool workers, nothing: the
-parent decides when they stop).
+numbers in the output buffer. A KeyboardInterrupt raised while a C extension initialises can
+abort the interpreter ("Fatal Python error: ... GIL is released"). Inside `deferred()` (and
+`loading()`) a signal only sets a flag; the driving loop asks `pending()` between FMI calls and
+raises `Interrupted` once the instance is freed. Outside, the first signal raises
+KeyboardInterrupt as usual; later ones only set the flag, so that they cannot cut short the
+clean-up the first one started.
+
+Pool workers (`install_in_worker`) never raise: SIGINT only sets the flag (the parent decides
+when they stop), and SIGTERM ends the worker at once, or at the end of the deferred section it
+arrives in, so that a worker the parent left behind (`worker_pool`) does not run on.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -35,25 +43,45 @@ class _State:
     pending = False  # a signal arrived and has not been acted on
     signal_number = 0  # the last one, for the exit code (128 + n)
     depth = 0  # nesting of deferred() sections
-    raise_outside = True  # KeyboardInterrupt outside deferred sections (False in workers)
+    raised = False  # the KeyboardInterrupt of the first signal has been raised
+    in_worker = False  # a pool worker: never raise; SIGTERM ends the process
+    terminate = False  # a worker got SIGTERM inside a deferred section
     installed = False
 
 
 def _handler(signal_number: int, _frame) -> None:
     _State.pending = True
     _State.signal_number = signal_number
-    if _State.depth == 0 and _State.raise_outside:
+    if _State.in_worker:
+        if signal_number == signal.SIGTERM:
+            _State.terminate = True
+            if _State.depth == 0:
+                _end_worker()
+        return
+    if _State.depth == 0 and not _State.raised:
+        _State.raised = True
         raise KeyboardInterrupt
 
 
-def install(raise_outside: bool = True) -> None:
+def _end_worker() -> None:
+    """Exit now, with the clean-up of a normal exit (the FMUs' unpacked copies go)."""
+    atexit._run_exitfuncs()
+    os._exit(128 + signal.SIGTERM)
+
+
+def install() -> None:
     """Take over SIGINT and SIGTERM in this process (main thread only; elsewhere a no-op)."""
     if threading.current_thread() is not threading.main_thread():
         return
-    _State.raise_outside = raise_outside
     for number in SIGNALS:
         signal.signal(number, _handler)
     _State.installed = True
+
+
+def install_in_worker() -> None:
+    """install() for a pool worker: SIGINT sets the flag only, SIGTERM ends the worker."""
+    _State.in_worker = True
+    install()
 
 
 @contextlib.contextmanager
@@ -66,6 +94,18 @@ def deferred() -> Iterator[None]:
         yield
     finally:
         _State.depth -= 1
+        if _State.depth == 0 and _State.terminate:
+            _end_worker()
+
+
+@contextlib.contextmanager
+def loading() -> Iterator[None]:
+    """A section that imports libraries: a signal in it is acted on when it ends."""
+    with deferred():
+        yield
+    if _State.pending and not (_State.in_worker or _State.raised) and _State.depth == 0:
+        _State.raised = True
+        raise KeyboardInterrupt
 
 
 def pending() -> bool:
@@ -82,3 +122,4 @@ def reset() -> None:
     """Forget a handled signal (tests that interrupt and then go on in one process)."""
     _State.pending = False
     _State.signal_number = 0
+    _State.raised = False

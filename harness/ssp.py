@@ -48,6 +48,7 @@ PARAMETER_SET = "road-damage"
 PARAMETERS = "resources/parameters.ssv"
 FMPY_PARAMETERS = "resources/fmpy-parameters.ssv"
 ROAD_OUTPUTS = ("road_left", "road_right")
+_CONNECTIONS = tuple((ROAD, o, VEHICLE, i) for o, i in zip(ROAD_OUTPUTS, ROAD_INPUTS))
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -94,13 +95,13 @@ def system_structure(vehicle_source: str, stop_time_s: float, step_s: float) -> 
         bindings = SubElement(component, _q("ssd", "ParameterBindings"))
         SubElement(bindings, _q("ssd", "ParameterBinding"), source=PARAMETERS)
     connections = SubElement(system, _q("ssd", "Connections"))
-    for output, input_ in zip(ROAD_OUTPUTS, ROAD_INPUTS):
+    for start, output, end, input_ in _CONNECTIONS:
         SubElement(
             connections,
             _q("ssd", "Connection"),
-            startElement=ROAD,
+            startElement=start,
             startConnector=output,
-            endElement=VEHICLE,
+            endElement=end,
             endConnector=input_,
         )
     experiment = SubElement(
@@ -210,6 +211,17 @@ def read_system(path: Path) -> SystemPackage:
         components = {c.get("name"): c.get("source") for c in ssd.iter(f"{{{NS['ssd']}}}Component")}
         with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
             profile = road_fmu.read("resources/profile.csv")
+        connections = {
+            tuple(
+                c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector")
+            )
+            for c in ssd.iter(f"{{{NS['ssd']}}}Connection")
+        }
+        if connections != set(_CONNECTIONS):
+            written = ", ".join(f"{a}.{b} -> {c}.{d}" for a, b, c, d in _CONNECTIONS)
+            raise UsageError(
+                f"{path}: its connections are not the ones 'harness ssp' writes ({written})"
+            )
         if components[VEHICLE] not in names:
             raise UsageError(
                 f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not in"

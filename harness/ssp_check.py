@@ -95,12 +95,12 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
         from libcosimpy.CosimObserver import CosimObserver
     except ImportError as error:
-        raise HostError("libcosim: libcosimpy is not installed (pip install libcosimpy)") from error
+        raise HostError("libcosimpy is not installed (pip install libcosimpy)") from error
     log_output_level(CosimLogLevel.ERROR)
     try:
         execution = CosimExecution.from_ssp_file(str(package.path))
     except AssertionError as error:  # libcosimpy's way of saying that the C library refused it
-        raise PackageRefusedError(f"libcosim cannot load the package: {error}") from None
+        raise PackageRefusedError(f"cannot load the package: {error}") from None
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     truck = next(s.index for s in execution.slave_infos() if s.name.decode() == VEHICLE)
@@ -110,7 +110,7 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
     rows, times = [], []
     for _ in range(steps):
         if not execution.step():
-            raise HostError(f"libcosim: the step to t = {times[-1] if times else 0:.6g} s failed")
+            raise HostError(f"the step to t = {times[-1] if times else 0:.6g} s failed")
         rows.append(observer.last_real_values(truck, forces))
         times.append(execution.status().current_time * 1e-9)
     table = np.asarray(rows, dtype=float)
@@ -122,10 +122,10 @@ def ecos_binary(workdir: Path) -> Path:
     try:
         import ecospy
     except ImportError as error:
-        raise HostError("ecos: ecospy is not installed (pip install ecospy)") from error
+        raise HostError("ecospy is not installed (pip install ecospy)") from error
     source = Path(ecospy.__file__).parent / "binaries" / "ecos"
     if not source.is_file():
-        raise HostError(f"ecos: no command-line tool at {source}")
+        raise HostError(f"no command-line tool at {source}")
     target = workdir / "ecos"
     shutil.copy(source, target)
     target.chmod(target.stat().st_mode | stat.S_IXUSR)
@@ -150,7 +150,7 @@ def ecos_environment(package: SystemPackage) -> dict[str, str]:
     if needs_python(vehicle):
         library = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
         if not library.is_file():
-            raise HostError(f"ecos: a pythonfmu vehicle needs a shared libpython; no {library}")
+            raise HostError(f"a pythonfmu vehicle needs a shared libpython; no {library}")
         environment["LD_PRELOAD"] = str(library)
         environment["PYTHONHOME"] = sys.base_prefix  # else the stdlib of another Python
         environment["PYTHONPATH"] = os.pathsep.join(
@@ -175,11 +175,11 @@ def run_ecos(package: SystemPackage, workdir: Path) -> HostTrace:
             timeout=600,
         )
     except subprocess.TimeoutExpired as error:
-        raise HostError("ecos: no result after 600 s") from error
+        raise HostError("no result after 600 s") from error
     results = workdir / f"{package.path.stem}.csv"
     if done.returncode != 0 or not results.is_file():
         tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
-        raise HostError(f"ecos: exit status {done.returncode}: {' | '.join(tail)}")
+        raise HostError(f"exit status {done.returncode}: {' | '.join(tail)}")
     with warnings.catch_warnings():  # the rows end in ", ": one more field than the header
         warnings.simplefilter("ignore", pd.errors.ParserWarning)
         table = pd.read_csv(results, skipinitialspace=True, index_col=False)
@@ -307,7 +307,7 @@ def compare(package: SystemPackage, hosts: list[str], workdir: Path) -> pd.DataF
         try:
             traces[host] = HOSTS[host](package, folder)
         except HostError as error:
-            raise HostError(f"{host}: {error}") from error
+            raise type(error)(f"{host}: {error}") from error
         seconds[host] = time.perf_counter() - started
     first = float(package_profile(package, workdir).x[0])
     last = min(
@@ -324,7 +324,7 @@ def compare(package: SystemPackage, hosts: list[str], workdir: Path) -> pd.DataF
             table[host] = pd.Series(trace_criteria(trace, package, reference))
             worst[host] = largest_force_difference(trace, reference)
         except HostError as error:
-            raise HostError(f"{host}: {error}") from error
+            raise type(error)(f"{host}: {error}") from error
     table.loc["max_abs_force_difference_N"] = pd.Series(worst)
     table.loc["section_end_m"] = reference.section_m[1]
     table.loc["run_seconds"] = pd.Series(seconds)
@@ -353,9 +353,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"skipped {host}: pip install {HOST_PACKAGES[host]}", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="ssp-check-") as folder:
         # the hosts get a fresh archive of the checked entries, never the user's file
-        copy = checked_copy(args.system, Path(folder) / args.system.name)
+        package = replace(package, path=checked_copy(args.system, Path(folder) / args.system.name))
+        FmuRunner(package.extract_vehicle(Path(folder)))  # refuses one that breaks the contract
         try:
-            table = compare(replace(package, path=copy), hosts, Path(folder))
+            table = compare(package, hosts, Path(folder))
         except HostError as error:
             print(f"error: ssp-check: {error}", file=sys.stderr)
             return 2 if isinstance(error, PackageRefusedError) else 1

@@ -4,33 +4,79 @@ Workers are spawned (each loads the FMU itself; no FMI library state crosses a f
 raise on SIGINT: a simulation they run stops at its next step (`interrupts`), and idle ones
 wait for the parent. On an interruption the parent cancels what has not started, signals the
 running workers, gives them WORKER_GRACE_S to stop and kills any that has not.
+
+A worker must not outlive its parent, even one killed with SIGKILL that can clean up nothing:
+on Linux the kernel sends each worker SIGTERM when the parent dies (PR_SET_PDEATHSIG), and
+SIGTERM ends a worker (`interrupts.install_in_worker`); elsewhere a thread in the worker
+watches the parent's pid. Workers are started with SIGINT and SIGTERM blocked, and unblock
+them once their handlers are in place: a Ctrl-C while a worker's interpreter starts (the
+terminal sends it to the whole process group) is not a traceback from inside its imports.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import signal
+import sys
+import threading
 import time
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 
 from . import interrupts
 
 #: Seconds interrupted workers get to stop at a step boundary before they are terminated.
 WORKER_GRACE_S = 5.0
+#: How often a worker without PR_SET_PDEATHSIG looks whether its parent is still there [s].
+PARENT_POLL_S = 0.5
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _worker_started() -> None:
-    interrupts.install(raise_outside=False)
+def _worker_started(parent_pid: int) -> None:
+    interrupts.install_in_worker()
+    _end_with_parent(parent_pid)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, interrupts.SIGNALS)
+
+
+def _end_with_parent(parent_pid: int) -> None:
+    """SIGTERM to this worker when its parent dies (and now, if it already has)."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    else:
+        threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if os.getppid() != parent_pid:  # it died before the line above
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_POLL_S)
+    os.kill(os.getpid(), signal.SIGTERM)
+
+
+class _Pool(ProcessPoolExecutor):
+    """Spawns its workers (in submit) with SIGINT and SIGTERM blocked; they inherit the mask."""
+
+    def submit(self, fn, /, *args, **kwargs) -> Future:
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, interrupts.SIGNALS)
+        try:
+            return super().submit(fn, *args, **kwargs)
+        finally:  # a signal that came meanwhile is delivered here, in the parent
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 @contextlib.contextmanager
 def worker_pool(workers: int | None) -> Iterator[ProcessPoolExecutor]:
     """The pool for the with-block; leaving it by an exception stops the workers at once."""
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_started
+    pool = _Pool(
+        max_workers=workers,
+        mp_context=get_context("spawn"),
+        initializer=_worker_started,
+        initargs=(os.getpid(),),
     )
     try:
         yield pool
@@ -52,6 +98,6 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     for process in processes:
         process.join(max(0.0, deadline - time.monotonic()))
     for process in processes:
-        if process.is_alive():  # busy in a call that never asks pending(): SIGTERM only sets
-            process.kill()  # the flag there too (interrupts), so only SIGKILL stops it
+        if process.is_alive():  # busy in a call that never asks pending() and deaf to SIGINT
+            process.kill()
             process.join(1.0)

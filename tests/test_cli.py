@@ -124,7 +124,10 @@ BAD = [
     (["make-reference", "--cases", "bogus"], "no case named bogus"),
     (["compare", "--fmu", "{f}/none.fmu", "--out", "{f}/c"], "needs two --fmu or more"),
     (["compare", "--fmu", "{f}/none.fmu", "--fmu", "{f}/no.fmu", "--out", "{f}/c"], "no FMU at"),
-    (["compare", "--fmu", "{f}/some.csv", "--fmu", "{f}/some.csv", "--out", "{f}/c"], "readable"),
+    (
+        ["compare", "--fmu", "{f}/some.csv", "--fmu", "{f}/some.csv", "--out", "{f}/c"],
+        "not a zip archive",
+    ),
 ]
 
 

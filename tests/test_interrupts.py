@@ -4,7 +4,9 @@ worker behind; every FMI call's status in the driving loop is checked."""
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -12,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
-from helpers import alive, build_test_fmu, interrupt, sweep_command
+from helpers import alive, build_test_fmu, children, interrupt, sweep_command
 
 from harness import interrupts
 from harness.fmu_runner import FmuRunError, FmuRunner
@@ -174,3 +176,84 @@ def test_ctrl_c_stops_ssp_check_in_any_host_and_leaves_nothing(
         ["pgrep", "-f", f"ecos simulate --path {system.resolve()}"], capture_output=True, text=True
     )
     assert ecos.stdout == ""
+
+
+def _session_processes(session: int) -> list[int]:
+    """The live processes of a session (pgrep -s), zombies left out."""
+    found = subprocess.run(["pgrep", "-s", str(session)], capture_output=True, text=True)
+    return [pid for pid in map(int, found.stdout.split()) if alive(pid)]
+
+
+@pytest.mark.slow
+def test_kill_9_of_a_sweep_s_parent_leaves_no_process_and_a_resume_gives_the_same_numbers(
+    truck_fmu, tmp_path, clean_rows
+):
+    """Its two workers and multiprocessing's resource tracker go within 5 s (they kept running
+    for over 95 s: they took SIGTERM for an interrupt), and nothing stored is lost."""
+    out = tmp_path / "sweep"
+    command = sweep_command(
+        truck_fmu,
+        out,
+        *("--iris", ",".join(map(str, GRID["iris"]))),
+        *("--crossfalls", ",".join(map(str, GRID["crossfalls"]))),
+        length_m=GRID["length_m"],
+        workers=2,
+    )
+    process = subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list((out / "runs").glob("*.json"))) < 2:
+        time.sleep(0.05)
+    family = children(process.pid)
+    assert len(family) >= 2, "the workers should be running"
+    process.kill()
+    process.wait()
+    killed = time.monotonic()
+    while _session_processes(process.pid) and time.monotonic() < killed + 5.0:
+        time.sleep(0.05)
+    assert not _session_processes(process.pid), "a process of the sweep outlived its parent"
+    assert not [pid for pid in family if alive(pid)]
+    resumed = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    after = {p.stem: json.loads(p.read_text())["row"] for p in (out / "runs").glob("*.json")}
+    assert {k: _without_timing(r) for k, r in after.items()} == {
+        k: _without_timing(r) for k, r in clean_rows.items()
+    }
+
+
+#: Interrupt times over the start-up of a two-worker sweep [s]: the parent loads numpy, scipy,
+#: pandas, matplotlib and fmpy (about 1.5 s alone, 3 s with a second one beside it), checks
+#: the FMU, then spawns the workers, which load the same (another 1.5-3 s). Python's own
+#: start-up before the harness's first line (about 25 ms) is Python's: docs/harness.md.
+STARTUP_TIMES_S = [0.1 + 0.15 * i for i in range(32)]
+
+
+@pytest.mark.slow
+def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
+    """In the parent and in starting workers alike: no traceback, no abort, no death by the
+    signal (each was seen, in 2 of about 90 tries and in most tries at worker start-up)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def interrupted_at(index: int, seconds: float) -> tuple[float, int, str]:
+        out = tmp_path / f"sweep{index}"
+        command = sweep_command(truck_fmu, out, "--iris", "1,2,3", workers=2)
+        process = subprocess.Popen(
+            command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+            start_new_session=True,
+        )  # fmt: skip
+        time.sleep(seconds)
+        os.killpg(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=120)
+        return seconds, process.returncode, stderr
+
+    with ThreadPoolExecutor(2) as tries:  # two at a time: a busy machine, as in CI
+        outcomes = list(tries.map(interrupted_at, range(len(STARTUP_TIMES_S)), STARTUP_TIMES_S))
+    quiet = re.compile(r"^interrupted(; \d+ of 3 runs stored, resume with the same command)?$")
+    bad = [
+        (seconds, rc, stderr)
+        for seconds, rc, stderr in outcomes
+        if rc != 130 or not quiet.match(stderr.strip())
+    ]
+    assert not bad, bad

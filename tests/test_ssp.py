@@ -151,9 +151,10 @@ def test_hosts_that_are_not_installed_are_skipped_by_name(native_system, monkeyp
         (["ssp", "--iri", "2", "--length", "1"], "shorter than the wheelbase"),
         (["ssp", "--iri", "1e9", "--length", "10"], "beyond +-10000 m"),
         (["ssp", "--road", "README"], "not a readable CSV"),
-        (["ssp-check", "nowhere.ssp"], "no SSP package at"),
+        (["ssp-check", "nowhere.ssp"], "SSP package nowhere.ssp: no such file"),
+        (["ssp-check", "."], "is a folder, not a zip archive"),
         (["ssp-check", "ROAD"], "not an SSP package written by 'harness ssp'"),
-        (["ssp-check", "README"], "not an SSP package written by 'harness ssp'"),
+        (["ssp-check", "README"], "not a zip archive"),
     ],
 )
 def test_bad_arguments_get_one_line(tmp_path, road_fmu, command, message):
