@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import interrupts
 from .archive import checked_copy
 from .atomic_file import write_atomically
 from .cli_common import output_file
@@ -67,8 +68,9 @@ class HostTrace:
 # ----- the hosts ---------------------------------------------------------------------------------
 def run_fmpy(package: SystemPackage, workdir: Path) -> HostTrace:
     """fmpy.ssp.simulate_ssp with the prefixed parameter set (it ignores ParameterBindings)."""
-    from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssv
+    with interrupts.loading():
+        from fmpy.ssp.simulation import simulate_ssp
+        from fmpy.ssp.ssd import read_ssv
 
     parameters = read_ssv(str(package.path), resource=FMPY_PARAMETERS)
     # fmpy unpacks the package and each FMU with tempfile.mkdtemp and removes them only when
@@ -91,9 +93,10 @@ def run_fmpy(package: SystemPackage, workdir: Path) -> HostTrace:
 def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
     """libcosim's own SSP loader; the step comes from the package's OSP annotation."""
     try:
-        from libcosimpy.CosimExecution import CosimExecution
-        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-        from libcosimpy.CosimObserver import CosimObserver
+        with interrupts.loading():
+            from libcosimpy.CosimExecution import CosimExecution
+            from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+            from libcosimpy.CosimObserver import CosimObserver
     except ImportError as error:
         raise HostError("libcosimpy is not installed (pip install libcosimpy)") from error
     log_output_level(CosimLogLevel.ERROR)
@@ -120,7 +123,8 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
 def ecos_binary(workdir: Path) -> Path:
     """The ecos command-line tool of the ecospy wheel, copied with its run bit set."""
     try:
-        import ecospy
+        with interrupts.loading():
+            import ecospy
     except ImportError as error:
         raise HostError("ecospy is not installed (pip install ecospy)") from error
     source = Path(ecospy.__file__).parent / "binaries" / "ecos"

@@ -224,7 +224,8 @@ def _on_pool(fmu_path: str, todo, workers: int):
 
 def _dask_client(scheduler: str):
     try:
-        from dask.distributed import Client
+        with interrupts.loading():
+            from dask.distributed import Client
     except ImportError as error:
         raise RuntimeError(
             "--scheduler needs dask.distributed: pip install '.[cluster]'"

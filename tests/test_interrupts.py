@@ -257,3 +257,22 @@ def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
         if rc != 130 or not quiet.match(stderr.strip())
     ]
     assert not bad, bad
+
+
+def test_a_signal_while_a_library_loads_is_acted_on_once_it_has_loaded():
+    """A KeyboardInterrupt raised inside a C extension's initialisation can abort Python; in
+    loading() it comes when the import is done, and a second signal raises nothing more."""
+    previous = {n: signal.getsignal(n) for n in interrupts.SIGNALS}
+    interrupts.install()
+    try:
+        with pytest.raises(KeyboardInterrupt), interrupts.loading():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler has run by now, and raised nothing here
+            reached_the_end = True
+        assert reached_the_end
+        os.kill(os.getpid(), signal.SIGINT)  # the clean-up the first one started goes on
+        time.sleep(0.05)
+    finally:
+        interrupts.reset()
+        for number, handler in previous.items():
+            signal.signal(number, handler)

@@ -169,3 +169,23 @@ def test_bad_arguments_get_one_line(tmp_path, road_fmu, command, message):
     assert done.returncode == 2, done.stdout + done.stderr
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert not list(tmp_path.glob("x.*"))
+
+
+def test_a_package_libcosim_refuses_is_bad_input(native_system, monkeypatch, capsys):
+    """libcosimpy asserts when the C library returns no execution: one line, exit 2."""
+    from libcosimpy.CosimExecution import CosimExecution
+
+    from harness.cli import main
+
+    def refuse(cls, path, step_size=None):
+        raise AssertionError(
+            "Unable to create execution from path. Please check if path is correct."
+        )
+
+    monkeypatch.setattr(CosimExecution, "from_ssp_file", classmethod(refuse))
+    assert main(["ssp-check", str(native_system), "--host", "libcosim"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert error == [
+        "error: ssp-check: libcosim: cannot load the package: Unable to create execution from"
+        " path. Please check if path is correct."
+    ]

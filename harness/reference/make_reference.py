@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import interrupts
 from ..cli_common import UsageError, add_fmu_argument, existing_fmu, output_folder, positive_int
 from ..fmu_runner import FmuRunner
 from ..interrupts import BatchInterrupted
@@ -113,7 +114,8 @@ def _make(case: Case, entry: dict, out: Path) -> str:
 
 def run(args: argparse.Namespace) -> int:
     try:
-        import exudyn
+        with interrupts.loading():
+            import exudyn
     except ImportError as error:
         raise UsageError("make-reference needs Exudyn: pip install '.[reference]'") from error
     names = [n.strip() for n in args.cases.split(",")] if args.cases else []
