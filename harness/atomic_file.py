@@ -24,22 +24,29 @@ _MODE = 0o666 & ~_current_umask()
 
 
 def write_atomically(path: Path, data: str | bytes) -> Path:
-    """Write data (text as UTF-8) to path atomically and return path."""
+    """Write data (text as UTF-8) to path atomically, creating its folders, and return path.
+
+    An OSError names path (not the temporary file, which the user never asked for).
+    """
     path = Path(path)
     payload = data.encode("utf-8") if isinstance(data, str) else data
+    temporary = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(
             dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
         )
-    except OSError as error:  # it would name the temporary file, which the user never asked for
-        raise type(error)(error.errno, f"cannot write {path}: {error.strerror}") from None
-    try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(payload)
         os.chmod(temporary, _MODE)
         os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
+    except BaseException as error:
+        if temporary is not None:
+            Path(temporary).unlink(missing_ok=True)
+        if isinstance(error, OSError):
+            named = type(error)(error.errno, f"cannot write {path}: {error.strerror}")
+            named.output_path = path  # for cli's one line on a full disk
+            raise named from None
         raise
     return path
 

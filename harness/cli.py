@@ -7,6 +7,7 @@ saying how many runs are stored. HARNESS_TRACEBACK=1 shows the traceback of an i
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 
@@ -123,9 +124,22 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as error:
         if os.environ.get("HARNESS_TRACEBACK"):
             raise
+        if isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT):
+            print(_disk_full(error), file=sys.stderr)
+            return 1
         print(
             f"internal error: {type(error).__name__}: {_one_line(error)}"
             " (HARNESS_TRACEBACK=1 shows where; please report it)",
             file=sys.stderr,
         )
         return 1
+
+
+def _disk_full(error: OSError) -> str:
+    """Not the input's fault, and nothing is lost (every result is written atomically)."""
+    where = getattr(error, "output_path", None)
+    return (
+        f"error: no space left on the disk{f' of {where.parent}' if where else ''}:"
+        f" {_one_line(error)}; every file written before it, stored runs among them, is intact"
+        " and none is half-written (free some space, then rerun the same command: it resumes)"
+    )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 
 from .contract import speed_problem
@@ -130,18 +131,25 @@ def speed_list(text: str, option: str = "--speeds") -> list[float]:
 
 
 def output_folder(path: Path, option: str = "--out") -> Path:
-    """Create the output folder (and its parents) or say why it cannot be one."""
+    """Say why path cannot be an output folder, or return it.
+
+    Every command follows one rule: missing folders of an output are created, but only when
+    the first file is written into them (write_atomically), so a command that refuses its
+    input leaves nothing behind.
+    """
     if path.exists() and not path.is_dir():
         raise UsageError(f"{option} {path}: exists and is not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UsageError(f"{option} {path}: cannot create it ({error.strerror})") from error
+    existing = next(p for p in (path, *path.parents) if p.exists() or p == p.parent)
+    if not existing.is_dir():
+        raise UsageError(f"{option} {path}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        what = "write into it" if existing == path else f"create it in {existing}"
+        raise UsageError(f"{option} {path}: cannot {what} (permission denied)")
     return path
 
 
 def output_file(path: Path, option: str = "--out") -> Path:
-    """Make the output file's folder exist; refuse a folder in the file's place."""
+    """output_folder for the file's folder; refuse a folder in the file's place."""
     if path.is_dir():
         raise UsageError(f"{option} {path}: is a folder, expected a file name")
     output_folder(path.parent, option)

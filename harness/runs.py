@@ -84,6 +84,19 @@ class RunSpec:
             **dict(self.overrides),
         }
 
+    def describe(self) -> str:
+        """The operating point in words, for messages: '80 km/h, IRI 2 m/km, ...'."""
+        words = [
+            f"{self.speed_kmh:g} km/h",
+            f"IRI {self.iri:g} m/km",
+            f"crossfall {self.crossfall_pct:g} %",
+            f"seed {self.seed}",
+        ]
+        if self.study not in ("base", "sweep"):
+            words.append(f"study {self.study} ({self.variant})")
+        words += [f"{name} = {value:g}" for name, value in self.overrides]
+        return ", ".join(words)
+
     def key(self, fmu_sha256: str) -> str:
         """Content hash of everything that determines the stored row: the FMU, the harness code
         that turns a spec into numbers (code_version), parameters, road and the row's labels."""

@@ -77,23 +77,25 @@ def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore):
         progress=not args.no_progress,
     )
     for failure in failures[:10]:
-        print(f"run failed: {failure.spec}: {failure.message}", file=sys.stderr)
+        print(f"run failed: {failure.spec.describe()}: {failure.message}", file=sys.stderr)
     if failures:
         print(f"{len(failures)} of {len(specs)} runs failed; rerun to retry them", file=sys.stderr)
     return keys, failures
 
 
-def _run(args, specs: list[RunSpec], store: ResultStore):
-    """Check the FMU and every distinct set-up up front, then execute."""
+def _run(args, specs: list[RunSpec], out: Path) -> tuple[ResultStore, list[str], list]:
+    """Check the output folder, the FMU and every distinct set-up up front (a refusal leaves
+    nothing on disk), then execute into the store in out."""
+    output_folder(out)
     check_setups(FmuRunner(existing_fmu(args.fmu)), specs)
-    return run_specs(args, args.fmu, specs, store)
+    store = ResultStore(out)
+    return store, *run_specs(args, args.fmu, specs, store)
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
-    out = output_folder(args.out)
-    store = ResultStore(out)
+    out = args.out
     specs = full_study(seed=args.seed, quick=args.quick)
-    keys, failures = _run(args, specs, store)
+    store, keys, failures = _run(args, specs, out)
     results = store.load(keys)
     tables = write_base_tables(results, out / "tables") + write_study_tables(
         results, out / "tables"
@@ -175,8 +177,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         ]
     except ValueError as error:
         raise UsageError(str(error)) from error
-    store = ResultStore(output_folder(args.out))
-    keys, failures = _run(args, specs, store)
+    store, keys, failures = _run(args, specs, args.out)
     print(f"{len(keys) - len(failures)} runs in {store.directory / 'results.csv'}")
     return 1 if failures else 0
 
@@ -188,8 +189,7 @@ def add_seed_spread_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_seed_spread(args: argparse.Namespace) -> int:
     """Measure the seed-to-seed spread that sets the tolerances above IRI 4."""
-    store = ResultStore(output_folder(args.out or Path("out") / "seed_spread"))
-    keys, failures = _run(args, spread_specs(), store)
+    store, keys, failures = _run(args, spread_specs(), args.out or Path("out") / "seed_spread")
     if failures:
         return 1
     spread = seed_spread(store.load(keys))

@@ -59,8 +59,7 @@ class ResultStore:
 
     def __init__(self, directory: Path, warn: Callable[[str], None] = _warn) -> None:
         self.directory = Path(directory)
-        self.runs = self.directory / "runs"
-        self.runs.mkdir(parents=True, exist_ok=True)
+        self.runs = self.directory / "runs"  # created with the first run stored
         self._warn = warn
 
     def _path(self, key: str) -> Path:

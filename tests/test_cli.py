@@ -102,6 +102,8 @@ BAD = [
     (["sweep", "--out", "{f}/s", "--set", "speed=20"], "use --speeds"),
     (["sweep", "--out", "{f}/s", "--iris", "1,2", "--set", "bogus=1"], "no parameter named"),
     (["sweep", "--out", "{f}/s", "--crossfalls", "20"], "parameter 'crossfall'"),
+    (["sweep", "--out", "{f}/new/s", "--set", "h_s=9"], "roll-unstable"),
+    (["drive", "--road", "{f}/road.csv", "--set", "h_s=9", "--out", "{f}/new/r.csv"], "unstable"),
     (["sweep", "--out", "{f}/s", "--workers", "0"], "--workers: must be >= 1"),
     (["sweep", "--out", "{f}/s", "--length", "-5"], "length_m must be > 0"),
     (["sweep", "--out", "{f}/s", "--length", "0.005"], "does not divide"),
@@ -133,12 +135,14 @@ BAD = [
 
 @pytest.mark.parametrize("argv, message", BAD, ids=[" ".join(a) or "(none)" for a, _ in BAD])
 def test_a_bad_invocation_is_one_line_and_exit_2(run_cli, files, argv, message):
+    before = sorted(files.rglob("*"))
     code, out, err = run_cli(*(a.format(f=files) for a in argv))
     assert code == 2, (out, err)
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:"), err
     assert message in lines[0], lines[0]
     assert "Traceback" not in err
+    assert sorted(files.rglob("*")) == before  # a refused command leaves nothing (an empty runs/)
 
 
 @pytest.mark.slow
