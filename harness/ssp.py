@@ -236,6 +236,8 @@ def read_system(path: Path) -> SystemPackage:
             vehicle_entry=components[VEHICLE],
             profile_csv=profile,
         )
+    except UsageError:
+        raise
     except (
         OSError,
         zipfile.BadZipFile,
