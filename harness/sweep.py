@@ -55,7 +55,11 @@ def _row_digest(row: dict) -> str:
 
 
 class ResultStore:
-    """The folder of finished runs."""
+    """The folder of finished runs (a subclass names other items, their format and fields)."""
+
+    FORMAT = RUN_FORMAT
+    FIELDS: tuple[str, ...] = tuple(RESULT_COLUMNS + PROVENANCE_COLUMNS)
+    ITEM = "run"
 
     def __init__(self, directory: Path, warn: Callable[[str], None] = _warn) -> None:
         self.directory = Path(directory)
@@ -80,11 +84,15 @@ class ResultStore:
         return self.get(key) is not None
 
     def add(self, row: dict) -> None:
-        envelope = {"format": RUN_FORMAT, "key": row["key"], "row": row, "sha256": _row_digest(row)}
+        envelope = {
+            "format": self.FORMAT,
+            "key": row["key"],
+            "row": row,
+            "sha256": _row_digest(row),
+        }
         write_atomically(self._path(row["key"]), json.dumps(envelope, sort_keys=True))
 
-    @staticmethod
-    def _verified(path: Path, key: str) -> dict:
+    def _verified(self, path: Path, key: str) -> dict:
         """The row in path, or ValueError saying what is wrong with the file."""
         data = path.read_bytes()
         if not data.strip():
@@ -95,12 +103,14 @@ class ResultStore:
             raise ValueError(f"it is not text ({error.reason} at byte {error.start})") from None
         except json.JSONDecodeError as error:
             raise ValueError(f"it is not valid JSON ({error.msg} at line {error.lineno})") from None
-        if not isinstance(envelope, dict) or envelope.get("format") != RUN_FORMAT:
-            raise ValueError(f"it is not a run file of this harness (format {RUN_FORMAT!r})")
+        if not isinstance(envelope, dict) or envelope.get("format") != self.FORMAT:
+            raise ValueError(
+                f"it is not a {self.ITEM} file of this harness (format {self.FORMAT!r})"
+            )
         row = envelope.get("row")
         if not isinstance(row, dict) or envelope.get("key") != key or row.get("key") != key:
             raise ValueError("its key does not match its name")
-        missing = [c for c in RESULT_COLUMNS + PROVENANCE_COLUMNS if c not in row]
+        missing = [c for c in self.FIELDS if c not in row]
         if missing:
             raise ValueError(
                 f"it lacks {', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''}"
@@ -116,7 +126,7 @@ class ResultStore:
         target = damaged / f"{path.name}.{stamp}"
         with contextlib.suppress(FileNotFoundError):  # a second process moved it first
             path.rename(target)
-            self._warn(f"{path}: {problem}; moved to {target}, the run is computed again")
+            self._warn(f"{path}: {problem}; moved to {target}, the {self.ITEM} is computed again")
 
     def load(self, keys: Iterable[str] | None = None) -> pd.DataFrame:
         """The sound stored rows (all, or those of keys), schema columns first."""

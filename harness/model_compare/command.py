@@ -2,8 +2,9 @@
 
 Every FMU runs the same grid through the resumable sweep (one run store in DIR, keyed by each
 FMU's sha256), the last --fmu being the baseline; then each is validated against the multibody
-reference, and DIR gets results.csv (every run, with a `model` column), comparison.csv,
-report.md, report.html, figures/ and validation/<model>/.
+reference (stored as it finishes, `validation`), and DIR gets results.csv (every run, with a
+`model` column), comparison.csv, report.md, report.html (recorded in compare.json, `folder`),
+figures/ and validation/<model>/.
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..atomic_file import write_atomically
 from ..cli_common import (
     UsageError,
     add_override_argument,
@@ -26,15 +26,13 @@ from ..cli_common import (
     positive_int,
     speed_list,
 )
-from ..contract import ContractError
-from ..fmu_runner import FmuRunError, FmuRunner
-from ..reference.report import write_report as write_validation_report
-from ..reference.validate import evaluate
+from ..fmu_runner import FmuRunner
 from ..study_commands import GRID_OPTIONS, check_setups, run_specs
-from ..sweep import ResultStore
+from .folder import RunStore, check_folder, write_files
 from .grid import compare_specs, default_grid
-from .report import ModelValidation, future_work_5, write_report
-from .table import comparison_table
+from .report import future_work_5, report_files
+from .table import ONE_SEED, comparison_table
+from .validation import validate_models
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -121,26 +119,6 @@ def _grid(args) -> tuple[dict[str, list], bool]:
     return grid, args.speeds is None
 
 
-def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
-    folder = output_folder(out / "validation" / label.replace(" ", "_"))
-    try:
-        table, plots = evaluate(runner.path)
-    except (ContractError, FmuRunError) as error:
-        message = " ".join(str(error).split())
-        return ModelValidation(False, 0, 0, f"could not run: {message}", "-")
-    write_validation_report(table, plots, runner.path, folder)
-    accepted = table[table.accepted].copy()
-    accepted["ratio"] = accepted.ours.abs() / accepted["limit"]
-    worst = accepted.loc[accepted.ratio.idxmax()]
-    return ModelValidation(
-        passed=bool(accepted.within.all()),
-        metrics=len(accepted),
-        over=int((~accepted.within).sum()),
-        worst=f"{worst.case} {worst.metric}: {worst.ours:.3g} % (limit {worst['limit']:.3g} %)",
-        report=str((folder / "report.html").relative_to(out)),
-    )
-
-
 def run(args: argparse.Namespace) -> int:
     if len(args.fmu) < 2:
         raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
@@ -166,7 +144,10 @@ def run(args: argparse.Namespace) -> int:
         runner.check_parameters(overrides)
         check_setups(runner, specs)
     out = output_folder(args.out)
-    store = ResultStore(out)
+    check_folder(out)
+    if len(grid["seeds"]) < 2:
+        print(f"warning: {ONE_SEED}", file=sys.stderr)
+    store = RunStore(out)
     frames, failed = [], 0
     for label, runner in zip(labels, runners):
         print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
@@ -179,17 +160,16 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     results = pd.concat(frames, ignore_index=True)
-    write_atomically(out / "results.csv", results.to_csv(index=False))
     baseline = labels[-1]
     table = comparison_table(results, baseline)
-    write_atomically(out / "comparison.csv", table.to_csv(index=False))
-    validations = {}
-    if not args.no_validation:
-        for label, runner in zip(labels, runners):
-            print(f"{label}: validation against the multibody reference", file=sys.stderr)
-            validations[label] = _validate(runner, label, out)
+    validations = {} if args.no_validation else validate_models(runners, labels, out)
     fmus = {label: {"path": str(r.path), "sha256": r.sha256} for label, r in zip(labels, runners)}
-    report = write_report(table, baseline, fmus, validations, out)
+    texts = {
+        "results.csv": results.to_csv(index=False),
+        "comparison.csv": table.to_csv(index=False),
+        **report_files(table, baseline, fmus, validations, out),
+    }
+    write_files(out, texts)
     print(future_work_5(table, baseline))
-    print(f"wrote {report}, {report.with_suffix('.html')} and {out / 'comparison.csv'}")
+    print(f"wrote {out / 'report.md'}, {out / 'report.html'} and {out / 'comparison.csv'}")
     return 0

@@ -13,9 +13,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..atomic_file import save_figure_atomically, write_atomically  # noqa: E402
+from ..atomic_file import save_figure_atomically  # noqa: E402
 from ..markdown import markdown_table, markdown_to_html  # noqa: E402
-from .table import CRITERIA  # noqa: E402
+from .table import CRITERIA, ONE_SEED, spread_known  # noqa: E402
 
 #: The two criteria Future Work 5 is about: the low side's damage, and the left/right split.
 DAMAGE, SPLIT = "A4_L_p95", "pd_A4_p95"
@@ -79,13 +79,15 @@ def _signed(value: float, unit: str) -> str:
 def _trend(start: pd.Series, end: pd.Series) -> str:
     """Whether the gap's size grows from one cell to another, against the seed spread."""
     margin = max(start.spread_in_unit, end.spread_in_unit)
+    change = f"{_signed(start.difference, start.unit)} to {_signed(end.difference, end.unit)}"
+    if np.isnan(margin):  # one seed: no spread to tell a change from a new road
+        return f"goes from {change} (whether beyond the seed spread is unknown with one seed)"
     if abs(end.difference) > abs(start.difference) + margin:
         verdict = "grows"
     elif abs(end.difference) < abs(start.difference) - margin:
         verdict = "shrinks"
     else:
         verdict = "does not change beyond the seed spread"
-    change = f"{_signed(start.difference, start.unit)} to {_signed(end.difference, end.unit)}"
     return f"{verdict} ({change})"
 
 
@@ -113,13 +115,23 @@ def future_work_5(table: pd.DataFrame, baseline: str) -> str:
         )
     sentences.append(_growth(table, head, others))
     sentences.append(_verdict(table, others))
-    significant = table[table.significant]
-    compared = table[table.model != baseline]
-    sentences.append(
-        f"{len(significant)} of {len(compared)} model-to-{baseline} differences (all criteria,"
-        " all cells) exceed the seed-to-seed spread of their cell (comparison.csv)."
-    )
+    sentences.append(_significance(table, baseline))
     return " ".join(sentences)
+
+
+def _significance(table: pd.DataFrame, baseline: str) -> str:
+    """How many differences stand out from the seed spread, or why that is unknown."""
+    if not spread_known(table):
+        return (
+            f"Significance: {ONE_SEED}. comparison.csv leaves `significant` empty and calls none"
+            f" of the model-to-{baseline} differences significant."
+        )
+    compared = table[table.model != baseline]
+    return (
+        f"{int(compared.significant.sum())} of {len(compared)} model-to-{baseline} differences"
+        " (all criteria, all cells) exceed the seed-to-seed spread of their cell"
+        " (comparison.csv)."
+    )
 
 
 def _largest(table: pd.DataFrame, model: str, criteria: tuple[str, ...]) -> pd.Series:
@@ -222,11 +234,12 @@ def _figure(table: pd.DataFrame, criterion: str, speed: float, baseline: str, ou
     axes[0, 0].set_ylabel(criterion)
     axes[1, 0].set_ylabel(f"difference from {baseline} [{unit}]")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(
-        f"{criterion} at {speed:g} km/h\nbands: +-1 seed sigma (top), the seed spread a"
-        " difference must exceed to count (bottom)",
-        fontsize=10,
+    bands = (
+        "bands: +-1 seed sigma (top), the seed spread a difference must exceed to count (bottom)"
+        if spread_known(rows)
+        else "one road seed: no seed spread, no bands"
     )
+    fig.suptitle(f"{criterion} at {speed:g} km/h\n{bands}", fontsize=10)
     fig.tight_layout()
     path = out / f"fig_{criterion}.png"
     save_figure_atomically(fig, path, dpi=100)
@@ -287,11 +300,12 @@ def _validation_table(validations: dict[str, ModelValidation]) -> pd.DataFrame:
 def _where_they_differ(table: pd.DataFrame, baseline: str) -> pd.DataFrame:
     """Per model and criterion: the largest difference over the grid, and how many cells
     differ beyond their seed spread."""
-    rows = []
+    rows, known = [], spread_known(table)
     for (model, criterion), part in table[table.model != baseline].groupby(
         ["model", "criterion"], sort=False
     ):
         worst = part.loc[part.difference.abs().idxmax()]
+        beyond = f"{int(part.significant.sum())} of {len(part)}" if known else "unknown (one seed)"
         rows.append(
             {
                 "model": model,
@@ -300,7 +314,7 @@ def _where_they_differ(table: pd.DataFrame, baseline: str) -> pd.DataFrame:
                 "at (km/h, IRI, crossfall %)": (
                     f"{worst.speed_kmh:g}, {worst.iri:g}, {worst.crossfall_pct:g}"
                 ),
-                "cells beyond the seed spread": f"{int(part.significant.sum())} of {len(part)}",
+                "cells beyond the seed spread": beyond,
             }
         )
     return pd.DataFrame(rows)
@@ -312,9 +326,9 @@ def _key_cells(table: pd.DataFrame, head: Headline) -> pd.DataFrame:
         & (table.iri == head.iri)
         & table.criterion.isin(KEY_CRITERIA)
     ].copy()
+    rows["mark"] = np.where(rows.significant.fillna(False), "*", "")  # NA: one seed, untested
     rows["cell"] = rows.apply(
-        lambda r: f"{r.value:.4g} ({_signed(r.difference, r.unit)}{'*' if r.significant else ''})",
-        axis=1,
+        lambda r: f"{r.value:.4g} ({_signed(r.difference, r.unit)}{r.mark})", axis=1
     )
     wide = rows.pivot_table(
         index=["criterion", "model"], columns="crossfall_pct", values="cell", aggfunc="first"
@@ -328,14 +342,15 @@ def _key_cells(table: pd.DataFrame, head: Headline) -> pd.DataFrame:
     )
 
 
-def write_report(
+def report_files(
     table: pd.DataFrame,
     baseline: str,
     fmus: dict[str, dict],
     validations: dict[str, ModelValidation],
     out: Path,
-) -> Path:
-    """report.md, report.html and figures/ in out; returns report.md's path."""
+) -> dict[str, str]:
+    """Writes figures/ in out and returns the texts of report.md and report.html, which the
+    command writes with its other files (folder.write_files)."""
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     head = headline(table)
@@ -360,9 +375,13 @@ def write_report(
         "## Key cells",
         "",
         f"{head.speed_kmh:g} km/h, IRI {head.iri:g} m/km, mean over the road seeds; in"
-        f" brackets the difference from {baseline} (in points for `pd_*`, in % otherwise), *"
-        " where it exceeds the seed-to-seed spread of the cell. Every cell and criterion:"
-        " comparison.csv.",
+        f" brackets the difference from {baseline} (in points for `pd_*`, in % otherwise), "
+        + (
+            "* where it exceeds the seed-to-seed spread of the cell"
+            if spread_known(table)
+            else "no cell marked (one seed: the seed spread is unknown)"
+        )
+        + ". Every cell and criterion: comparison.csv.",
         "",
         markdown_table(_key_cells(table, head)),
         "## Where the models differ",
@@ -383,9 +402,7 @@ def write_report(
         markdown_table(provenance),
     ]
     markdown = "\n".join(lines) + "\n"
-    report = out / "report.md"
-    write_atomically(report, markdown)
-    write_atomically(
-        report.with_suffix(".html"), markdown_to_html(markdown, f"Models against {baseline}")
-    )
-    return report
+    return {
+        "report.md": markdown,
+        "report.html": markdown_to_html(markdown, f"Models against {baseline}"),
+    }

@@ -7,7 +7,8 @@ difference is the mean of the per-seed differences from the baseline: in points 
 left/right differences (pd_*, already in %), in % of the baseline's value otherwise. It is
 significant only where it exceeds the larger of the two models' seed spreads in that cell,
 in the same unit: a model gap smaller than the change from one road to the next is not one to
-act on.
+act on. With one seed there is no spread to test against: `significant` is then NA (empty in
+the CSV), never False as if tested.
 """
 
 from __future__ import annotations
@@ -19,6 +20,11 @@ from ..runs import RESULT_COLUMNS
 
 CELL = ["speed_kmh", "iri", "crossfall_pct"]
 CRITERIA = [c for c in RESULT_COLUMNS if c.split("_")[0] in ("mean", "dlc", "A1", "A4", "pd")]
+#: Said on stderr and in the report when the grid has one seed.
+ONE_SEED = (
+    "with one road seed the seed-to-seed spread is unknown, so no difference is tested against"
+    " it; give --seeds at least 2 seeds (better 3 or more)"
+)
 
 
 def in_points(criterion: str) -> bool:
@@ -46,13 +52,12 @@ def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
     )
     points = table.criterion.map(in_points)
     scale = np.where(points, 1.0, 100.0 / table.baseline.abs())
-    spread = np.maximum(table.seed_spread.fillna(0.0), table.baseline_spread.fillna(0.0))
+    spread = np.maximum(table.seed_spread, table.baseline_spread)  # NaN with one seed
     table["difference"] = table.mean_delta * scale
     table["unit"] = np.where(points, "points", "%")
     table["spread_in_unit"] = spread * scale
-    table["significant"] = (table.model != baseline) & (
-        table.difference.abs() > table.spread_in_unit
-    )
+    significant = (table.model != baseline) & (table.difference.abs() > table.spread_in_unit)
+    table["significant"] = significant.astype("boolean").where(table.seeds >= 2)
     order = {name: k for k, name in enumerate(dict.fromkeys(results.model))}
     table = table.sort_values(
         ["model", "criterion", *CELL], key=lambda c: c.map(order) if c.name == "model" else c
@@ -60,3 +65,8 @@ def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
     columns = ["model", *CELL, "criterion", "value", "seed_spread", "baseline"]
     columns += ["difference", "unit", "spread_in_unit", "significant", "seeds"]
     return table[columns].reset_index(drop=True)
+
+
+def spread_known(table: pd.DataFrame) -> bool:
+    """Whether every cell has the two seeds or more that a seed spread needs."""
+    return bool((table.seeds >= 2).all())

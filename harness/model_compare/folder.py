@@ -1,0 +1,85 @@
+"""Which files of its --out folder compare may replace: only those it wrote itself.
+
+compare writes results.csv, comparison.csv, report.md and report.html whole, and beside them
+compare.json, its record of the sha256 of each file as written. Before any run it refuses a
+folder holding one of those files that compare.json does not record (a sweep's or reproduce's
+results, a user's own report, a file edited since): replacing it would lose someone's work.
+The record is written before the files, listing old and new sha256, and again after them with
+the new ones only, so that a kill at any moment leaves every file recognised for a rerun.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+from ..atomic_file import write_atomically
+from ..cli_common import UsageError
+from ..sweep import ResultStore
+
+#: The files compare replaces whole on every run.
+OUTPUTS = ("results.csv", "comparison.csv", "report.md", "report.html")
+RECORD = "compare.json"
+RECORD_FORMAT = "road-damage compare folder 1"
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _recorded(out: Path) -> dict[str, list[str]]:
+    """File name -> the sha256s compare.json lists for it; nothing if it is absent or damaged."""
+    try:
+        record = json.loads((out / RECORD).read_bytes())
+        files = record["files"] if record["format"] == RECORD_FORMAT else {}
+        return {str(name): [str(sha) for sha in shas] for name, shas in files.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+def check_folder(out: Path) -> None:
+    """Refuse, before any run, a folder with an output file that compare did not write."""
+    recorded = _recorded(out)
+    for name in OUTPUTS:
+        path = out / name
+        if not path.exists():
+            continue
+        if path.is_file() and _sha256(path.read_bytes()) in recorded.get(name, ()):
+            continue
+        why = (
+            f"its sha256 is not among those {out / RECORD} records: another command wrote it"
+            " or it was edited since"
+            if recorded
+            else f"there is no readable {out / RECORD}, compare's record of the files it wrote"
+        )
+        raise UsageError(
+            f"--out {out}: {path} was not written by compare ({why}); choose another folder"
+            " or move the file away"
+        )
+
+
+def _record(out: Path, files: dict[str, list[str]]) -> None:
+    write_atomically(out / RECORD, json.dumps({"format": RECORD_FORMAT, "files": files}, indent=1))
+
+
+def write_files(out: Path, texts: dict[str, str]) -> None:
+    """Replace compare's output files with texts (name -> content), recording each."""
+    payloads = {name: text.encode("utf-8") for name, text in texts.items()}
+    new = {name: _sha256(data) for name, data in payloads.items()}
+    old = _recorded(out)
+    _record(
+        out, {name: list(dict.fromkeys([*old.get(name, []), sha])) for name, sha in new.items()}
+    )
+    for name, data in payloads.items():
+        write_atomically(out / name, data)
+    _record(out, {name: [sha] for name, sha in new.items()})
+
+
+class RunStore(ResultStore):
+    """DIR's run store. results.csv is compare's own (every model, a `model` column), written
+    by write_files with the other outputs: each model's sweep must not replace it."""
+
+    def write_csv(self, keys: Iterable[str] | None = None) -> Path:
+        return self.directory / "results.csv"

@@ -1,0 +1,205 @@
+"""`harness compare` at its edges: one road seed (no seed spread to test against), an --out
+folder holding another command's or a user's files, and a validation interrupted by Ctrl-C."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import shutil
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from helpers import run_harness, sweep_command
+
+from harness import cli
+from harness.model_compare import validation
+from harness.model_compare.report import future_work_5
+from harness.model_compare.table import CRITERIA, comparison_table
+
+GRID = ("--speeds", "80", "--iris", "2", "--crossfalls", "0,2", "--length", "100")
+OUTPUTS = ("report.md", "report.html", "comparison.csv")
+
+
+def one_seed_results() -> pd.DataFrame:
+    """A model 1 % off the baseline at 0 % crossfall and 10 % off at 2 %, on one seed."""
+    rows = []
+    for model, gaps in (("model", (1.01, 1.10)), ("base", (1.0, 1.0))):
+        for crossfall, gap in zip((0.0, 2.0), gaps):
+            row = {"model": model, "speed_kmh": 80.0, "iri": 2.0, "crossfall_pct": crossfall}
+            row.update({c: 1.0 for c in CRITERIA}, seed=0, A4_L_p95=2.0 * gap)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_with_one_seed_no_difference_is_significant_and_no_trend_is_claimed():
+    table = comparison_table(one_seed_results(), baseline="base")
+    assert table.significant.isna().all() and table.spread_in_unit.isna().all()
+    paragraph = future_work_5(table, "base")
+    assert "it goes from +1.0 % to +10.0 % (whether beyond the seed spread is unknown" in paragraph
+    assert "grows" not in paragraph and "shrinks" not in paragraph
+    assert "exceed the seed-to-seed spread" not in paragraph
+    assert "with one road seed the seed-to-seed spread is unknown" in paragraph
+
+
+def compare_args(fmus: list[Path], out: Path, *options: str) -> list:
+    fmu_options = [a for fmu in fmus for a in ("--fmu", fmu)]
+    return ["compare", *fmu_options, *GRID, "--out", out, "--no-progress", *options]
+
+
+@pytest.mark.slow
+def test_one_seed_is_said_once_on_stderr_and_in_the_report(vehicle_fmus, tmp_path):
+    fmus = [vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]]
+    args = compare_args(fmus, tmp_path, "--seeds", "0", "--workers", "1", "--no-validation")
+    done = run_harness(*args, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("seed-to-seed spread is unknown") == 1
+    assert "warning: with one road seed" in done.stderr and "at least 2 seeds" in done.stderr
+    for name in ("report.md", "report.html"):
+        report = (tmp_path / name).read_text()
+        assert "Significance: with one road seed the seed-to-seed spread is unknown" in report
+        assert "exceed the seed-to-seed spread" not in report
+        assert "grows" not in report and "shrinks" not in report
+    significant = pd.read_csv(tmp_path / "comparison.csv", keep_default_na=False).significant
+    assert (significant == "").all()
+
+
+@pytest.mark.parametrize("name", ["report.md", "report.html", "comparison.csv", "results.csv"])
+def test_a_folder_with_files_compare_did_not_write_is_refused_before_any_run(
+    truck_fmu, vehicle_fmus, tmp_path, name
+):
+    own = tmp_path / name
+    own.write_text("my own notes\n")
+    done = run_harness(*compare_args([vehicle_fmus["QuarterCar"], truck_fmu], tmp_path))
+    assert done.returncode == 2
+    assert done.stderr.startswith(f"error: --out {tmp_path}: {own} was not written by compare")
+    assert "compare.json" in done.stderr and len(done.stderr.strip().splitlines()) == 1
+    assert own.read_text() == "my own notes\n" and not (tmp_path / "runs").exists()
+
+
+@pytest.mark.slow
+def test_a_sweeps_results_are_not_overwritten(truck_fmu, vehicle_fmus, tmp_path):
+    swept = run_harness(*sweep_command(truck_fmu, tmp_path)[3:], timeout=300)
+    assert swept.returncode == 0, swept.stderr
+    results = (tmp_path / "results.csv").read_bytes()
+    runs = sorted((tmp_path / "runs").iterdir())
+    done = run_harness(*compare_args([vehicle_fmus["QuarterCar"], truck_fmu], tmp_path))
+    assert done.returncode == 2 and f"{tmp_path / 'results.csv'} was not written" in done.stderr
+    assert (tmp_path / "results.csv").read_bytes() == results
+    assert sorted((tmp_path / "runs").iterdir()) == runs
+
+
+@contextlib.contextmanager
+def in_process() -> Iterator:
+    """cli.main in this process, stdout dropped and stderr returned; the signal handlers it
+    installs are put back afterwards."""
+    saved = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
+
+    def run(*argv) -> tuple[int, str]:
+        stderr = io.StringIO()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+            code = cli.main([str(a) for a in argv])
+        return code, stderr.getvalue()
+
+    try:
+        yield run
+    finally:
+        for number, handler in saved.items():
+            signal.signal(number, handler)
+
+
+REAL_EVALUATE = validation.evaluate
+#: Each FMU's validation metrics, computed once per test session (they are deterministic).
+EVALUATED: dict[Path, tuple] = {}
+
+
+class CountedValidations:
+    """validation.evaluate, counting the FMUs it is asked for, and raising KeyboardInterrupt
+    (what Ctrl-C raises) when asked for the one named stop_at."""
+
+    def __init__(self, stop_at: str | None = None) -> None:
+        self.calls: list[str] = []
+        self.stop_at = stop_at
+
+    def __call__(self, fmu: Path):
+        self.calls.append(fmu.stem)
+        if fmu.stem == self.stop_at:
+            raise KeyboardInterrupt
+        if fmu not in EVALUATED:
+            EVALUATED[fmu] = REAL_EVALUATE(fmu)
+        return EVALUATED[fmu]
+
+
+def compare_validated(fmus: list[Path], out: Path, counted: CountedValidations) -> tuple[int, str]:
+    """compare on the two-seed tiny grid, in this process, through counted validations."""
+    with pytest.MonkeyPatch.context() as patch, in_process() as run:
+        patch.setattr(validation, "evaluate", counted)
+        return run(*compare_args(fmus, out, "--seeds", "0,1", "--workers", "1"))
+
+
+@pytest.fixture(scope="module")
+def resumed(vehicle_fmus, tmp_path_factory):
+    """compare interrupted in the validation of its second model and run again, and the same
+    compare uninterrupted in another folder: (exit codes, stderrs, validation calls, folders)."""
+    fmus = [vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]]
+    out, whole = tmp_path_factory.mktemp("resumed"), tmp_path_factory.mktemp("whole")
+    codes, stderrs, calls = [], [], []
+    for folder, stop_at in ((out, "Truck9DoF"), (out, None), (whole, None)):
+        counted = CountedValidations(stop_at)
+        code, stderr = compare_validated(fmus, folder, counted)
+        codes.append(code)
+        stderrs.append(stderr)
+        calls.append(counted.calls)
+    return codes, stderrs, calls, out, whole
+
+
+@pytest.mark.slow
+def test_a_rerun_after_ctrl_c_reuses_the_finished_validations(resumed):
+    codes, stderrs, calls, out, whole = resumed
+    assert codes == [130, 0, 0], stderrs
+    assert "interrupted; 1 of 2 validations stored, resume with the same command" in stderrs[0]
+    assert calls == [["QuarterCar", "Truck9DoF"], ["Truck9DoF"], ["QuarterCar", "Truck9DoF"]]
+    assert "QuarterCar: validation stored earlier, reused" in stderrs[1]
+    for name in OUTPUTS:
+        assert (out / name).read_text() == (whole / name).read_text(), name
+    assert "| QuarterCar | FAIL |" in (out / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_a_damaged_stored_validation_is_named_and_computed_again(resumed, vehicle_fmus, tmp_path):
+    *_, out, whole = resumed
+    shutil.copytree(out, tmp_path, dirs_exist_ok=True)
+    damaged = next(
+        path
+        for path in (tmp_path / "validation" / "runs").glob("*.json")
+        if "QuarterCar" in json.loads(path.read_text())["row"]["report"]
+    )
+    damaged.write_text(damaged.read_text()[:-20])
+    counted = CountedValidations()
+    fmus = [vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]]
+    code, stderr = compare_validated(fmus, tmp_path, counted)
+    assert code == 0, stderr
+    assert f"warning: {damaged}: it is not valid JSON" in stderr
+    assert "the validation is computed again" in stderr
+    assert counted.calls == ["QuarterCar"]
+    assert (tmp_path / "report.md").read_text() == (whole / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_compares_own_folder_is_refused_once_a_user_edits_its_report(
+    resumed, vehicle_fmus, tmp_path
+):
+    *_, out, _ = resumed
+    shutil.copytree(out, tmp_path, dirs_exist_ok=True)
+    report = tmp_path / "report.md"
+    report.write_text(report.read_text() + "\nMy conclusions.\n")
+    edited = report.read_text()
+    done = run_harness(
+        *compare_args([vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]], tmp_path)
+    )
+    assert done.returncode == 2
+    assert f"{report} was not written by compare (its sha256 is not among those" in done.stderr
+    assert report.read_text() == edited
