@@ -155,7 +155,7 @@ def test_ssp_check_refuses_a_zip_bomb_in_every_host(good_system, tmp_path):
 
 @pytest.mark.parametrize("case", ["outer ../ entry", "absolute entry", "symlink entry"])
 def test_every_command_refuses_a_hostile_vehicle_fmu(native_fmu, tmp_path, case):
-    """The FMU paths (drive, sweep, validate, ssp) unpack with the same check."""
+    """The FMU paths (drive, sweep, validate, ssp, compare) unpack with the same check."""
     victim = Victim(tmp_path / "outside")
     evil = CRAFTED[case](native_fmu, tmp_path / "evil.fmu", victim)
     road = tmp_path / "road.csv"
@@ -165,12 +165,13 @@ def test_every_command_refuses_a_hostile_vehicle_fmu(native_fmu, tmp_path, case)
         "sweep": ("sweep", "--fmu", evil, "--out", tmp_path / "sweep", "--length", "20"),
         "validate": ("validate", "--fmu", evil, "--out", tmp_path / "validation"),
         "ssp": ("ssp", "--road", road, "--fmu", evil, "--out", tmp_path / "x.ssp"),
+        "compare": ("compare", "--fmu", evil, "--fmu", native_fmu, "--out", tmp_path / "c"),
     }
     for name, command in commands.items():
         done = run_harness(*command, timeout=300)
         _one_line_refusal(done, WHY[case])
         assert victim.untouched(), name
-    assert not (tmp_path / "x.ssp").exists()
+    assert not [p for p in ("x.ssp", "c", "sweep", "validation") if (tmp_path / p).exists()]
 
 
 def test_a_package_whose_vehicle_is_not_a_zip_is_refused_naming_the_user_s_file(
