@@ -202,7 +202,16 @@ def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe
         scratch = Path(scratch)
         for file, data in headers.items():
             (scratch / file).write_bytes(data)
-        shared = [NATIVE / n for n in ("fmi2_common.h", "fmi2_unsupported.h", "linalg.h", "uri.h")]
+        shared = [
+            NATIVE / n
+            for n in (
+                "fmi2_common.h",
+                "fmi2_unsupported.h",
+                "linalg.h",
+                "live_instances.h",
+                "uri.h",
+            )
+        ]
         sources = {p.name: p.read_bytes() for p in (source, *shared)}
         sources.update(headers)
         digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))

@@ -218,3 +218,47 @@ def test_two_builds_of_one_model_in_one_process_keep_their_own_code(truck_fmu, l
     assert loads["real"] == pytest.approx((12500.0 + unsprung) * g, rel=1e-9)
     assert loads["light"] == pytest.approx((7500.0 + unsprung) * g, rel=1e-9)
     assert loads["real again"] == loads["real"]
+
+
+FREE_TWICE = textwrap.dedent("""
+    import os, sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    fmu = sys.argv[1]
+    md, unzipped = read_model_description(fmu), extract(fmu, unzipdir=os.path.abspath("fmu"))
+    first, other = (
+        FMU2Slave(guid=md.guid, unzipDirectory=unzipped, instanceName=name,
+                  modelIdentifier=md.coSimulation.modelIdentifier)
+        for name in ("first", "other")
+    )  # one library (dlopen of one file), two instances
+    first.instantiate()
+    other.instantiate()
+    first.fmi2FreeInstance(first.component)
+    first.fmi2FreeInstance(first.component)  # undefined in FMI 2.0: the guard ignores it
+    other.setupExperiment(startTime=0.0)  # the library's other instance is untouched
+    other.enterInitializationMode()
+    other.exitInitializationMode()
+    other.doStep(0.0, 1e-3)
+    other.freeInstance()
+    print("alive")
+""")
+
+
+@pytest.mark.parametrize("which", ["Truck9DoF", "Truck9DoFNative", "RoadProfile"])
+def test_freeing_an_instance_twice_is_ignored_with_a_message(
+    truck_fmu, native_fmu, road_fmu, tmp_path, which
+):
+    """All three C binaries crashed the host (a double free); each library now keeps its live
+    instances, and a free of one it does not hold is reported on stderr and ignored."""
+    fmu = {"Truck9DoF": truck_fmu, "Truck9DoFNative": native_fmu, "RoadProfile": road_fmu}[which]
+    done = subprocess.run(
+        [sys.executable, "-c", FREE_TWICE, str(fmu)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]  # a crash is a signal: rc < 0
+    assert done.stdout.strip() == "alive"
+    [line] = [line for line in done.stderr.splitlines() if "fmi2FreeInstance" in line]
+    assert "is not a live instance of this FMU (freed already?); the call is ignored" in line

@@ -4,12 +4,15 @@ binary, and a run in a C++ host (the ecos command-line tool) with no Python arou
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
 import shutil
 import stat
 import subprocess
+import sys
+import textwrap
 import zipfile
 from pathlib import Path
 
@@ -85,6 +88,12 @@ BAD_CALLS = [
     ("NaN initial road", {"road_left": math.nan}, None),
     ("NaN road in a step", {}, ("road_left", math.nan)),
     ("absurd road in a step", {}, ("road_right", 1e300)),
+    ("damper 1e300", {"c_f": 1e300}, None),
+    ("spring 1e-300", {"k_f": 1e-300}, None),
+    ("tyre 1e15", {"k_t_f": 1e15}, None),
+    ("load offset 1e300", {"eccentricity": 1e300}, None),
+    ("pitches over", {"a": 0.3, "b": 0.3}, None),
+    ("diverging lift-off", {"m_uf": 10.0, "c_f": 1e6}, ("road_left", -0.3)),
 ]
 
 
@@ -106,6 +115,44 @@ def test_the_same_answers_to_bad_input(truck_fmu, native_fmu, label, set_up, in_
     (python_status, python_log), (native_status, native_log) = answers
     assert native_status == python_status, (label, python_log, native_log)
     assert native_log == python_log
+
+
+STEP_SIZES = textwrap.dedent("""
+    import json, math, sys
+    from helpers import HandDriven
+    truck = HandDriven(sys.argv[1])
+    statuses = [truck.initialise()]
+    for step in (math.inf, math.nan, -math.inf, -1e-3, 0.0, 20.0, 10.0):
+        statuses.append(truck.status("doStep", 0.0, step))
+    print(json.dumps([statuses, truck.log, truck.get("Fz_fl")]))
+    truck.free()
+""")
+
+
+def test_the_same_answers_to_a_step_size_that_is_no_step_and_no_numpy_warning(
+    truck_fmu, native_fmu
+):
+    """A step of inf was fmi2Error in Python, with numpy RuntimeWarnings on the host's console,
+    and fmi2Discard in C. FMI 2.0 requires a step > 0: one that is not a finite number > 0 is an
+    invalid argument, fmi2Error (as the FMI reference FMUs answer), before numpy sees it; a step
+    beyond 10 s is discarded (a master may take shorter ones); the instance goes on."""
+    answers = []
+    for fmu in (truck_fmu, native_fmu):
+        done = subprocess.run(
+            [sys.executable, "-c", STEP_SIZES, str(fmu)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env={**os.environ, "PYTHONPATH": f"{build.ROOT}:{build.ROOT / 'tests'}"},
+        )
+        assert done.returncode == 0 and done.stderr == "", done.stderr[-2000:]
+        statuses, log, force = json.loads(done.stdout)
+        assert statuses == [OK, ERROR, ERROR, ERROR, ERROR, ERROR, DISCARD, OK]
+        assert math.isfinite(force[0])
+        answers.append([line.replace("Truck9DoFNative", "Truck9DoF") for line in log])
+    assert answers[0] == answers[1]
+    assert answers[0][0].endswith("communication step must be a finite number > 0 s, got inf")
+    assert "longer than the 10 s this FMU takes at once" in answers[0][-1]
 
 
 def test_static_loads_in_initialisation_mode_and_a_usable_instance_after_errors(native_fmu):

@@ -3,12 +3,24 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
-from harness.road.generator import RoadSpec, generate
-from harness.road.profile_io import ProfileFileError, read_profile, write_profile
+from harness.road.generator import MAX_SAMPLES, RoadProfile, RoadSpec, generate
+from harness.road.profile_io import (
+    MAX_PROFILE_BYTES,
+    MAX_SAMPLE_LINE_BYTES,
+    ProfileFileError,
+    read_profile,
+    write_profile,
+)
 
 
 @pytest.fixture(scope="module")
@@ -195,3 +207,124 @@ def test_drive_command_runs_a_measured_profile(tmp_path, truck_fmu):
     assert row.mean_fl > row.mean_fr and row.pd_A4_p95 > 40
     bad = run_harness("drive", "--road", str(tmp_path / "none.erd"), timeout=120)
     assert bad.returncode == 2 and "no such file" in bad.stderr
+
+
+# ----- files too big, and entries that are no file -----------------------------------------------
+def _sparse(path: Path, size: int) -> Path:
+    """A file of `size` NUL bytes that takes no disk space."""
+    with path.open("wb") as handle:
+        handle.truncate(size)
+    return path
+
+
+def _folder(path: Path) -> Path:
+    path.mkdir()
+    return path
+
+
+def _fifo(path: Path) -> Path:
+    os.mkfifo(path)
+    return path
+
+
+_NO_FILE = "not a regular file; a profile is a CSV or ERD file"
+_TOO_BIG = (
+    f"bytes is more than a profile file may have, {MAX_PROFILE_BYTES} bytes (10 million"
+    " samples, the longest road the harness makes, at up to 64 bytes a line); split the road"
+)
+#: Entries that are no profile, made in a folder, and the words after "PATH: " that refuse them
+#: before a byte is read; tests/test_road_fmu.py holds the FMU's C reader to the same words.
+NOT_A_PROFILE = {
+    "folder": (lambda d: _folder(d / "road.csv"), "is a folder, not a profile file"),
+    "FIFO": (lambda d: _fifo(d / "road.csv"), f"is a FIFO, {_NO_FILE}"),
+    "device": (lambda d: Path("/dev/zero"), f"is a character device, {_NO_FILE}"),
+    "1 GiB of NUL": (lambda d: _sparse(d / "road.csv", 1 << 30), f"1073741824 {_TOO_BIG}"),
+    "a byte too many": (
+        lambda d: _sparse(d / "road.erd", MAX_PROFILE_BYTES + 1),
+        f"{MAX_PROFILE_BYTES + 1} {_TOO_BIG}",
+    ),
+}
+
+
+def in_a_fresh_process(prepare: str, *args: str, timeout: float = 60) -> dict:
+    """Run `attempt = prepare(*args)` in a new interpreter, then attempt(): its result, how far
+    the process's peak RSS rose above its RSS before the call [MB] (Linux: /proc resets the
+    peak) and the seconds it took. A call that hangs fails the test at its timeout."""
+    script = textwrap.dedent(prepare) + textwrap.dedent("""
+        import json, re, sys, time
+        def rss_mb(kind):  # VmRSS now, VmHWM its peak since the reset below
+            status = open("/proc/self/status").read()
+            return int(re.search(kind + r":\\s+(\\d+) kB", status)[1]) / 1024
+        attempt = prepare(*sys.argv[1:])
+        with open("/proc/self/clear_refs", "w") as peak:
+            peak.write("5")  # the peak so far (imports) is forgotten
+        before = rss_mb("VmRSS")
+        started = time.monotonic()
+        result = attempt()
+        seconds = time.monotonic() - started
+        grown = rss_mb("VmHWM") - before
+        print(json.dumps({"result": result, "rss_mb": grown, "seconds": seconds}))
+    """)
+    done = subprocess.run(
+        [sys.executable, "-c", script, *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=timeout,
+        env={**os.environ, "PYTHONPATH": f"{ROOT}:{ROOT / 'tests'}:{ROOT / 'fmu_src'}"},
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+READ_IN_PYTHON = """
+    from harness.road.profile_io import ProfileFileError, read_profile
+    def prepare(path):
+        def attempt():
+            try:
+                return str(read_profile(path).x.size)
+            except ProfileFileError as error:
+                return str(error)
+        return attempt
+"""
+
+
+@pytest.mark.parametrize("make, words", NOT_A_PROFILE.values(), ids=NOT_A_PROFILE)
+def test_what_is_no_profile_file_is_refused_before_it_is_read(tmp_path, make, words):
+    """1 GiB of NUL bytes took `drive --road` 3.35 GB and 24 s to refuse; a folder was "no such
+    file". The refusal comes from the file system entry: no memory, no time, a FIFO not opened."""
+    path = make(tmp_path)
+    refused = in_a_fresh_process(READ_IN_PYTHON, str(path))
+    assert refused["result"] == f"{path}: {words}"
+    assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
+
+
+def test_the_size_limit_is_the_longest_road_in_the_widest_line_the_harness_writes(tmp_path):
+    """10 million samples (the generator's limit), each line at most 64 bytes: the widest lines
+    profile_io writes, CSV and ERD, with signs and three-digit exponents, fit."""
+    assert MAX_PROFILE_BYTES == MAX_SAMPLES * MAX_SAMPLE_LINE_BYTES
+    x = np.array([-49.99, 99_999.99])
+    widest = RoadProfile(x=x, left=np.full(2, -1.23456789e-100), right=np.full(2, -9876.54321))
+    for suffix in (".csv", ".erd"):
+        lines = write_profile(widest, tmp_path / f"road{suffix}").read_bytes().splitlines(True)
+        data = lines[1:] if suffix == ".csv" else lines[lines.index(b"END\n") + 1 :]
+        assert max(len(line) for line in data) <= MAX_SAMPLE_LINE_BYTES
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".erd"])
+def test_reading_a_long_profile_costs_its_samples_not_the_text(tmp_path, suffix):
+    """Half a million samples (24 bytes each as numbers): the whole text as Python strings took
+    ten times the file's size, 200 MB for an 18 MB file."""
+    road = generate(RoadSpec(iri=2.0, seed=1, length_m=5000.0))
+    path = write_profile(road, tmp_path / f"long{suffix}")
+    read = in_a_fresh_process(READ_IN_PYTHON, str(path))
+    assert read["result"] == str(road.x.size)
+    assert read["rss_mb"] < 6 * 24 * road.x.size / 2**20, read
+
+
+def test_drive_says_a_folder_is_a_folder(tmp_path):
+    from helpers import run_harness
+
+    done = run_harness("drive", "--road", str(_folder(tmp_path / "road.csv")), timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"error: {tmp_path / 'road.csv'}: is a folder, not a profile file"

@@ -6,7 +6,7 @@ same refusals in the same words. Past the end of the road it fails, never plays 
 
 from __future__ import annotations
 
-import re
+import math
 import subprocess
 import zipfile
 
@@ -14,10 +14,23 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from helpers import HandDriven, run_harness
-from test_profile_io import MALFORMED_CSV, MALFORMED_ERD, SPREADSHEET_CSV, THREE_CHANNEL_ERD
+from test_profile_io import (
+    MALFORMED_CSV,
+    MALFORMED_ERD,
+    NOT_A_PROFILE,
+    SPREADSHEET_CSV,
+    THREE_CHANNEL_ERD,
+    _sparse,
+    in_a_fresh_process,
+)
 
 from harness.road.generator import RoadSpec, generate
-from harness.road.profile_io import read_profile, write_profile
+from harness.road.profile_io import (
+    MAX_PROFILE_BYTES,
+    ProfileFileError,
+    read_profile,
+    write_profile,
+)
 
 SPEED = 80 / 3.6
 
@@ -119,9 +132,47 @@ def test_a_malformed_file_is_refused_in_the_words_of_the_harness(
 ):
     path = tmp_path / f"bad{suffix}"
     path.write_text(text)
+    with pytest.raises(ProfileFileError, match=message) as harness_words:
+        read_profile(path)
     _, status, log = play(road_fmu, 1, path)
     assert status == 3
-    assert any(re.search(message, line) for line in log), log
+    assert log[-1] == f"[error] fmi2ExitInitializationMode: ProfileFileError: {harness_words.value}"
+
+
+PLAY_IN_C = """
+    from helpers import HandDriven
+    def prepare(fmu, path):
+        road = HandDriven(fmu)
+        road.fmu.setString([road.vr["profile"]], [path])
+        def attempt():
+            status = road.initialise()
+            return [status, road.log[-1] if road.log else ""]
+        return attempt
+"""
+
+
+@pytest.mark.parametrize("make, words", NOT_A_PROFILE.values(), ids=NOT_A_PROFILE)
+def test_what_is_no_profile_file_is_refused_before_it_is_read_in_the_words_of_the_harness(
+    road_fmu, tmp_path, make, words
+):
+    """The C reader rose to 1 GiB of RSS to refuse a 1 GiB file, and a FIFO hung
+    fmi2ExitInitializationMode; the refusal now comes from the file system entry alone."""
+    path = make(tmp_path)
+    refused = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path), timeout=30)
+    status, message = refused["result"]
+    assert status == 3
+    assert message == f"[error] fmi2ExitInitializationMode: ProfileFileError: {path}: {words}"
+    assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
+
+
+def test_the_c_reader_streams_a_file_at_the_size_limit(road_fmu, tmp_path):
+    """A file of exactly the limit is read (the limit is not lower than stated), a line at a
+    time: 640 MB of NUL bytes cost no memory to find no sample in."""
+    path = _sparse(tmp_path / "road.csv", MAX_PROFILE_BYTES)
+    read = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path))
+    status, message = read["result"]
+    assert status == 3 and message.endswith("a profile needs at least 2 samples, got 0")
+    assert read["rss_mb"] < 20, read
 
 
 def test_a_missing_file_and_a_bad_speed_are_named(road_fmu, tmp_path):
@@ -129,6 +180,17 @@ def test_a_missing_file_and_a_bad_speed_are_named(road_fmu, tmp_path):
     assert status == 3 and any("none.csv: no such file" in line for line in log), log
     _, status, log = play(road_fmu, 1, None, speed=0.0, step=1e-3)
     assert status == 3 and any("'speed' must be > 0 m/s, got 0.0" in line for line in log), log
+
+
+@pytest.mark.parametrize("step", [math.inf, math.nan, 0.0, -1e-3])
+def test_a_step_size_that_is_no_step_is_fmi2error_as_for_the_vehicles(road_fmu, step):
+    """It was fmi2Discard ("retry with a shorter step"); FMI 2.0 requires a step > 0."""
+    road = HandDriven(road_fmu)
+    assert road.initialise() == 0
+    assert road.status("doStep", currentCommunicationPoint=0.0, communicationStepSize=step) == 3
+    assert road.log[-1].endswith(f"communication step must be a finite number > 0 s, got {step}")
+    assert road.status("doStep", currentCommunicationPoint=0.0, communicationStepSize=1e-3) == 0
+    road.free()
 
 
 def test_its_parameters_are_fixed_after_initialisation(road_fmu):
@@ -212,7 +274,7 @@ def test_road_fmu_ships_a_measured_file(road_fmu, profile, tmp_path):
         (["--iri", "-1", "--out", "x.fmu"], "IRI must be > 0"),
         (["--iri", "2", "--length", "0", "--out", "x.fmu"], "length must be > 0"),
         (["--road", "nowhere.csv", "--out", "x.fmu"], "nowhere.csv: no such file"),
-        (["--iri", "2", "--road-fmu", "README.md", "--out", "x.fmu"], "not a RoadProfile FMU"),
+        (["--iri", "2", "--road-fmu", "README.md", "--out", "x.fmu"], "not a zip archive"),
         (["--iri", "2", "--seed", "-3", "--out", "x.fmu"], "seed"),
     ],
 )

@@ -4,6 +4,7 @@ out with an OK status, and the instance (and process) survive."""
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import textwrap
@@ -165,3 +166,86 @@ def test_process_survives_many_failed_initialisations(truck_fmu):
     )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "alive 30616" in done.stdout
+
+
+# ----- parameters beyond physical sense, messages that say which test refused ---------------------
+def test_every_default_study_and_reference_set_up_is_inside_the_plausible_ranges():
+    """The ranges refuse slips of a digit or of the units, never a set-up the project runs."""
+    from harness.reference.cases import CASES
+    from harness.study import PARAMETER_STUDIES
+
+    set_ups = [DEFAULTS] + [case.parameters() for case in CASES]
+    set_ups += [overrides for variants in PARAMETER_STUDIES.values() for _, overrides in variants]
+    for values in set_ups:
+        for spec in PARAMETERS:
+            if spec.plausible and spec.name in values:
+                assert spec.plausible.low <= values[spec.name] <= spec.plausible.high, spec.name
+
+
+@pytest.mark.parametrize(
+    "name, value, words",
+    [
+        ("k_t_f", 1e15, "1000000000000000.0 N/m is outside 100 to 1e+08 N/m"),  # gave 5.9e287 N
+        ("c_f", 1e300, "1e+300 N.s/m is outside 0 to 1e+06 N.s/m"),
+        ("k_f", 1e-300, "1e-300 N/m is outside 100 to 1e+08 N/m"),
+        ("m_s", 1.25e7, "12500000.0 kg is outside 1 to 100000 kg"),  # t typed as kg: 1000 x
+        ("h_s", 2000.0, "2000.0 m is outside 0.01 to 20 m"),  # mm typed as m
+        ("I_sp", 1e-9, "1e-09 kg.m2 is outside 1 to 1e+06 kg.m2"),
+        ("speed", 80.0 * 3.6, "288.0 m/s is outside 0 to 100 m/s"),  # km/h converted twice
+        ("eccentricity", 1e300, "1e+300 m is outside -1000 to 1000 m"),  # numpy overflowed
+        ("g", 981.0, "981.0 m/s2 is outside 1 to 30 m/s2"),  # cm/s2
+    ],
+)
+def test_a_parameter_beyond_physical_sense_is_refused_naming_its_range(truck, name, value, words):
+    assert truck.initialise(**{name: value}) == ERROR
+    assert f"parameter '{name}' = {words}, the range the model admits for" in truck.log[-1]
+
+
+def test_a_mode_that_grows_is_refused_by_the_eigenvalue_test_in_words_that_say_so(truck):
+    """A 0.6 m wheelbase under a 2 m CoG pitches the body over although it is roll-stable:
+    refused with the eigenvalue test's own message (it used to say that an overturning
+    stiffness 1.717e+05 'exceeds' the roll stiffness 3.861e+05), and the growth rate it names
+    is the inverted pendulum's, sqrt((m_s g h' - K_pitch) / I_pitch), within 5 %."""
+    from truck9dof_lib.equations import TruckEquations
+
+    values = {**DEFAULTS, "a": 0.3, "b": 0.3}
+    roll_stiffness, overturning = TruckEquations(values).roll_stability_margin()
+    assert overturning < roll_stiffness  # the roll test passes
+    assert truck.initialise(a=0.3, b=0.3) == ERROR
+    message = truck.log[-1]
+    assert "unstable set-up: the eigenvalue test finds a growing mode" in message
+    assert "exceeds" not in message
+    rate = float(re.search(r"real part (\S+) 1/s > 0", message)[1])
+    arm = values["h_s"] - values["h_rc_f"]  # above the pitch axis (both roll centres 0.6 m)
+    pitch_stiffness = 0.0
+    for axle, lever in (("f", values["a"]), ("r", values["b"])):
+        springs, tyres = (2 * values[k] * lever**2 for k in (f"k_{axle}", f"k_t_{axle}"))
+        pitch_stiffness += springs * tyres / (springs + tyres)  # in series
+    inertia = values["I_sp"] + values["m_s"] * arm**2
+    pendulum = math.sqrt((values["m_s"] * values["g"] * arm - pitch_stiffness) / inertia)
+    assert rate == pytest.approx(pendulum, rel=0.05)
+
+
+def test_a_step_that_diverges_is_discarded_and_no_force_beyond_any_tyre_comes_back(truck):
+    """A 10 kg axle on a 1 MN s/m damper is admitted, and its lift-off sub-steps diverge: the
+    step came back OK with 1.9e36 N under the front left tyre. Now it is discarded."""
+    assert truck.initialise(m_uf=10.0, c_f=1e6) == OK
+    before = truck.get("Fz_fl", "Fz_fr", "Fy_f")
+    truck.set(road_left=-0.3)  # a 30 cm pothole: the front left wheel drops
+    assert truck.status("doStep", 0.0, 1e-3) == DISCARD
+    assert "is beyond +-1e+13 N, more than any tyre can carry: the step diverged" in truck.log[-1]
+    assert truck.get("Fz_fl", "Fz_fr", "Fy_f") == before
+
+
+@pytest.mark.parametrize("model", ["QuarterCar", "PitchPlane"])
+def test_the_other_vehicles_refuse_the_same_parameters_and_step_sizes(vehicle_fmus, model):
+    vehicle = HandDriven(vehicle_fmus[model])
+    assert vehicle.initialise(k_t_f=1e15) == ERROR
+    assert "parameter 'k_t_f' = 1000000000000000.0 N/m is outside 100" in vehicle.log[-1]
+    vehicle.free()
+    vehicle = HandDriven(vehicle_fmus[model])
+    assert vehicle.initialise() == OK
+    assert vehicle.status("doStep", 0.0, math.inf) == ERROR
+    assert "communication step must be a finite number > 0 s, got inf" in vehicle.log[-1]
+    assert vehicle.status("doStep", 0.0, 1e-3) == OK
+    vehicle.free()

@@ -50,6 +50,8 @@ typedef struct {
     PyObject *strings; /* keeps fmi2GetString results alive until the next call */
 } Instance;
 
+#include "live_instances.h"
+
 /* ----- logging ------------------------------------------------------------------------------ */
 
 static int category_enabled(const Instance *in, const char *category)
@@ -249,6 +251,15 @@ static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr)
     return list;
 }
 
+/* Drop the instance's Python objects. GIL held. */
+static void release_python(Instance *in)
+{
+    Py_CLEAR(in->strings);
+    Py_CLEAR(in->slave);
+    Py_CLEAR(in->slave_type);
+    Py_CLEAR(in->arguments);
+}
+
 static void free_instance(Instance *in)
 {
     free(in->instance_name);
@@ -322,17 +333,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                 }
             }
             Py_XDECREF(module);
-            if (!ok) {
-                Py_CLEAR(in->slave);
-                Py_CLEAR(in->slave_type);
-                Py_CLEAR(in->arguments);
-            }
+            if (!ok) release_python(in);
         });
     }
     free(resources);
     free(module_name);
     free(class_name);
     free(guid);
+    if (ok && live_add(in) != 0) {
+        emitf(in, fmi2Error, "fmi2Instantiate: out of memory");
+        WITH_GIL(release_python(in));
+        ok = 0;
+    }
     if (!ok) {
         free_instance(in);
         return NULL;
@@ -343,13 +355,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c)
 {
     Instance *in = (Instance *)c;
-    if (in == NULL) return;
+    if (in == NULL || !live_remove(in)) return;
     WITH_GIL({
         flush_log(in);
-        Py_CLEAR(in->strings);
-        Py_CLEAR(in->slave);
-        Py_CLEAR(in->slave_type);
-        Py_CLEAR(in->arguments);
+        release_python(in);
     });
     free_instance(in);
 }

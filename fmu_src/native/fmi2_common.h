@@ -34,6 +34,8 @@ typedef struct {
 static int model_prepare(fmi2Component c, char *error, size_t size);
 static void model_defaults(fmi2Component c);
 
+#include "live_instances.h"
+
 static void fmu_base_init(FmuBase *b, fmi2String name, const fmi2CallbackFunctions *f, fmi2Boolean on)
 {
     if (f != NULL) b->callbacks = *f;

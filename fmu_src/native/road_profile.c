@@ -10,13 +10,15 @@
  * `python -m harness road-fmu`, generated or converted with the harness's own code), or the
  * CSV (x,left,right in m, as `harness profile` writes) or ERD file named by the String
  * parameter `profile`. The file is read with the rules of harness/road/profile_io.py
- * (tests/test_road_fmu.py holds the two readers to the same values). Past the profile's end
- * the step returns fmi2Error, never silent zeros.
+ * (tests/test_road_fmu.py holds the two readers to the same values and words): refused from its
+ * file system entry when it is no regular file or too big, then read a line at a time. Past the
+ * profile's end the step returns fmi2Error, never silent zeros.
  */
 
 #define FMU_HAS_STRINGS
 #include <ctype.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "fmi2_common.h"
 #include "road_variables.h"
@@ -39,7 +41,58 @@ typedef struct {
 
 /* ----- reading a profile (harness/road/profile_io.py) ---------------------------------------- */
 
-static char *read_file(const char *path, size_t *size)
+/* The largest profile file read [bytes], profile_io.MAX_PROFILE_BYTES: the harness's longest
+ * road, 10 million samples (harness/road/generator.py), of at most 64 bytes a line. */
+#define MAX_PROFILE_BYTES 640000000LL
+
+#ifdef _WIN32
+typedef struct _stati64 FileInfo;
+#define file_info _stati64
+#else
+typedef struct stat FileInfo;
+#define file_info stat
+#endif
+
+/* Why path cannot be a profile, judged from its file system entry alone, before it is opened
+ * (a FIFO would block the open, a device or a huge file would be read without end); 0 if it
+ * can. profile_io._file_problem, word for word. */
+static int file_problem(const char *path, char *error, size_t size)
+{
+    FileInfo info;
+    if (file_info(path, &info) != 0) {
+        snprintf(error, size, "%s: no such file", path);
+        return -1;
+    }
+    const char *kind = NULL;
+    if (S_ISDIR(info.st_mode)) {
+        snprintf(error, size, "%s: is a folder, not a profile file", path);
+        return -1;
+    }
+    if (S_ISFIFO(info.st_mode)) kind = "FIFO";
+    else if (S_ISCHR(info.st_mode)) kind = "character device";
+#ifdef S_ISBLK
+    else if (S_ISBLK(info.st_mode)) kind = "block device";
+#endif
+#ifdef S_ISSOCK
+    else if (S_ISSOCK(info.st_mode)) kind = "socket";
+#endif
+    else if (!S_ISREG(info.st_mode)) kind = "special file";
+    if (kind != NULL) {
+        snprintf(error, size, "%s: is a %s, not a regular file; a profile is a CSV or ERD file", path, kind);
+        return -1;
+    }
+    if ((long long)info.st_size > MAX_PROFILE_BYTES) {
+        snprintf(error, size,
+            "%s: %lld bytes is more than a profile file may have, %lld bytes (10 million samples,"
+            " the longest road the harness makes, at up to 64 bytes a line); split the road",
+            path, (long long)info.st_size, MAX_PROFILE_BYTES);
+        return -1;
+    }
+    return 0;
+}
+
+/* A whole small file (the shipped road's description), or NULL. */
+static char *read_file(const char *path)
 {
     FILE *file = fopen(path, "rb");
     if (file == NULL) return NULL;
@@ -47,12 +100,47 @@ static char *read_file(const char *path, size_t *size)
     long length = ftell(file);
     fseek(file, 0, SEEK_SET);
     char *text = length >= 0 ? malloc((size_t)length + 1) : NULL;
-    if (text != NULL) {
-        *size = fread(text, 1, (size_t)length, file);
-        text[*size] = '\0';
-    }
+    if (text != NULL) text[fread(text, 1, (size_t)length, file)] = '\0';
     fclose(file);
     return text;
+}
+
+/* The file is read a line at a time into one growing buffer, so that reading costs the samples'
+ * memory and the longest line, not the file's size. */
+typedef struct {
+    FILE *file;
+    char *text;
+    size_t capacity;
+} Lines;
+
+/* The next line without its '\n': 1, or 0 at the end of the file, -1 out of memory. */
+static int next_line(Lines *lines)
+{
+    size_t used = 0;
+    for (;;) {
+        if (lines->capacity - used < 2) {
+            size_t grown = lines->capacity ? 2 * lines->capacity : 4096;
+            char *more = realloc(lines->text, grown);
+            if (more == NULL) return -1;
+            lines->text = more;
+            lines->capacity = grown;
+        }
+        if (fgets(lines->text + used, (int)(lines->capacity - used), lines->file) == NULL) break;
+        used += strlen(lines->text + used);
+        if (used > 0 && lines->text[used - 1] == '\n') {
+            lines->text[used - 1] = '\0';
+            return 1;
+        }
+    }
+    return used > 0;
+}
+
+/* The next line that is not empty (ERD, as strtok on '\n' reads it), as next_line. */
+static int next_filled_line(Lines *lines)
+{
+    int status;
+    while ((status = next_line(lines)) == 1 && !lines->text[0]) continue;
+    return status;
 }
 
 static int append(Road *r, size_t *capacity, double x, double left, double right, size_t line)
@@ -98,19 +186,23 @@ static char *unquote(char *field)
     return s;
 }
 
+static int out_of_memory(const char *path, char *error, size_t size)
+{
+    snprintf(error, size, "%s: out of memory", path);
+    return -1;
+}
+
 /* Plain CSV with a header naming x, left and right (any order), or the older form whose first
  * line is "# {json}". As pandas reads it: a UTF-8 byte-order mark, blank lines and quotes around
  * fields are skipped, and line numbers count every line of the file. */
-static int read_csv(Road *r, const char *path, char *text, char *error, size_t size)
+static int read_csv(Road *r, const char *path, Lines *lines, char *error, size_t size)
 {
     size_t capacity = 0, line_number = 0;
-    int column[3] = {-1, -1, -1}, header = 0;
-    if (!strncmp(text, "\xEF\xBB\xBF", 3)) text += 3;
-    /* strtok would merge the empty lines between two newlines, so lines are split here */
-    for (char *line = text, *next; line != NULL; line = next) {
-        next = strchr(line, '\n');
-        if (next != NULL) *next++ = '\0';
+    int column[3] = {-1, -1, -1}, header = 0, status;
+    while ((status = next_line(lines)) == 1) {
+        char *line = lines->text;
         line_number++;
+        if (line_number == 1 && !strncmp(line, "\xEF\xBB\xBF", 3)) line += 3;
         char *content = trim(line);
         if (!*content) continue;
         if (line_number == 1 && content[0] == '#') continue;
@@ -162,12 +254,10 @@ static int read_csv(Road *r, const char *path, char *text, char *error, size_t s
                 return -1;
             }
         }
-        if (append(r, &capacity, value[0], value[1], value[2], line_number) != 0) {
-            snprintf(error, size, "%s: out of memory", path);
-            return -1;
-        }
+        if (append(r, &capacity, value[0], value[1], value[2], line_number) != 0)
+            return out_of_memory(path, error, size);
     }
-    return 0;
+    return status < 0 ? out_of_memory(path, error, size) : 0;
 }
 
 static double unit_scale(const char *unit)
@@ -183,17 +273,19 @@ static double unit_scale(const char *unit)
 
 /* The text form of ERD: ERDFILEV2.00, "NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0", keyword lines
  * (SHORTNAM picks the tracks, UNITSNAM and XUNITS the units), END, the data. */
-static int read_erd(Road *r, const char *path, char *text, char *error, size_t size)
+static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t size)
 {
-    char *line = strtok(text, "\n");
-    if (line == NULL || strncmp(trim(line), "ERDFILEV", 8) != 0) {
+    int status = next_filled_line(lines);
+    if (status < 0) return out_of_memory(path, error, size);
+    if (status == 0 || strncmp(trim(lines->text), "ERDFILEV", 8) != 0) {
         snprintf(error, size, "%s: first line must be 'ERDFILEV2.00'", path);
         return -1;
     }
     double storage[7] = {0};
     int count = 0;
-    line = strtok(NULL, "\n");
-    for (char *p = line; p != NULL && count < 7;) {
+    status = next_filled_line(lines);
+    if (status < 0) return out_of_memory(path, error, size);
+    for (char *p = status ? lines->text : NULL; p != NULL && count < 7;) {
         while (*p == ',' || isspace((unsigned char)*p)) p++;
         if (!*p) break;
         char *end;
@@ -211,8 +303,8 @@ static int read_erd(Road *r, const char *path, char *text, char *error, size_t s
     double dx = storage[5], x0 = count > 6 ? storage[6] : 0.0;
     char names[512] = "", units[512] = "", x_units[64] = "m";
     int ended = 0;
-    while ((line = strtok(NULL, "\n")) != NULL) {
-        char *content = trim(line);
+    while ((status = next_filled_line(lines)) == 1) {
+        char *line = lines->text, *content = trim(line);
         if (!strcasecmp(content, "END")) {
             ended = 1;
             break;
@@ -221,6 +313,7 @@ static int read_erd(Road *r, const char *path, char *text, char *error, size_t s
         if (!strncasecmp(line, "UNITSNAM", 8)) snprintf(units, sizeof units, "%s", line + 8);
         if (!strncasecmp(line, "XUNITS", 6) && strlen(line) > 8) sscanf(line + 8, "%63s", x_units);
     }
+    if (status < 0) return out_of_memory(path, error, size);
     if (!ended) {
         snprintf(error, size, "%s: no END line closes the header", path);
         return -1;
@@ -266,29 +359,30 @@ static int read_erd(Road *r, const char *path, char *text, char *error, size_t s
     long taken = 0;
     double row[64];
     int in_row = 0;
-    while ((line = strtok(NULL, "\n")) != NULL) {
-        for (char *p = line;;) {
+    while ((status = next_filled_line(lines)) == 1) {
+        for (char *p = lines->text;;) {
             while (*p == ',' || isspace((unsigned char)*p)) p++;
             if (!*p) break;
             char *end;
             double value = strtod(p, &end);
             if (end == p) {
-                snprintf(error, size, "%s: non-numeric value in the data", path);
+                int length = 0;
+                while (p[length] && p[length] != ',' && !isspace((unsigned char)p[length])) length++;
+                snprintf(error, size, "%s: non-numeric value '%.*s' in the data", path, length, p);
                 return -1;
             }
             p = end;
             if (in_row < 64) row[in_row] = value;
             if (++in_row == channels) {
                 double x = (x0 + dx * (double)taken) * x_scale;
-                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right], 0) != 0) {
-                    snprintf(error, size, "%s: out of memory", path);
-                    return -1;
-                }
+                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right], 0) != 0)
+                    return out_of_memory(path, error, size);
                 in_row = 0;
                 taken++;
             }
         }
     }
+    if (status < 0) return out_of_memory(path, error, size);
     if (taken != scans || in_row != 0) {
         snprintf(error, size,
             "%s: unequal or truncated tracks: %ld numbers where the header promises %ld samples x %d channels",
@@ -370,17 +464,18 @@ static int load(Road *r, char *error, size_t size)
     char path[4096];
     if (r->profile && r->profile[0]) snprintf(path, sizeof path, "%s", r->profile);
     else snprintf(path, sizeof path, "%s/profile.csv", r->resources ? r->resources : ".");
-    size_t length = 0;
-    char *text = read_file(path, &length);
-    if (text == NULL) {
+    if (file_problem(path, error, size) != 0) return -1;
+    Lines lines = {fopen(path, "rb"), NULL, 0};
+    if (lines.file == NULL) {
         snprintf(error, size, "%s: no such file", path);
         return -1;
     }
     r->n = 0;
     size_t n = strlen(path);
     int erd = n > 4 && !strcasecmp(path + n - 4, ".erd");
-    int status = erd ? read_erd(r, path, text, error, size) : read_csv(r, path, text, error, size);
-    free(text);
+    int status = erd ? read_erd(r, path, &lines, error, size) : read_csv(r, path, &lines, error, size);
+    fclose(lines.file);
+    free(lines.text);
     if (status == 0) status = check_profile(r, path, !erd, error, size);
     return status;
 }
@@ -443,12 +538,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Road *r = calloc(1, sizeof *r);
     if (r == NULL) return NULL;
     fmu_base_init(&r->base, instanceName, functions, loggingOn);
-    if (!fmu_instantiate_refused(&r->base, fmuType, fmuGUID)) {
+    if (!fmu_instantiate_refused(&r->base, fmuType, fmuGUID) && live_add(r) == 0) {
         r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
         char path[4096];
-        size_t length = 0;
         snprintf(path, sizeof path, "%s/road.txt", r->resources);
-        r->description = read_file(path, &length);
+        r->description = read_file(path);
         if (r->description == NULL) r->description = strdup("");
         char *end = r->description + strlen(r->description);
         while (end > r->description && isspace((unsigned char)end[-1])) *--end = '\0';
@@ -463,7 +557,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c)
 {
     Road *r = c;
-    if (r == NULL) return;
+    if (r == NULL || !live_remove(r)) return;
     free(r->x);
     free(r->line);
     free(r->left);
@@ -569,9 +663,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         fmu_log(&r->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
         return fmi2Error;
     }
-    if (!(communicationStepSize > 0.0)) {
-        fmu_log(&r->base, fmi2Error, "communication step must be > 0 s, got %s", repr(a, sizeof a, communicationStepSize));
-        return fmi2Discard;
+    if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) { /* docs/fmi.md */
+        fmu_log(&r->base, fmi2Error, "fmi2DoStep: ValueError: communication step must be a finite number > 0 s, got %s",
+            repr(a, sizeof a, communicationStepSize));
+        return fmi2Error;
     }
     double end = currentCommunicationPoint + communicationStepSize;
     if (heights_at(r, end) != 0) {

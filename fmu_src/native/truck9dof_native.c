@@ -153,6 +153,7 @@ static int parameter_problems(const Truck *t, char *out, size_t size)
     char value[64];
     for (int k = 0; k < N_PARAMETERS; k++) {
         const ParameterInfo *spec = &PARAMETER_TABLE[k];
+        const ParameterRange *range = &PARAMETER_RANGE[k];
         double v = t->p[k];
         char problem[256] = "";
         if (!isfinite(v))
@@ -164,6 +165,11 @@ static int parameter_problems(const Truck *t, char *out, size_t size)
         else if (spec->non_negative && v < 0.0)
             snprintf(problem, sizeof problem, "parameter '%s' must be >= 0 %s, got %s", spec->name,
                 spec->unit, repr(value, sizeof value, v));
+        else if (range->kind && !(range->low <= v && v <= range->high))
+            snprintf(problem, sizeof problem,
+                "parameter '%s' = %s %s is outside %g to %g %s, the range the model admits for %s",
+                spec->name, repr(value, sizeof value, v), spec->unit, range->low, range->high, spec->unit,
+                range->kind);
         if (problem[0]) {
             if (out[0]) strncat(out, "; ", size - strlen(out) - 1);
             strncat(out, problem, size - strlen(out) - 1);
@@ -233,14 +239,23 @@ static int build_model(Truck *t, char *error, size_t size)
         memcpy(&t->A[row * N], &m->Rx[i * N], N * sizeof(double));
         t->c[row] = m->r0[i];
     }
-    double largest = max_real_eigenvalue(N, t->A);
-    if (overturning >= roll_stiffness || !(largest <= 1e-9)) {
+    if (overturning >= roll_stiffness) {
         snprintf(error, size,
             "roll-unstable set-up: gravity's overturning stiffness m_s*g*(h_s - h_rc) = %.4g N"
             " m/rad exceeds the roll stiffness %.4g N m/rad of springs (k_f, k_r,"
             " spring_track_f/r), anti-roll bars (k_arb_f/r) and tyres (k_t_f/r, track_f/r);"
             " lower h_s or stiffen the suspension",
             overturning, roll_stiffness);
+        return -1;
+    }
+    double largest = max_real_eigenvalue(N, t->A);
+    if (!(largest <= 1e-9)) { /* vehicle_fmi/stepper.py, growing_mode_problem */
+        snprintf(error, size,
+            "unstable set-up: the eigenvalue test finds a growing mode of the equations of motion"
+            " (an eigenvalue with real part %.4g 1/s > 0), e.g. the body pitching over on a"
+            " wheelbase too short for its CoG height; check the stiffnesses, masses, inertias and"
+            " geometry",
+            largest);
         return -1;
     }
     /* outputs [Fz, diagnostics] = H x + D u + (fz0, y0) */
@@ -446,8 +461,19 @@ static void rate(const Truck *t, const double *d, const double *road, double *ou
     }
 }
 
-/* RK4 over each constant-input piece, with unilateral tyre contact. 0, or -1 if not finite. */
-static int step_with_liftoff(Truck *t, double left, double right, const Piece *pieces, int n_pieces)
+/* "road heights left L m, right R m)", the end of every discarded step's message. */
+static const char *road_heights(char *buffer, size_t size, double left, double right)
+{
+    char l[64], r[64];
+    snprintf(buffer, size, "road heights left %s m, right %s m)", repr(l, sizeof l, left),
+        repr(r, sizeof r, right));
+    return buffer;
+}
+
+/* RK4 over each constant-input piece, with unilateral tyre contact. 0, or -1 with why filled
+ * when the result is not finite or a tyre force is beyond any tyre's (vehicle_fmi/stepper.py). */
+static int step_with_liftoff(Truck *t, double end_s, double left, double right, const Piece *pieces,
+    int n_pieces, char *why, size_t size)
 {
     double d[N], k1[N], k2[N], k3[N], k4[N], tmp[N], road[4] = {0};
     memcpy(d, t->buffers[t->current], sizeof d);
@@ -483,19 +509,42 @@ static int step_with_liftoff(Truck *t, double left, double right, const Piece *p
     }
     double values[N_Y];
     outputs_of(t, d, road, values);
-    for (int i = 0; i < N; i++)
-        if (!isfinite(d[i])) return -1;
-    for (int i = 0; i < N_Y; i++)
-        if (!isfinite(values[i])) return -1;
+    int finite = 1;
+    for (int i = 0; i < N; i++) finite &= isfinite(d[i]) != 0;
+    for (int i = 0; i < N_Y; i++) finite &= isfinite(values[i]) != 0;
+    char e[64], heights[192];
+    if (!finite) {
+        snprintf(why, size, "the state is not finite after the step to t = %s s (%s",
+            repr(e, sizeof e, end_s), road_heights(heights, sizeof heights, left, right));
+        return -1;
+    }
+    for (int k = 0; k < N_TYRE_FORCES; k++) {
+        int slot = TYRE_FORCE_SLOTS[k];
+        if (fabs(values[slot]) > MAX_TYRE_FORCE_N) {
+            snprintf(why, size,
+                "%s = %.4g N after the step to t = %s s is beyond +-%g N, more than any tyre can"
+                " carry: the step diverged (%s",
+                OUTPUT_NAMES[slot], values[slot], repr(e, sizeof e, end_s), MAX_TYRE_FORCE_N,
+                road_heights(heights, sizeof heights, left, right));
+            return -1;
+        }
+    }
     memcpy(t->buffers[t->current], d, sizeof d);
     t->liftoff_s += airborne;
     publish(t, values);
     return 0;
 }
 
-/* Advance from time_s by step_s with the front heights held. 0, -1 not finite, -2 no memory. */
-static int step(Truck *t, double time_s, double step_s, double left, double right)
+/* Advance from time_s by step_s with the front heights held. 0; -1, the step discarded, with
+ * why filled; -2 out of memory. */
+static int step(Truck *t, double time_s, double step_s, double left, double right, char *why, size_t size)
 {
+    if (step_s > MAX_STEP_S) {
+        char h[64];
+        snprintf(why, size, "a communication step of %s s is longer than the %g s this FMU takes at"
+            " once; take shorter steps", repr(h, sizeof h, step_s), MAX_STEP_S);
+        return -1;
+    }
     int n = delay_advance(&t->delay, time_s, step_s, left, right);
     if (n < 0) return -2;
     const Piece *pieces = t->delay.pieces;
@@ -525,9 +574,10 @@ static int step(Truck *t, double time_s, double step_s, double left, double righ
         }
         const double *values = next + OPERAND;
         double lowest = fmin(fmin(values[0], values[1]), fmin(values[2], values[3]));
-        double sum = 0.0;
+        double sum = 0.0, highest = 0.0;
         for (int i = 0; i < N_Y; i++) sum += values[i];
-        if (lowest > t->margin_n && isfinite(sum)) {
+        for (int k = 0; k < N_TYRE_FORCES; k++) highest = fmax(highest, fabs(values[TYRE_FORCE_SLOTS[k]]));
+        if (lowest > t->margin_n && highest <= MAX_TYRE_FORCE_N && isfinite(sum)) {
             t->current = 1 - t->current;
             memcpy(t->outputs, values, N_Y * sizeof(double));
             t->outputs[N_Y] = t->liftoff_s;
@@ -535,7 +585,7 @@ static int step(Truck *t, double time_s, double step_s, double left, double righ
             return 0;
         }
     }
-    return step_with_liftoff(t, left, right, pieces, n);
+    return step_with_liftoff(t, time_s + step_s, left, right, pieces, n, why, size);
 }
 
 /* ----- FMI 2.0 ------------------------------------------------------------------------------ */
@@ -558,7 +608,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Truck *t = calloc(1, sizeof *t);
     if (t == NULL) return NULL;
     fmu_base_init(&t->base, instanceName, functions, loggingOn);
-    if (!fmu_instantiate_refused(&t->base, fmuType, fmuGUID)) {
+    if (!fmu_instantiate_refused(&t->base, fmuType, fmuGUID) && live_add(t) == 0) {
         model_defaults(t);
         return t;
     }
@@ -570,7 +620,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c)
 {
     Truck *t = c;
-    if (t == NULL) return;
+    if (t == NULL || !live_remove(t)) return;
     free(t->delay.start);
     free(t->delay.left);
     free(t->delay.right);
@@ -651,6 +701,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         fmu_log(&t->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
         return fmi2Error;
     }
+    if (!(isfinite(h) && h > 0.0)) { /* FMI 2.0 requires > 0: an invalid argument, not a step */
+        fmu_log(&t->base, fmi2Error, "fmi2DoStep: ValueError: communication step must be a finite number > 0 s, got %s",
+            repr(s, sizeof s, h));
+        return fmi2Error;
+    }
     if (!(fabs(t->road_left) <= MAX_ROAD_HEIGHT_M && fabs(t->road_right) <= MAX_ROAD_HEIGHT_M)) {
         fmu_log(&t->base, fmi2Error,
             "road input at t = %s s is not a road height (road_left = %s, road_right = %s; finite"
@@ -659,20 +714,14 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
             MAX_ROAD_HEIGHT_M);
         return fmi2Discard;
     }
-    if (!(h > 0.0)) {
-        fmu_log(&t->base, fmi2Error, "communication step must be > 0 s, got %s", repr(s, sizeof s, h));
-        return fmi2Discard;
-    }
-    int status = step(t, time, h, t->road_left, t->road_right);
+    char why[512];
+    int status = step(t, time, h, t->road_left, t->road_right, why, sizeof why);
     if (status == -2) {
         fmu_log(&t->base, fmi2Error, "fmi2DoStep: out of memory");
         return fmi2Error;
     }
     if (status != 0) {
-        fmu_log(&t->base, fmi2Error,
-            "the state is not finite after the step to t = %s s (road heights left %s m, right %s"
-            " m); step discarded, outputs hold their last values",
-            repr(s, sizeof s, time + h), repr(a, sizeof a, t->road_left), repr(b, sizeof b, t->road_right));
+        fmu_log(&t->base, fmi2Error, "%s; step discarded, outputs hold their last values", why);
         return fmi2Discard;
     }
     t->base.last_successful_time = time + h;

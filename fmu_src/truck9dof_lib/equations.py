@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from vehicle_fmi.parameters import ParameterError
+from vehicle_fmi.stepper import growing_mode_problem
 
 # State vector layout. Positions are followed by the generalised velocities (the lateral
 # position of the truck is not a state: no force depends on it) and the two lateral tyre-force
@@ -348,12 +349,15 @@ class TruckEquations(TruckForces):
         return np.linalg.solve(self.A, -(self.B @ road + self.c))
 
     def check_roll_stability(self) -> None:
-        """Refuse a set-up that gravity would roll over (ParameterError naming the remedies)."""
+        """Refuse a set-up that gravity would roll over, then one with any other growing mode
+        (ParameterError naming the test that failed and the remedies)."""
         roll_stiffness, overturning = self.roll_stability_margin()
-        if overturning >= roll_stiffness or np.max(np.linalg.eigvals(self.A).real) > 1e-9:
+        if overturning >= roll_stiffness:
             raise ParameterError(
                 "roll-unstable set-up: gravity's overturning stiffness m_s*g*(h_s - h_rc) ="
                 f" {overturning:.4g} N m/rad exceeds the roll stiffness {roll_stiffness:.4g}"
                 " N m/rad of springs (k_f, k_r, spring_track_f/r), anti-roll bars (k_arb_f/r)"
                 " and tyres (k_t_f/r, track_f/r); lower h_s or stiffen the suspension"
             )
+        if problem := growing_mode_problem(self.A):
+            raise ParameterError(problem)

@@ -12,6 +12,17 @@ from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
+class Plausible:
+    """The values a model admits for one kind of parameter: what a road vehicle can have, with
+    room to spare. Beyond them a number is a slip of a digit or of the units, and the model's
+    numbers stop meaning anything (docs/fmi.md, "Parameters a set-up may have")."""
+
+    kind: str  # what is bounded, in the plural, for the message: "stiffnesses"
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
 class ParameterSpec:
     """One FMU parameter: its FMI name, default, SI unit and meaning."""
 
@@ -20,6 +31,7 @@ class ParameterSpec:
     unit: str
     description: str
     must_be_positive: bool = False
+    plausible: Plausible | None = None
 
 
 class ParameterError(ValueError):
@@ -30,15 +42,22 @@ def range_problems(
     specs: Iterable[ParameterSpec], values: Mapping[str, float], non_negative: Iterable[str] = ()
 ) -> list[str]:
     """Non-finite values, non-positive ones where > 0 is required, negative ones in
-    non_negative: one message per parameter at fault, naming it."""
+    non_negative, and values beyond their plausible range: one message per parameter at fault,
+    naming it."""
     problems = []
     allowed_zero = set(non_negative)
     for spec in specs:
         value = values[spec.name]
+        span = spec.plausible
         if not math.isfinite(value):
             problems.append(f"parameter '{spec.name}' must be finite, got {value}")
         elif spec.must_be_positive and value <= 0.0:
             problems.append(f"parameter '{spec.name}' must be > 0 {spec.unit}, got {value}")
         elif spec.name in allowed_zero and value < 0.0:
             problems.append(f"parameter '{spec.name}' must be >= 0 {spec.unit}, got {value}")
+        elif span is not None and not span.low <= value <= span.high:
+            problems.append(
+                f"parameter '{spec.name}' = {value} {spec.unit} is outside {span.low:g} to"
+                f" {span.high:g} {spec.unit}, the range the model admits for {span.kind}"
+            )
     return problems

@@ -3,14 +3,16 @@
 A model is a physics package plus a short FMU script whose class derives from VehicleSlave and
 names its parameter table, its libraries and how to build its stepper. This class maps the
 interface contract (README, "Interface contract") onto FMI variables and checks what a master
-hands in: fixed parameters, road heights, call order. The FMU's binary (fmu_src/bridge) turns an
-exception raised here into fmi2Error with the exception's message logged, and leaves the
-instance usable; do_step returns False (fmi2Discard) for a step it refuses.
+hands in: fixed parameters, road heights, step sizes, call order. The FMU's binary
+(fmu_src/bridge) turns an exception raised here into fmi2Error with the exception's message
+logged, and leaves the instance usable; do_step returns False (fmi2Discard) for a step whose
+result it refuses, the state left as before the step.
 """
 
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -190,6 +192,8 @@ class VehicleSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self._stepping:
             raise CallOrderError("fmi2DoStep before fmi2ExitInitializationMode")
+        if not (math.isfinite(step_size) and step_size > 0.0):  # FMI 2.0 requires > 0
+            raise ValueError(f"communication step must be a finite number > 0 s, got {step_size}")
         left, right = self.road_left, self.road_right
         if not (abs(left) <= MAX_ROAD_HEIGHT_M and abs(right) <= MAX_ROAD_HEIGHT_M):
             self.log(
@@ -198,9 +202,6 @@ class VehicleSlave(Fmi2Slave):
                 " step discarded, outputs hold their last values",
                 Fmi2Status.error,
             )
-            return False
-        if not step_size > 0.0:
-            self.log(f"communication step must be > 0 s, got {step_size}", Fmi2Status.error)
             return False
         sim = self._sim
         try:

@@ -29,10 +29,21 @@ LIFTOFF_SUBSTEP_S = 1.0e-4
 N_OUTPUTS = 12
 #: Largest road height accepted [m]: beyond 10 km a value is no height above any datum on Earth.
 MAX_ROAD_HEIGHT_M = 1.0e4
+#: Largest tyre force a step may return [N]. No tyre carries more than about 1e6 N (a mining
+#: truck's); the stiffest tyre a set-up may have (1e8 N/m) pressed by the largest road step
+#: admitted (2 x 10 km) gives 2e12 N, 4e12 N with a full dynamic overshoot. Beyond this bound a
+#: result is a diverging step, not a load.
+MAX_TYRE_FORCE_N = 1.0e13
+#: The tyre forces among the outputs, bounded by MAX_TYRE_FORCE_N: vertical, then lateral.
+TYRE_FORCE_SLOTS = {"Fz_fl": 0, "Fz_fr": 1, "Fz_rl": 2, "Fz_rr": 3, "Fy_f": 8, "Fy_r": 9}
+#: Longest communication step taken [s]: near lift-off a step is 1e5 RK4 sub-steps per 10 s,
+#: and a master that wants longer ones can take several (docs/fmi.md).
+MAX_STEP_S = 10.0
 
 
 class StepError(ArithmeticError):
-    """A step whose result is not finite; the state is left as it was before the step."""
+    """A step not taken (too long, or its result not finite or beyond any tyre's force); the
+    state is left as it was before the step."""
 
 
 class LinearVehicle(Protocol):
@@ -67,11 +78,8 @@ class ExactStepper:
     def __init__(self, eq: LinearVehicle) -> None:
         self.eq = eq
         n = eq.A.shape[0]
-        if np.max(np.linalg.eigvals(eq.A).real) > 1e-9:
-            raise ParameterError(
-                "unstable set-up: the model has a growing mode; check the stiffnesses, masses"
-                " and geometry"
-            )
+        if problem := growing_mode_problem(eq.A):
+            raise ParameterError(problem)
         self.n_states = n
         # Fast-step buffer: [deviation state, u_front(2), u_rear_a(2), u_rear_b(2), 1, outputs].
         self._operand = n + 7
@@ -182,6 +190,11 @@ class ExactStepper:
         The usual case costs one matrix-vector product; the matrix is looked up only when the
         step size or the position of the delayed input's switch within the step changes.
         """
+        if step_s > MAX_STEP_S:
+            raise StepError(
+                f"a communication step of {step_s} s is longer than the {MAX_STEP_S:g} s this FMU"
+                " takes at once; take shorter steps"
+            )
         pieces = self._delay.advance(time_s, step_s, left, right)
         if len(pieces) <= 2 and self._min_force > self._margin_n:
             if len(pieces) == 2:
@@ -197,7 +210,14 @@ class ExactStepper:
             np.dot(self._g, current[1], out=spare[0])
             values = spare[3].tolist()
             lowest = min(values[0], values[1], values[2], values[3])
-            if lowest > self._margin_n and math.isfinite(sum(values)):
+            highest = max(  # the TYRE_FORCE_SLOTS
+                values[0], values[1], values[2], values[3], abs(values[8]), abs(values[9])
+            )
+            if (
+                lowest > self._margin_n
+                and highest <= MAX_TYRE_FORCE_N
+                and math.isfinite(sum(values))
+            ):
                 self._current, self._spare = spare, current
                 values.append(self.liftoff_time_s)
                 self.outputs = values
@@ -248,9 +268,29 @@ class ExactStepper:
                 f"the state is not finite after the step to t = {time_s + step_s} s (road"
                 f" heights left {left} m, right {right} m)"
             )
+        for name, slot in TYRE_FORCE_SLOTS.items():
+            if abs(outputs[slot]) > MAX_TYRE_FORCE_N:
+                raise StepError(
+                    f"{name} = {outputs[slot]:.4g} N after the step to t = {time_s + step_s} s is"
+                    f" beyond +-{MAX_TYRE_FORCE_N:g} N, more than any tyre can carry: the step"
+                    f" diverged (road heights left {left} m, right {right} m)"
+                )
         self._z[: self.n_states] = d
         self.liftoff_time_s += airborne_s
         self._set_outputs(outputs)
+
+
+def growing_mode_problem(a: np.ndarray) -> str | None:
+    """The eigenvalue test: why dx/dt = A x has a mode that grows without bound, or None."""
+    largest = float(np.max(np.linalg.eigvals(a).real))
+    if largest <= 1e-9:
+        return None
+    return (
+        "unstable set-up: the eigenvalue test finds a growing mode of the equations of motion"
+        f" (an eigenvalue with real part {largest:.4g} 1/s > 0), e.g. the body pitching over on"
+        " a wheelbase too short for its CoG height; check the stiffnesses, masses, inertias and"
+        " geometry"
+    )
 
 
 def _check_stands(tyre_forces_n: np.ndarray, values: Mapping[str, float], what: str) -> None:

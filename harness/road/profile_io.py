@@ -14,6 +14,8 @@ import itertools
 import json
 import math
 import re
+import stat
+from array import array
 from collections.abc import Callable
 from pathlib import Path
 
@@ -22,8 +24,26 @@ import pandas as pd
 
 from ..atomic_file import write_atomically
 from ..contract import MAX_ROAD_HEIGHT_M
-from .generator import RoadProfile
+from .generator import MAX_SAMPLES, RoadProfile
 
+#: The widest sample line a profile needs [bytes]: the harness writes at most 51 (three numbers
+#: of 9 significant digits with sign and exponent, two commas and a newline; ERD: 36); the rest
+#: is room for CRLF, quotes and blanks.
+MAX_SAMPLE_LINE_BYTES = 64
+#: The largest profile file read [bytes]: the longest road the harness makes (generator.py), in
+#: lines of that width. A larger file is refused before it is read; RoadProfile.fmu's reader
+#: (fmu_src/native/road_profile.c) has the same limit.
+MAX_PROFILE_BYTES = MAX_SAMPLES * MAX_SAMPLE_LINE_BYTES
+#: Data rows of a CSV converted to numbers at a time: the text of a whole file as Python strings
+#: would take ten times the file's size.
+CSV_CHUNK_ROWS = 100_000
+#: File types that are no profile, by what stat says of them.
+_SPECIAL_FILES = (
+    (stat.S_ISFIFO, "FIFO"),
+    (stat.S_ISCHR, "character device"),
+    (stat.S_ISBLK, "block device"),
+    (stat.S_ISSOCK, "socket"),
+)
 UNIT_SCALE = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "in": 0.0254, "ft": 0.3048, "mils": 2.54e-5}
 
 
@@ -34,11 +54,32 @@ class ProfileFileError(ValueError):
 def read_profile(path: str | Path) -> RoadProfile:
     """Read a .csv or .erd dual-track profile; heights and stations come back in metres."""
     path = Path(path)
-    if not path.is_file():
-        raise ProfileFileError(f"{path}: no such file")
+    if problem := _file_problem(path):
+        raise ProfileFileError(f"{path}: {problem}")
     if path.suffix.lower() == ".erd":
         return _read_erd(path)
     return _read_csv(path)
+
+
+def _file_problem(path: Path) -> str | None:
+    """Why path cannot be a profile, judged from its file system entry alone, before it is
+    opened (a FIFO would block the open, a device or a huge file would be read without end)."""
+    try:
+        info = path.stat()
+    except (OSError, ValueError):
+        return "no such file"
+    if stat.S_ISDIR(info.st_mode):
+        return "is a folder, not a profile file"
+    if not stat.S_ISREG(info.st_mode):
+        kind = next((k for test, k in _SPECIAL_FILES if test(info.st_mode)), "special file")
+        return f"is a {kind}, not a regular file; a profile is a CSV or ERD file"
+    if info.st_size > MAX_PROFILE_BYTES:
+        return (
+            f"{info.st_size} bytes is more than a profile file may have, {MAX_PROFILE_BYTES}"
+            f" bytes ({MAX_SAMPLES // 1_000_000} million samples, the longest road the harness"
+            f" makes, at up to {MAX_SAMPLE_LINE_BYTES} bytes a line); split the road"
+        )
+    return None
 
 
 def write_profile(profile: RoadProfile, path: str | Path) -> Path:
@@ -76,7 +117,7 @@ def _write_csv(profile: RoadProfile, path: Path) -> None:
 def _read_csv(path: Path) -> RoadProfile:
     """Plain CSV with the metadata in the sidecar, or the older form with a '# {json}' line."""
     with path.open(encoding="utf-8", errors="replace") as handle:
-        first = handle.readline()
+        first = handle.readline(1 << 20)  # a metadata line, not a whole file without newlines
     metadata = {}
     header_lines = 1
     if first.startswith("#"):
@@ -92,38 +133,53 @@ def _read_csv(path: Path) -> RoadProfile:
             ) from error
         if not isinstance(metadata, dict):
             raise ProfileFileError(f"{sidecar(path)}: the metadata must be a JSON object")
+    line_of = functools.partial(_file_line, path, header_lines)  # read only for a message
+    parts: dict[str, list[np.ndarray]] = {"x": [], "left": [], "right": []}
     try:
-        table = pd.read_csv(
+        with pd.read_csv(
             path,
             skiprows=header_lines - 1,
             dtype=str,
             keep_default_na=False,
             skip_blank_lines=True,
-        )
+            chunksize=CSV_CHUNK_ROWS,
+        ) as chunks:
+            offset = 0
+            for table in chunks:
+                table.columns = [str(c).strip().lower() for c in table.columns]
+                missing = [c for c in parts if c not in table.columns]
+                if missing:
+                    raise ProfileFileError(
+                        f"{path}: needs columns x,left,right; missing {', '.join(missing)}"
+                    )
+                for name, values in parts.items():
+                    values.append(_numbers(table[name], name, offset, path, line_of))
+                offset += len(table)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise ProfileFileError(f"{path}: not a readable CSV ({error})") from error
-    table.columns = [str(c).strip().lower() for c in table.columns]
-    line_of = functools.partial(_file_line, path, header_lines)  # read only for a message
-    missing = [c for c in ("x", "left", "right") if c not in table.columns]
-    if missing:
-        raise ProfileFileError(f"{path}: needs columns x,left,right; missing {', '.join(missing)}")
-    columns = {}
-    for name in ("x", "left", "right"):
-        text = table[name].fillna("").str.strip()
-        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
-        missing_value = (text == "").to_numpy()
-        non_numeric = np.isnan(values) & ~text.str.lower().isin(["", "nan"]).to_numpy()
-        for problem, bad in (("missing value", missing_value), ("non-numeric value", non_numeric)):
-            if bad.any():
-                row = int(np.argmax(bad))
-                shown = f" {text.iloc[row]!r}" if problem == "non-numeric value" else ""
-                raise ProfileFileError(
-                    f"{path}: {problem}{shown} in column '{name}' at data row {row + 1}"
-                    f" (line {line_of(row)})"
-                )
-        columns[name] = values
+    columns = {name: np.concatenate(values) for name, values in parts.items()}
     metadata.setdefault("source", str(path))
     return _checked(columns["x"], columns["left"], columns["right"], metadata, path, line_of)
+
+
+def _numbers(
+    column: pd.Series, name: str, offset: int, path: Path, line_of: Callable[[int], int]
+) -> np.ndarray:
+    """One column of a chunk of data rows, the first of them row `offset` (from 0), as
+    numbers; a missing or non-numeric value is refused naming its row and line."""
+    text = column.fillna("").str.strip()
+    values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+    missing_value = (text == "").to_numpy()
+    non_numeric = np.isnan(values) & ~text.str.lower().isin(["", "nan"]).to_numpy()
+    for problem, bad in (("missing value", missing_value), ("non-numeric value", non_numeric)):
+        if bad.any():
+            row = int(np.argmax(bad))
+            shown = f" {text.iloc[row]!r}" if problem == "non-numeric value" else ""
+            raise ProfileFileError(
+                f"{path}: {problem}{shown} in column '{name}' at data row {offset + row + 1}"
+                f" (line {line_of(offset + row)})"
+            )
+    return values
 
 
 def _file_line(path: Path, header_lines: int, row: int) -> int:
@@ -154,41 +210,53 @@ def _write_erd(profile: RoadProfile, path: Path) -> None:
 
 
 def _read_erd(path: Path) -> RoadProfile:
+    """The header line by line, then the data streamed into one array: reading costs the
+    samples' memory, not the file's."""
     try:
-        text = path.read_text(encoding="ascii", errors="strict")
+        with path.open(encoding="ascii", errors="strict") as handle:
+            head = list(itertools.islice(handle, 3))
+            if len(head) < 3 or not head[0].strip().upper().startswith("ERDFILEV"):
+                raise ProfileFileError(f"{path}: first line must be 'ERDFILEV2.00'")
+            try:
+                storage = [float(v) for v in re.split(r"[,\s]+", head[1].strip()) if v]
+                n_channels, n_scans, spacing = int(storage[0]), int(storage[1]), storage[5]
+                start = storage[6] if len(storage) > 6 else 0.0
+            except (ValueError, IndexError) as error:
+                raise ProfileFileError(
+                    f"{path}: line 2 must be 'NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0'"
+                ) from error
+            keywords = {}
+            line = head[2]
+            while line.strip().upper() != "END":
+                if line.strip():
+                    keywords[line[:8].strip().upper()] = line[8:].rstrip("\n")
+                line = next(handle, None)
+                if line is None:
+                    raise ProfileFileError(f"{path}: no END line closes the header")
+            if n_channels < 2:
+                raise ProfileFileError(
+                    f"{path}: {n_channels} channel(s); a dual-track profile needs 2"
+                )
+            if not (math.isfinite(spacing) and spacing > 0):
+                raise ProfileFileError(f"{path}: sample interval DX must be > 0, got {spacing}")
+            values = array("d")
+            for line in handle:
+                tokens = line.replace(",", " ").split()
+                try:
+                    values.extend(map(float, tokens))
+                except ValueError:
+                    bad = next(t for t in tokens if not _is_number(t))
+                    raise ProfileFileError(
+                        f"{path}: non-numeric value '{bad}' in the data"
+                    ) from None
     except UnicodeDecodeError as error:
         raise ProfileFileError(f"{path}: not a text ERD file ({error})") from error
-    lines = text.splitlines()
-    if len(lines) < 3 or not lines[0].strip().upper().startswith("ERDFILEV"):
-        raise ProfileFileError(f"{path}: first line must be 'ERDFILEV2.00'")
-    try:
-        storage = [float(v) for v in re.split(r"[,\s]+", lines[1].strip()) if v]
-        n_channels, n_scans, spacing = int(storage[0]), int(storage[1]), storage[5]
-        start = storage[6] if len(storage) > 6 else 0.0
-    except (ValueError, IndexError) as error:
+    if len(values) != n_channels * n_scans:
         raise ProfileFileError(
-            f"{path}: line 2 must be 'NCHAN, NSCAN, NSKIP, TYPE, NKEY, DX, X0'"
-        ) from error
-    try:
-        end = next(i for i, line in enumerate(lines) if line.strip().upper() == "END")
-    except StopIteration as error:
-        raise ProfileFileError(f"{path}: no END line closes the header") from error
-    keywords = {line[:8].strip().upper(): line[8:] for line in lines[2:end] if line.strip()}
-    if n_channels < 2:
-        raise ProfileFileError(f"{path}: {n_channels} channel(s); a dual-track profile needs 2")
-    if not (math.isfinite(spacing) and spacing > 0):
-        raise ProfileFileError(f"{path}: sample interval DX must be > 0, got {spacing}")
-    tokens = " ".join(lines[end + 1 :]).replace(",", " ").split()
-    try:
-        values = np.array([float(t) for t in tokens])
-    except ValueError as error:
-        raise ProfileFileError(f"{path}: non-numeric value in the data ({error})") from error
-    if values.size != n_channels * n_scans:
-        raise ProfileFileError(
-            f"{path}: unequal or truncated tracks: {values.size} numbers where the header"
+            f"{path}: unequal or truncated tracks: {len(values)} numbers where the header"
             f" promises {n_scans} samples x {n_channels} channels"
         )
-    data = values.reshape(n_scans, n_channels)
+    data = np.frombuffer(values, dtype=float).reshape(n_scans, n_channels)
     names = keywords.get("SHORTNAM", "").split()
     left_col, right_col = _track_columns(names)
     units = keywords.get("UNITSNAM", "").split()
@@ -205,6 +273,15 @@ def _read_erd(path: Path) -> RoadProfile:
         metadata,
         path,
     )
+
+
+def _is_number(text: str) -> bool:
+    """Whether float() reads text: finds the token to name once a line has failed."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _track_columns(names: list[str]) -> tuple[int, int]:
