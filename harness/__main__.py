@@ -19,4 +19,9 @@ for _number in (signal.SIGINT, signal.SIGTERM):
 
 from .cli import main  # noqa: E402
 
-raise SystemExit(main())
+code = main()
+# Ignored from here on: at exit Python puts back the default action of a signal it handles (not
+# of an ignored one), so a second Ctrl-C while the interpreter shuts down would kill it.
+for _number in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_number, signal.SIG_IGN)
+raise SystemExit(code)

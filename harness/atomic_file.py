@@ -8,6 +8,7 @@ mid-write leaves only a stray `*.tmp`. The file gets the mode any new file of th
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import tempfile
@@ -31,6 +32,7 @@ def write_atomically(path: Path, data: str | bytes) -> Path:
     path = Path(path)
     payload = data.encode("utf-8") if isinstance(data, str) else data
     temporary = None
+    created = [p for p in (path.parent, *path.parent.parents) if not p.exists()]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(
@@ -43,6 +45,9 @@ def write_atomically(path: Path, data: str | bytes) -> Path:
     except BaseException as error:
         if temporary is not None:
             Path(temporary).unlink(missing_ok=True)
+        for folder in created:  # innermost first: a failed write leaves no empty folders
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         if isinstance(error, OSError):
             named = type(error)(error.errno, f"cannot write {path}: {error.strerror}")
             named.output_path = path  # for cli's one line on a full disk

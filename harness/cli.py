@@ -141,5 +141,5 @@ def _disk_full(error: OSError) -> str:
     return (
         f"error: no space left on the disk{f' of {where.parent}' if where else ''}:"
         f" {_one_line(error)}; every file written before it, stored runs among them, is intact"
-        " and none is half-written (free some space, then rerun the same command: it resumes)"
+        " and none is half-written (free some space and rerun the same command)"
     )

@@ -144,7 +144,9 @@ def output_folder(path: Path, option: str = "--out") -> Path:
         raise UsageError(f"{option} {path}: {existing} is a file, not a folder")
     if not os.access(existing, os.W_OK | os.X_OK):
         what = "write into it" if existing == path else f"create it in {existing}"
-        raise UsageError(f"{option} {path}: cannot {what} (permission denied)")
+        read_only = os.statvfs(existing).f_flag & os.ST_RDONLY
+        why = "a read-only file system" if read_only else "permission denied"
+        raise UsageError(f"{option} {path}: cannot {what} ({why})")
     return path
 
 

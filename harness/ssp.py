@@ -27,7 +27,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
-from .archive import check_archive
+from .archive import check_archive, checked_bytes
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
 from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from .drive import test_section
@@ -158,8 +158,13 @@ def write_ssp(
     crossfall: float,
     out: Path,
 ) -> Path:
-    """The .ssp of `vehicle_fmu` on `profile` (shipped in a copy of road_base_fmu)."""
+    """The .ssp of `vehicle_fmu` (a checked copy) on `profile` (in a copy of road_base_fmu)."""
     vehicle_source = f"resources/{vehicle_fmu.name}"
+    if vehicle_source == f"resources/{MODEL_IDENTIFIER}.fmu":
+        raise UsageError(
+            f"--fmu {vehicle_fmu}: a vehicle FMU named {vehicle_fmu.name} would replace the road's"
+            " in the package; rename it"
+        )
     step = communication_step(profile, speed_m_s)
     entries = {
         "SystemStructure.ssd": system_structure(
@@ -168,7 +173,7 @@ def write_ssp(
         PARAMETERS: parameter_values(speed_m_s, crossfall, ("",)),
         FMPY_PARAMETERS: parameter_values(speed_m_s, crossfall, (f"{ROAD}.", f"{VEHICLE}.")),
         f"resources/{MODEL_IDENTIFIER}.fmu": road_fmu_bytes(road_base_fmu, profile),
-        vehicle_source: vehicle_fmu.read_bytes(),
+        vehicle_source: checked_bytes(vehicle_fmu, "--fmu"),
     }
     return write_fixed_zip(out, entries)
 
@@ -196,7 +201,7 @@ class SystemPackage:
 def read_system(path: Path) -> SystemPackage:
     """Read back an .ssp of `harness ssp`; UsageError when it is something else, ArchiveError
     when its entries are unsafe to unpack."""
-    names = {info.filename for info in check_archive(path, "SSP package")}
+    names = {i.filename for i in check_archive(path, "SSP package") if not i.is_dir()}
     try:
         with zipfile.ZipFile(path) as package:
             ssd = fromstring(package.read("SystemStructure.ssd"))
@@ -222,10 +227,16 @@ def read_system(path: Path) -> SystemPackage:
             raise UsageError(
                 f"{path}: its connections are not the ones 'harness ssp' writes ({written})"
             )
-        if components[VEHICLE] not in names:
+        road_source = f"resources/{MODEL_IDENTIFIER}.fmu"
+        if set(components) != {ROAD, VEHICLE} or components[ROAD] != road_source:
             raise UsageError(
-                f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not in"
-                " the package"
+                f"{path}: its components are not the ones 'harness ssp' writes ('{ROAD}' from"
+                f" {road_source} and '{VEHICLE}' from the vehicle's .fmu)"
+            )
+        if not components[VEHICLE].endswith(".fmu") or components[VEHICLE] not in names:
+            raise UsageError(
+                f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not an"
+                " FMU in the package"
             )
         return SystemPackage(
             path=path,

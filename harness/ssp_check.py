@@ -357,7 +357,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"skipped {host}: pip install {HOST_PACKAGES[host]}", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="ssp-check-") as folder:
         # the hosts get a fresh archive of the checked entries, never the user's file
-        package = replace(package, path=checked_copy(args.system, Path(folder) / args.system.name))
+        copy = Path(folder) / "checked" / args.system.name  # not where the vehicle goes
+        package = replace(package, path=checked_copy(args.system, copy))
         FmuRunner(package.extract_vehicle(Path(folder)))  # refuses one that breaks the contract
         try:
             table = compare(package, hosts, Path(folder))

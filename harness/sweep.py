@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from . import interrupts
 from .atomic_file import write_atomically
-from .fmu_runner import file_sha256
+from .fmu_runner import FmuRunError, file_sha256
 from .runs import PROVENANCE_COLUMNS, RESULT_COLUMNS, RunFailure, RunSpec, run_one
 from .worker_pool import worker_pool
 
@@ -224,8 +224,8 @@ def _on_pool(fmu_path: str, todo, workers: int):
             try:
                 outcome = future.result()
             except BrokenProcessPool as error:
-                raise RuntimeError(
-                    "a worker process died (did the FMU crash the process?); the runs it"
+                raise FmuRunError(
+                    "a worker process died (the FMU crashed it, or it was killed); the runs"
                     " finished are stored, rerun to retry the rest"
                 ) from error
             yield spec, key, outcome

@@ -196,7 +196,7 @@ def test_a_package_without_its_vehicle_fmu_is_refused_naming_the_user_s_file(goo
             if info.filename != "resources/Truck9DoFNative.fmu":
                 copy.writestr(info, package.read(info))
     done = run_harness("ssp-check", lacking, "--host", "fmpy", timeout=120)
-    _one_line_refusal(done, "not in the package")
+    _one_line_refusal(done, "not an FMU in the package")
     assert str(lacking) in done.stderr and "ssp-check-" not in done.stderr
 
 
@@ -273,3 +273,109 @@ def test_a_checked_copy_holds_the_same_files_and_rewrites_inner_fmus(good_system
                 assert {n: inner_a.read(n) for n in inner_a.namelist()} == {
                     n: inner_b.read(n) for n in inner_b.namelist()
                 }
+
+
+# ----- found by an outside review ----------------------------------------------------------------
+def _encrypted_flag(path: Path) -> Path:
+    """Set the 'encrypted' bit of the last entry in its local header and central directory."""
+    data = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as archive:
+        last = archive.infolist()[-1]
+    data[last.header_offset + 6] |= 1  # local file header: general purpose flags
+    central = data.rindex(b"PK\x01\x02")  # the last central directory record
+    data[central + 8] |= 1
+    path.write_bytes(bytes(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("extra", "why"),
+    [
+        ([(".", b"")], "names the archive's own folder"),
+        ([("./", b"")], "names the archive's own folder"),
+        ([("resources/a", b"x"), ("resources/a/b", b"y")], "is both a file and a folder"),
+        ([("binaries/linux64", b"x")], "is both a file and a folder"),
+        ([("resources/x.txt", b"secret")], "is encrypted"),
+    ],
+)
+def test_more_entries_no_fmu_may_have_are_refused_in_one_line(native_fmu, tmp_path, extra, why):
+    evil = with_entries(native_fmu, tmp_path / "evil.fmu", extra)
+    if why == "is encrypted":
+        _encrypted_flag(evil)
+    road = tmp_path / "road.csv"
+    assert run_harness("profile", "--iri", "2", "--length", "30", "--out", road).returncode == 0
+    _one_line_refusal(run_harness("drive", "--road", road, "--fmu", evil), why)
+
+
+def test_ssp_ships_a_checked_copy_of_the_vehicle_not_its_bytes(native_fmu, road_fmu, tmp_path):
+    """A hostile zip in front of a good one: Python reads the good one (the last directory),
+    a reader that starts at the first local header the hostile one."""
+    victim = Victim(tmp_path / "outside")
+    hostile = io.BytesIO()
+    with zipfile.ZipFile(hostile, "w") as front:
+        front.writestr(victim.climbing_name(), b"pwned\n")
+    disguised = tmp_path / "Vehicle.fmu"
+    disguised.write_bytes(hostile.getvalue() + native_fmu.read_bytes())
+    out = tmp_path / "x.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "30", "--fmu", disguised, "--road-fmu", road_fmu,
+        "--out", out,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    with zipfile.ZipFile(out) as package:
+        shipped = package.read("resources/Vehicle.fmu")
+    assert not shipped.startswith(hostile.getvalue())
+    assert b"pwned" not in shipped and shipped.startswith(b"PK\x03\x04")
+    with zipfile.ZipFile(io.BytesIO(shipped)) as vehicle, zipfile.ZipFile(native_fmu) as good:
+        assert {i.filename for i in vehicle.infolist()} <= {i.filename for i in good.infolist()}
+    assert victim.untouched()
+
+
+def test_a_vehicle_named_like_the_road_is_refused(native_fmu, road_fmu, tmp_path):
+    clash = tmp_path / "RoadProfile.fmu"
+    clash.write_bytes(native_fmu.read_bytes())
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "30", "--fmu", clash, "--road-fmu", road_fmu,
+        "--out", tmp_path / "x.ssp",
+    )  # fmt: skip
+    _one_line_refusal(done, "would replace the road's")
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def _with_ssd(system: Path, target: Path, old: bytes, new: bytes) -> Path:
+    with zipfile.ZipFile(system) as package, zipfile.ZipFile(target, "w") as copy:
+        for info in package.infolist():
+            data = package.read(info)
+            if info.filename == "SystemStructure.ssd":
+                assert old in data
+                data = data.replace(old, new)
+            copy.writestr(info, data)
+    return target
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "why"),
+    [
+        (b'source="resources/Truck9DoFNative.fmu"', b'source="resources/"', "not an FMU in"),
+        (b'source="resources/RoadProfile.fmu"', b'source="resources/road.bin"', "components"),
+    ],
+    ids=["vehicle source a folder", "road source not the road FMU"],
+)
+def test_a_package_whose_components_are_not_ssp_s_is_refused(good_system, tmp_path, old, new, why):
+    package = _with_ssd(good_system, tmp_path / "odd.ssp", old, new)
+    _one_line_refusal(run_harness("ssp-check", package, "--host", "fmpy", timeout=120), why)
+
+
+def test_the_fmus_inside_a_package_share_its_budget(tmp_path, monkeypatch):
+    """Each inner FMU below the limit, all of them together above it: refused (four FMUs of
+    1000 MiB each were accepted, in 44 s and 2.2 GB of memory)."""
+    monkeypatch.setattr(archive, "MAX_UNPACKED_BYTES", 10_000)
+    inner = _zip([("modelDescription.xml", bytes(4_000))])
+    for count, fits in ((2, True), (3, False)):
+        package = tmp_path / f"{count}.ssp"
+        package.write_bytes(_zip([(f"resources/{n}.fmu", inner) for n in range(count)]))
+        if fits:
+            checked_copy(package, tmp_path / f"{count}-copy.ssp")
+        else:
+            with pytest.raises(ArchiveError, match="unpacks to more than"):
+                checked_copy(package, tmp_path / f"{count}-copy.ssp")

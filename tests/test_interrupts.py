@@ -232,8 +232,9 @@ STARTUP_TIMES_S = [0.1 + 0.15 * i for i in range(32)]
 
 @pytest.mark.slow
 def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
-    """In the parent and in starting workers alike: no traceback, no abort, no death by the
-    signal (each was seen, in 2 of about 90 tries and in most tries at worker start-up)."""
+    """In the parent and in starting workers alike, and with a second Ctrl-C 0.12 s later: no
+    traceback, no abort, no death by the signal (each was seen: an abort in 2 of about 90
+    tries, tracebacks at worker start-up, death by a second Ctrl-C in 4 of 40)."""
     from concurrent.futures import ThreadPoolExecutor
 
     def interrupted_at(index: int, seconds: float) -> tuple[float, int, str]:
@@ -245,6 +246,9 @@ def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
         )  # fmt: skip
         time.sleep(seconds)
         os.killpg(process.pid, signal.SIGINT)
+        if index % 2:  # a user who presses Ctrl-C twice: the second one meets the shut-down
+            time.sleep(0.12)
+            os.killpg(process.pid, signal.SIGINT)
         _, stderr = process.communicate(timeout=120)
         return seconds, process.returncode, stderr
 

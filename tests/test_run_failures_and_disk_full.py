@@ -3,11 +3,16 @@ stored is lost."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import subprocess
+import time
+from pathlib import Path
 
 import pytest
 from conftest import ROOT
-from helpers import build_test_fmu, run_harness, sweep_command
+from helpers import build_test_fmu, children, run_harness, sweep_command
 
 from harness.sweep import ResultStore
 
@@ -28,18 +33,59 @@ def test_a_failed_run_is_named_by_its_operating_point_not_a_raw_runspec(tmp_path
     assert "non-finite Fz_fl" in failed[0]
 
 
+@contextlib.contextmanager
+def _tmpfs(folder: Path, options: str):
+    folder.mkdir()
+    mounted = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)], capture_output=True
+    )
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {mounted.stderr.decode().strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "-l", str(folder)], check=True)
+
+
 @pytest.fixture
 def small_disk(tmp_path):
     """A 32 KiB tmpfs: room for a few run files, not for a sweep's twelve."""
-    folder = tmp_path / "small"
-    folder.mkdir()
-    mounted = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=32k", "tmpfs", str(folder)], capture_output=True
+    with _tmpfs(tmp_path / "small", "size=32k") as folder:
+        yield folder
+
+
+def test_a_full_disk_under_a_single_file_command_leaves_no_folder(small_disk, road_fmu):
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "30", "--road-fmu", road_fmu,
+        "--out", small_disk / "new" / "deeper" / "x.ssp",
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.startswith(f"error: no space left on the disk of {small_disk}/new/deeper")
+    assert not list(small_disk.iterdir())
+
+
+def test_a_read_only_disk_is_named_as_such_before_anything_runs(tmp_path):
+    with _tmpfs(tmp_path / "ro", "ro,size=16k") as folder:
+        done = run_harness("sweep", "--out", folder / "s", "--length", "20")
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        f"error: --out {folder}/s: cannot create it in {folder} (a read-only file system)"
     )
-    if mounted.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.decode().strip()}")
-    yield folder
-    subprocess.run(["umount", "-l", str(folder)], check=True)
+
+
+@pytest.mark.slow
+def test_a_worker_killed_from_outside_is_a_failed_run_not_an_internal_error(truck_fmu, tmp_path):
+    out = tmp_path / "s"
+    command = sweep_command(truck_fmu, out, "--iris", "1,2,3,4", length_m=1000.0, workers=2)
+    process = subprocess.Popen(command, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list((out / "runs").glob("*.json")):
+        time.sleep(0.05)
+    os.kill(children(process.pid)[-1], signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 1, stderr
+    assert stderr.strip().splitlines()[-1].startswith("run failed: a worker process died")
+    assert "internal error" not in stderr
 
 
 @pytest.mark.slow
