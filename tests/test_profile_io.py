@@ -15,6 +15,7 @@ from conftest import ROOT
 
 from harness.road.generator import MAX_SAMPLES, RoadProfile, RoadSpec, generate
 from harness.road.profile_io import (
+    MAX_LINE_BYTES,
     MAX_PROFILE_BYTES,
     MAX_SAMPLE_LINE_BYTES,
     ProfileFileError,
@@ -89,6 +90,10 @@ MALFORMED_CSV = [
     ("x,left\n0,0\n0.01,0\n", "missing right"),
     ("x,left,right\n0,0,0\n", "at least 2 samples"),
     ("x,left,right\n0.02,0,0\n0.01,0,0\n0,0,0\n", "stations must increase"),
+    (
+        "x,left,right\n0,0,0\n0.01,\0,0\n",
+        "byte 24 is a NUL byte: a binary file, not a CSV or ERD text profile",
+    ),
 ]
 #: CSV as spreadsheets and other tools write it, which must read as x = 0, 0.01, 0.02 with
 #: left = 1, 2, 3 mm and right = -1, -2, -3 mm; tests/test_road_fmu.py plays each in the FMU.
@@ -111,6 +116,7 @@ MALFORMED_ERD = [
         "ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nUNITSNAMfurlong furlong\nEND\n 0 0\n 0 0\n",
         "unknown unit 'furlong'",
     ),
+    ("ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nEND\n 0 0\n 0\0 0\n", "byte 50 is a NUL byte"),
 ]
 
 
@@ -328,3 +334,106 @@ def test_drive_says_a_folder_is_a_folder(tmp_path):
     done = run_harness("drive", "--road", str(_folder(tmp_path / "road.csv")), timeout=120)
     assert done.returncode == 2
     assert done.stderr.strip() == f"error: {tmp_path / 'road.csv'}: is a folder, not a profile file"
+
+
+# ----- files that are no text --------------------------------------------------------------------
+def _unbroken(path: Path, size: int) -> Path:
+    """A file of `size` letters and no newline, written a MiB at a time."""
+    with path.open("wb") as handle:
+        for start in range(0, size, 1 << 20):
+            handle.write(b"a" * min(1 << 20, size - start))
+    return path
+
+
+#: Good data, 300 kB (past the first block and a parser's read-ahead), then a line with a NUL.
+_GOOD_ROWS = {
+    ".csv": "x,left,right\n" + "".join(f"{i / 100:.2f},0,0\n" for i in range(30_000)),
+    ".erd": "ERDFILEV2.00\n 2, 30002, 1, -1, -1, 0.01, 0\nEND\n" + " 0.000 0.000\n" * 30_000,
+}
+_NUL_ROW = {".csv": b"300.00,0\0,0\n", ".erd": b" 0.000 0\0.000\n"}
+
+
+def _nul_in_data(path: Path) -> Path:
+    path.write_bytes(_GOOD_ROWS[path.suffix].encode() + _NUL_ROW[path.suffix] * 2)
+    return path
+
+
+_BINARY = "is a NUL byte: a binary file, not a CSV or ERD text profile"
+_TOO_LONG = (
+    f"is longer than {MAX_LINE_BYTES} bytes, the longest line a profile may have;"
+    " not a CSV or ERD text profile"
+)
+#: Files under the size limit that are no text, made in a folder, and the words after "PATH: "
+#: that refuse them where the fault is met; tests/test_road_fmu.py holds the C reader to them.
+NOT_TEXT = {}
+for _suffix in (".csv", ".erd"):
+    NOT_TEXT |= {
+        f"600 MB of NUL {_suffix}": (
+            lambda d, s=_suffix: _sparse(d / f"road{s}", 600_000_000),
+            f"byte 0 {_BINARY}",
+        ),
+        f"600 MB without a newline {_suffix}": (
+            lambda d, s=_suffix: _unbroken(d / f"road{s}", 600_000_000),
+            f"line 1 {_TOO_LONG}",
+        ),
+        f"a NUL in a later data line {_suffix}": (
+            lambda d, s=_suffix: _nul_in_data(d / f"road{s}"),
+            f"byte {len(_GOOD_ROWS[_suffix]) + _NUL_ROW[_suffix].index(0)} {_BINARY}",
+        ),
+    }
+
+
+@pytest.mark.parametrize("make, words", NOT_TEXT.values(), ids=NOT_TEXT)
+def test_what_is_no_text_is_refused_where_the_fault_is_met(tmp_path, make, words):
+    """600 MB of NUL bytes took `drive --road` 8 s and 2 GB to be called a CSV without columns
+    x,left,right: pandas held the file as one line. The first NUL byte or a line beyond the
+    limit is refused where it is read, before anything else is."""
+    path = make(tmp_path)
+    refused = in_a_fresh_process(READ_IN_PYTHON, str(path))
+    assert refused["result"] == f"{path}: {words}"
+    assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
+
+
+_TITLE = "ERDFILEV2.00\n 2, 2, 1, -1, -1, 0.01, 0\nTITLE   {}\nEND\n 0 0\n 0 0\n"
+#: (suffix, text, None if it reads, else the words after "PATH: "): a line as long as the limit
+#: reads, a byte more is refused, naming the line; tests/test_road_fmu.py plays them in the FMU.
+LINE_LIMIT = {
+    "a CSV first line of the limit": (
+        ".csv",
+        "#" + "a" * (MAX_LINE_BYTES - 1) + "\nx,left,right\n0,0,0\n0.01,0,0\n",
+        None,
+    ),
+    "a byte more": (
+        ".csv",
+        "#" + "a" * MAX_LINE_BYTES + "\nx,left,right\n0,0,0\n0.01,0,0\n",
+        f"line 1 {_TOO_LONG}",
+    ),
+    "an ERD title of the limit": (".erd", _TITLE.format("t" * (MAX_LINE_BYTES - 8)), None),
+    "a byte more on line 3": (
+        ".erd",
+        _TITLE.format("t" * (MAX_LINE_BYTES - 7)),
+        f"line 3 {_TOO_LONG}",
+    ),
+}
+
+
+@pytest.mark.parametrize("suffix, text, words", LINE_LIMIT.values(), ids=LINE_LIMIT)
+def test_a_line_may_be_as_long_as_the_limit_and_no_longer(tmp_path, suffix, text, words):
+    path = tmp_path / f"road{suffix}"
+    path.write_text(text)
+    if words is None:
+        assert read_profile(path).x.size == 2
+    else:
+        with pytest.raises(ProfileFileError) as refused:
+            read_profile(path)
+        assert str(refused.value) == f"{path}: {words}"
+
+
+def test_the_line_limit_leaves_room_above_the_longest_line_the_harness_writes(tmp_path):
+    """The longest lines the harness writes are metadata (an ERD's COMMENT and TITLE): even for
+    a road read from the deepest path Linux allows, with a long title, a hundredth of the limit."""
+    road = generate(RoadSpec(iri=2.0, seed=1, length_m=1.0))
+    road.metadata |= {"source": "/" + "folder/" * 585, "title": "t" * 1000}
+    for suffix in (".csv", ".erd"):
+        lines = write_profile(road, tmp_path / f"road{suffix}").read_bytes().splitlines()
+        assert max(len(line) for line in lines) < MAX_LINE_BYTES / 100

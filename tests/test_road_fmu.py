@@ -15,9 +15,11 @@ import pytest
 from conftest import ROOT
 from helpers import HandDriven, run_harness
 from test_profile_io import (
+    LINE_LIMIT,
     MALFORMED_CSV,
     MALFORMED_ERD,
     NOT_A_PROFILE,
+    NOT_TEXT,
     SPREADSHEET_CSV,
     THREE_CHANNEL_ERD,
     _sparse,
@@ -165,14 +167,45 @@ def test_what_is_no_profile_file_is_refused_before_it_is_read_in_the_words_of_th
     assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
 
 
-def test_the_c_reader_streams_a_file_at_the_size_limit(road_fmu, tmp_path):
-    """A file of exactly the limit is read (the limit is not lower than stated), a line at a
-    time: 640 MB of NUL bytes cost no memory to find no sample in."""
+def test_the_c_reader_opens_a_file_at_the_size_limit(road_fmu, tmp_path):
+    """A file of exactly the limit is opened (the limit is not lower than stated): 640 MB of NUL
+    bytes are refused at the first, in the words of the harness."""
     path = _sparse(tmp_path / "road.csv", MAX_PROFILE_BYTES)
     read = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path))
     status, message = read["result"]
-    assert status == 3 and message.endswith("a profile needs at least 2 samples, got 0")
+    with pytest.raises(ProfileFileError) as harness_words:
+        read_profile(path)
+    assert status == 3
+    assert message == f"[error] fmi2ExitInitializationMode: ProfileFileError: {harness_words.value}"
     assert read["rss_mb"] < 20, read
+
+
+@pytest.mark.parametrize("make, words", NOT_TEXT.values(), ids=NOT_TEXT)
+def test_what_is_no_text_is_refused_where_the_fault_is_met_in_the_words_of_the_harness(
+    road_fmu, tmp_path, make, words
+):
+    """The C reader grew its line buffer to a 600 MB line of NUL bytes; now it refuses the first
+    NUL byte or a line beyond the limit in the block it reads it in."""
+    path = make(tmp_path)
+    refused = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path), timeout=30)
+    status, message = refused["result"]
+    assert status == 3
+    assert message == f"[error] fmi2ExitInitializationMode: ProfileFileError: {path}: {words}"
+    assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
+
+
+@pytest.mark.parametrize("suffix, text, words", LINE_LIMIT.values(), ids=LINE_LIMIT)
+def test_a_line_may_be_as_long_as_the_limit_and_no_longer_in_the_c_reader_too(
+    road_fmu, tmp_path, suffix, text, words
+):
+    path = tmp_path / f"road{suffix}"
+    path.write_text(text)
+    _, status, log = play(road_fmu, 1, path)
+    if words is None:
+        assert status == 0, log
+    else:
+        assert status == 3
+        assert log[-1] == f"[error] fmi2ExitInitializationMode: ProfileFileError: {path}: {words}"
 
 
 def test_a_missing_file_and_a_bad_speed_are_named(road_fmu, tmp_path):

@@ -11,8 +11,9 @@
  * CSV (x,left,right in m, as `harness profile` writes) or ERD file named by the String
  * parameter `profile`. The file is read with the rules of harness/road/profile_io.py
  * (tests/test_road_fmu.py holds the two readers to the same values and words): refused from its
- * file system entry when it is no regular file or too big, then read a line at a time. Past the
- * profile's end the step returns fmi2Error, never silent zeros.
+ * file system entry when it is no regular file or too big, then read a line at a time and refused
+ * at a NUL byte or a line too long for a text profile. Past the profile's end the step returns
+ * fmi2Error, never silent zeros.
  */
 
 #define FMU_HAS_STRINGS
@@ -105,34 +106,100 @@ static char *read_file(const char *path)
     return text;
 }
 
-/* The file is read a line at a time into one growing buffer, so that reading costs the samples'
- * memory and the longest line, not the file's size. */
+/* The longest line a profile may have [bytes], its '\n' not counted, profile_io.MAX_LINE_BYTES:
+ * room for any header or metadata line (the harness's longest is a few hundred bytes). */
+#define MAX_LINE_BYTES 1048576
+/* The file is read in blocks of profile_io.FIRST_BLOCK_BYTES, each checked before a line of it
+ * is parsed. */
+#define BLOCK_BYTES 65536
+
+/* The file is read a block at a time and handed out a line at a time, so that reading costs the
+ * samples' memory, not the file's. A NUL byte or a line longer than MAX_LINE_BYTES is no text
+ * profile: refused in the block it is met in, in profile_io._TextFile's words. */
 typedef struct {
     FILE *file;
-    char *text;
+    const char *path;
+    char *error;
+    size_t size;
+    char *block;
+    size_t next, filled;  /* block[next, filled) is still to be handed out */
+    long long offset;     /* the file offset of the next block */
+    long long line;       /* the line (from 1) the next block begins in */
+    long long line_start; /* the offset of that line's first byte */
+    char *text;           /* the current line, without its '\n' */
     size_t capacity;
 } Lines;
 
-/* The next line without its '\n': 1, or 0 at the end of the file, -1 out of memory. */
+static int out_of_memory(const char *path, char *error, size_t size)
+{
+    snprintf(error, size, "%s: out of memory", path);
+    return -1;
+}
+
+/* Reads and checks the next block: 1, 0 at the end of the file, -1 refused. Only the line that
+ * began before the block can exceed the limit in it (a block is shorter than the limit). */
+static int read_block(Lines *lines)
+{
+    char *block = lines->block;
+    size_t size = lines->filled = fread(block, 1, BLOCK_BYTES, lines->file);
+    lines->next = 0;
+    if (size == 0) return 0;
+    const char *nul = memchr(block, '\0', size), *newline = memchr(block, '\n', size);
+    long long too_long = lines->line_start + MAX_LINE_BYTES - lines->offset; /* the byte too many */
+    if (too_long >= (long long)size || (newline != NULL && newline - block <= too_long)) too_long = -1;
+    if (nul != NULL && (too_long < 0 || nul - block <= too_long)) {
+        snprintf(lines->error, lines->size,
+            "%s: byte %lld is a NUL byte: a binary file, not a CSV or ERD text profile",
+            lines->path, lines->offset + (long long)(nul - block));
+        return -1;
+    }
+    if (too_long >= 0) {
+        snprintf(lines->error, lines->size,
+            "%s: line %lld is longer than %d bytes, the longest line a profile may have;"
+            " not a CSV or ERD text profile",
+            lines->path, lines->line, MAX_LINE_BYTES);
+        return -1;
+    }
+    for (; newline != NULL; newline = memchr(newline + 1, '\n', size - (size_t)(newline + 1 - block))) {
+        lines->line++;
+        lines->line_start = lines->offset + (newline + 1 - block);
+    }
+    lines->offset += (long long)size;
+    return 1;
+}
+
+/* The next line without its '\n': 1, or 0 at the end of the file, -1 refused or out of memory
+ * (the error written). */
 static int next_line(Lines *lines)
 {
     size_t used = 0;
     for (;;) {
-        if (lines->capacity - used < 2) {
-            size_t grown = lines->capacity ? 2 * lines->capacity : 4096;
+        if (lines->next == lines->filled) {
+            int status = read_block(lines);
+            if (status <= 0) {
+                if (status == 0 && lines->text != NULL) lines->text[used] = '\0';
+                return status < 0 ? -1 : used > 0;
+            }
+        }
+        const char *start = lines->block + lines->next;
+        const char *newline = memchr(start, '\n', lines->filled - lines->next);
+        size_t length = newline != NULL ? (size_t)(newline - start) : lines->filled - lines->next;
+        if (used + length + 1 > lines->capacity) { /* at most MAX_LINE_BYTES + 1: read_block */
+            size_t grown = lines->capacity ? lines->capacity : 4096;
+            while (grown < used + length + 1) grown *= 2;
             char *more = realloc(lines->text, grown);
-            if (more == NULL) return -1;
+            if (more == NULL) return out_of_memory(lines->path, lines->error, lines->size);
             lines->text = more;
             lines->capacity = grown;
         }
-        if (fgets(lines->text + used, (int)(lines->capacity - used), lines->file) == NULL) break;
-        used += strlen(lines->text + used);
-        if (used > 0 && lines->text[used - 1] == '\n') {
-            lines->text[used - 1] = '\0';
+        memcpy(lines->text + used, start, length);
+        used += length;
+        lines->next += length + (newline != NULL);
+        if (newline != NULL) {
+            lines->text[used] = '\0';
             return 1;
         }
     }
-    return used > 0;
 }
 
 /* The next line that is not empty (ERD, as strtok on '\n' reads it), as next_line. */
@@ -184,12 +251,6 @@ static char *unquote(char *field)
         s = trim(s + 1);
     }
     return s;
-}
-
-static int out_of_memory(const char *path, char *error, size_t size)
-{
-    snprintf(error, size, "%s: out of memory", path);
-    return -1;
 }
 
 /* Plain CSV with a header naming x, left and right (any order), or the older form whose first
@@ -257,7 +318,7 @@ static int read_csv(Road *r, const char *path, Lines *lines, char *error, size_t
         if (append(r, &capacity, value[0], value[1], value[2], line_number) != 0)
             return out_of_memory(path, error, size);
     }
-    return status < 0 ? out_of_memory(path, error, size) : 0;
+    return status < 0 ? -1 : 0;
 }
 
 static double unit_scale(const char *unit)
@@ -276,7 +337,7 @@ static double unit_scale(const char *unit)
 static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t size)
 {
     int status = next_filled_line(lines);
-    if (status < 0) return out_of_memory(path, error, size);
+    if (status < 0) return -1;
     if (status == 0 || strncmp(trim(lines->text), "ERDFILEV", 8) != 0) {
         snprintf(error, size, "%s: first line must be 'ERDFILEV2.00'", path);
         return -1;
@@ -284,7 +345,7 @@ static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t
     double storage[7] = {0};
     int count = 0;
     status = next_filled_line(lines);
-    if (status < 0) return out_of_memory(path, error, size);
+    if (status < 0) return -1;
     for (char *p = status ? lines->text : NULL; p != NULL && count < 7;) {
         while (*p == ',' || isspace((unsigned char)*p)) p++;
         if (!*p) break;
@@ -313,7 +374,7 @@ static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t
         if (!strncasecmp(line, "UNITSNAM", 8)) snprintf(units, sizeof units, "%s", line + 8);
         if (!strncasecmp(line, "XUNITS", 6) && strlen(line) > 8) sscanf(line + 8, "%63s", x_units);
     }
-    if (status < 0) return out_of_memory(path, error, size);
+    if (status < 0) return -1;
     if (!ended) {
         snprintf(error, size, "%s: no END line closes the header", path);
         return -1;
@@ -382,7 +443,7 @@ static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t
             }
         }
     }
-    if (status < 0) return out_of_memory(path, error, size);
+    if (status < 0) return -1;
     if (taken != scans || in_row != 0) {
         snprintf(error, size,
             "%s: unequal or truncated tracks: %ld numbers where the header promises %ld samples x %d channels",
@@ -465,16 +526,21 @@ static int load(Road *r, char *error, size_t size)
     if (r->profile && r->profile[0]) snprintf(path, sizeof path, "%s", r->profile);
     else snprintf(path, sizeof path, "%s/profile.csv", r->resources ? r->resources : ".");
     if (file_problem(path, error, size) != 0) return -1;
-    Lines lines = {fopen(path, "rb"), NULL, 0};
+    Lines lines = {.file = fopen(path, "rb"), .path = path, .error = error, .size = size, .line = 1};
     if (lines.file == NULL) {
         snprintf(error, size, "%s: no such file", path);
         return -1;
+    }
+    if ((lines.block = malloc(BLOCK_BYTES)) == NULL) {
+        fclose(lines.file);
+        return out_of_memory(path, error, size);
     }
     r->n = 0;
     size_t n = strlen(path);
     int erd = n > 4 && !strcasecmp(path + n - 4, ".erd");
     int status = erd ? read_erd(r, path, &lines, error, size) : read_csv(r, path, &lines, error, size);
     fclose(lines.file);
+    free(lines.block);
     free(lines.text);
     if (status == 0) status = check_profile(r, path, !erd, error, size);
     return status;

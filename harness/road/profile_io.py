@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import io
 import itertools
 import json
 import math
@@ -34,6 +35,14 @@ MAX_SAMPLE_LINE_BYTES = 64
 #: lines of that width. A larger file is refused before it is read; RoadProfile.fmu's reader
 #: (fmu_src/native/road_profile.c) has the same limit.
 MAX_PROFILE_BYTES = MAX_SAMPLES * MAX_SAMPLE_LINE_BYTES
+#: The longest line a profile may have [bytes], its '\n' not counted: the longest the harness
+#: writes is a metadata line (an ERD COMMENT or TITLE, the older CSV's '# {json}'), a few hundred
+#: bytes and the source's path; the rest is room for any title. A longer line, like a NUL byte,
+#: is no text profile: refused where it is met, before a parser holds it whole. RoadProfile.fmu's
+#: reader has the same limits.
+MAX_LINE_BYTES = 1 << 20
+#: The first bytes of a file, checked for NUL bytes before anything is parsed [bytes].
+FIRST_BLOCK_BYTES = 1 << 16
 #: Data rows of a CSV converted to numbers at a time: the text of a whole file as Python strings
 #: would take ten times the file's size.
 CSV_CHUNK_ROWS = 100_000
@@ -56,6 +65,8 @@ def read_profile(path: str | Path) -> RoadProfile:
     path = Path(path)
     if problem := _file_problem(path):
         raise ProfileFileError(f"{path}: {problem}")
+    with _TextFile(path) as head:
+        head.read(FIRST_BLOCK_BYTES)  # a binary file is refused before it is parsed
     if path.suffix.lower() == ".erd":
         return _read_erd(path)
     return _read_csv(path)
@@ -80,6 +91,48 @@ def _file_problem(path: Path) -> str | None:
             f" makes, at up to {MAX_SAMPLE_LINE_BYTES} bytes a line); split the road"
         )
     return None
+
+
+class _TextFile(io.RawIOBase):
+    """The bytes of a profile file, checked as they are read: the first NUL byte or line longer
+    than MAX_LINE_BYTES is refused there, before a parser takes a binary file whole."""
+
+    def __init__(self, path: Path):
+        self.path, self._file = path, path.open("rb", buffering=0)
+        self._offset = 0  # of the next byte read
+        self._line, self._line_start = 1, 0  # the line that byte is in, and its first byte
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        # a block no longer than the limit: only the line it begins in can exceed it there
+        with memoryview(buffer) as view:
+            size = self._file.readinto(view[:MAX_LINE_BYTES])
+            block = bytes(view[:size])
+        nul, newline = block.find(b"\0"), block.find(b"\n")
+        too_long = self._line_start + MAX_LINE_BYTES - self._offset  # the first byte too many
+        if too_long >= size or 0 <= newline <= too_long:
+            too_long = -1
+        if nul >= 0 and (too_long < 0 or nul <= too_long):
+            raise ProfileFileError(
+                f"{self.path}: byte {self._offset + nul} is a NUL byte: a binary file, not a CSV"
+                " or ERD text profile"
+            )
+        if too_long >= 0:
+            raise ProfileFileError(
+                f"{self.path}: line {self._line} is longer than {MAX_LINE_BYTES} bytes, the"
+                " longest line a profile may have; not a CSV or ERD text profile"
+            )
+        if newline >= 0:
+            self._line += block.count(b"\n")
+            self._line_start = self._offset + block.rfind(b"\n") + 1
+        self._offset += size
+        return size
+
+    def close(self) -> None:
+        self._file.close()
+        super().close()
 
 
 def write_profile(profile: RoadProfile, path: str | Path) -> Path:
@@ -117,7 +170,7 @@ def _write_csv(profile: RoadProfile, path: Path) -> None:
 def _read_csv(path: Path) -> RoadProfile:
     """Plain CSV with the metadata in the sidecar, or the older form with a '# {json}' line."""
     with path.open(encoding="utf-8", errors="replace") as handle:
-        first = handle.readline(1 << 20)  # a metadata line, not a whole file without newlines
+        first = handle.readline(MAX_LINE_BYTES)  # a metadata line, not a file without newlines
     metadata = {}
     header_lines = 1
     if first.startswith("#"):
@@ -136,14 +189,17 @@ def _read_csv(path: Path) -> RoadProfile:
     line_of = functools.partial(_file_line, path, header_lines)  # read only for a message
     parts: dict[str, list[np.ndarray]] = {"x": [], "left": [], "right": []}
     try:
-        with pd.read_csv(
-            path,
-            skiprows=header_lines - 1,
-            dtype=str,
-            keep_default_na=False,
-            skip_blank_lines=True,
-            chunksize=CSV_CHUNK_ROWS,
-        ) as chunks:
+        with (
+            _TextFile(path) as text,
+            pd.read_csv(
+                text,
+                skiprows=header_lines - 1,
+                dtype=str,
+                keep_default_na=False,
+                skip_blank_lines=True,
+                chunksize=CSV_CHUNK_ROWS,
+            ) as chunks,
+        ):
             offset = 0
             for table in chunks:
                 table.columns = [str(c).strip().lower() for c in table.columns]
@@ -213,7 +269,9 @@ def _read_erd(path: Path) -> RoadProfile:
     """The header line by line, then the data streamed into one array: reading costs the
     samples' memory, not the file's."""
     try:
-        with path.open(encoding="ascii", errors="strict") as handle:
+        with io.TextIOWrapper(
+            io.BufferedReader(_TextFile(path), FIRST_BLOCK_BYTES), encoding="ascii"
+        ) as handle:
             head = list(itertools.islice(handle, 3))
             if len(head) < 3 or not head[0].strip().upper().startswith("ERDFILEV"):
                 raise ProfileFileError(f"{path}: first line must be 'ERDFILEV2.00'")
