@@ -225,7 +225,8 @@ def test_kill_9_of_a_sweep_s_parent_leaves_no_process_and_a_resume_gives_the_sam
 
 #: Interrupt times over the start-up of a two-worker sweep [s]: the parent loads numpy, scipy,
 #: pandas, matplotlib and fmpy (about 1.5 s alone, 3 s with a second one beside it), checks
-#: the FMU, then spawns the workers, which load the same (another 1.5-3 s). Python's own
+#: the FMU, then spawns the workers, which load the same (another 1.5-3 s); its 1 km runs take
+#: longer than the last interrupt time, so every try is interrupted. Python's own
 #: start-up before the harness's first line (about 25 ms) is Python's: docs/harness.md.
 STARTUP_TIMES_S = [0.1 + 0.15 * i for i in range(32)]
 
@@ -239,7 +240,8 @@ def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
 
     def interrupted_at(index: int, seconds: float) -> tuple[float, int, str]:
         out = tmp_path / f"sweep{index}"
-        command = sweep_command(truck_fmu, out, "--iris", "1,2,3", workers=2)
+        iris = ("--iris", "1,2,3,4,5,6")
+        command = sweep_command(truck_fmu, out, *iris, length_m=1000.0, workers=2)
         process = subprocess.Popen(
             command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
             start_new_session=True,
@@ -254,7 +256,7 @@ def test_ctrl_c_at_any_moment_of_start_up_is_a_quiet_130(truck_fmu, tmp_path):
 
     with ThreadPoolExecutor(2) as tries:  # two at a time: a busy machine, as in CI
         outcomes = list(tries.map(interrupted_at, range(len(STARTUP_TIMES_S)), STARTUP_TIMES_S))
-    quiet = re.compile(r"^interrupted(; \d+ of 3 runs stored, resume with the same command)?$")
+    quiet = re.compile(r"^interrupted(; \d+ of 6 runs stored, resume with the same command)?$")
     bad = [
         (seconds, rc, stderr)
         for seconds, rc, stderr in outcomes
