@@ -153,12 +153,17 @@ PLAY_IN_C = """
 """
 
 
-@pytest.mark.parametrize("make, words", NOT_A_PROFILE.values(), ids=NOT_A_PROFILE)
-def test_what_is_no_profile_file_is_refused_before_it_is_read_in_the_words_of_the_harness(
+REFUSED_CHEAPLY = {**NOT_A_PROFILE, **NOT_TEXT}
+
+
+@pytest.mark.parametrize("make, words", REFUSED_CHEAPLY.values(), ids=REFUSED_CHEAPLY)
+def test_what_is_no_profile_file_is_refused_at_once_in_the_words_of_the_harness(
     road_fmu, tmp_path, make, words
 ):
-    """The C reader rose to 1 GiB of RSS to refuse a 1 GiB file, and a FIFO hung
-    fmi2ExitInitializationMode; the refusal now comes from the file system entry alone."""
+    """The C reader rose to 1 GiB of RSS to refuse a 1 GiB file, a FIFO hung
+    fmi2ExitInitializationMode, and a 600 MB line of NUL bytes grew its line buffer to 600 MB:
+    a file is now refused by its file system entry alone, and text by the first NUL byte or
+    overlong line, in the block it is read in."""
     path = make(tmp_path)
     refused = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path), timeout=30)
     status, message = refused["result"]
@@ -178,20 +183,6 @@ def test_the_c_reader_opens_a_file_at_the_size_limit(road_fmu, tmp_path):
     assert status == 3
     assert message == f"[error] fmi2ExitInitializationMode: ProfileFileError: {harness_words.value}"
     assert read["rss_mb"] < 20, read
-
-
-@pytest.mark.parametrize("make, words", NOT_TEXT.values(), ids=NOT_TEXT)
-def test_what_is_no_text_is_refused_where_the_fault_is_met_in_the_words_of_the_harness(
-    road_fmu, tmp_path, make, words
-):
-    """The C reader grew its line buffer to a 600 MB line of NUL bytes; now it refuses the first
-    NUL byte or a line beyond the limit in the block it reads it in."""
-    path = make(tmp_path)
-    refused = in_a_fresh_process(PLAY_IN_C, str(road_fmu), str(path), timeout=30)
-    status, message = refused["result"]
-    assert status == 3
-    assert message == f"[error] fmi2ExitInitializationMode: ProfileFileError: {path}: {words}"
-    assert refused["rss_mb"] < 20 and refused["seconds"] < 2, refused
 
 
 @pytest.mark.parametrize("suffix, text, words", LINE_LIMIT.values(), ids=LINE_LIMIT)
