@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import stat
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -233,7 +234,9 @@ def test_a_device_entry_and_a_repeated_name_are_refused(tmp_path):
     path.write_bytes(_zip([(fifo, b"")]))
     with pytest.raises(ArchiveError, match="not a file or a folder"):
         check_archive(path)
-    path.write_bytes(_zip([("a.txt", b"1"), ("a.txt", b"2")]))
+    with warnings.catch_warnings():  # zipfile warns of what the test makes on purpose
+        warnings.simplefilter("ignore", UserWarning)
+        path.write_bytes(_zip([("a.txt", b"1"), ("a.txt", b"2")]))
     with pytest.raises(ArchiveError, match="appears twice"):
         check_archive(path)
 
