@@ -32,7 +32,11 @@ def write_atomically(path: Path, data: str | bytes) -> Path:
     path = Path(path)
     payload = data.encode("utf-8") if isinstance(data, str) else data
     temporary = None
-    created = [p for p in (path.parent, *path.parent.parents) if not p.exists()]
+    created = []  # the folders this write makes, innermost first
+    folder = path.parent
+    while not folder.exists():
+        created.append(folder)
+        folder = folder.parent
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(

@@ -66,7 +66,7 @@ def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
             raise UsageError(str(error)) from error
 
 
-def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore):
+def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore, results_csv: bool = True):
     """execute() with the command's pool options; failed runs reported on stderr."""
     keys, failures = execute(
         fmu,
@@ -75,6 +75,7 @@ def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore):
         workers=args.workers,
         scheduler=args.scheduler,
         progress=not args.no_progress,
+        results_csv=results_csv,
     )
     for failure in failures[:10]:
         print(f"run failed: {failure.spec.describe()}: {failure.message}", file=sys.stderr)

@@ -155,8 +155,11 @@ def execute(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    results_csv: bool = True,
 ) -> tuple[list[str], list[RunFailure]]:
     """Run every spec not yet in the store. Returns (keys of all specs, failures).
+
+    results_csv=False leaves the folder's results.csv to the caller (compare writes its own).
 
     Raises interrupts.BatchInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
     """
@@ -196,7 +199,8 @@ def execute(
         raise interrupts.BatchInterrupted(stored, len(specs)) from None
     finally:
         bar.close()
-    store.write_csv(keys)  # results.csv: the runs of this sweep
+    if results_csv:
+        store.write_csv(keys)  # results.csv: the runs of this sweep
     return keys, failures
 
 

@@ -28,7 +28,8 @@ from ..cli_common import (
 )
 from ..fmu_runner import FmuRunner
 from ..study_commands import GRID_OPTIONS, check_setups, run_specs
-from .folder import RunStore, check_folder, write_files
+from ..sweep import ResultStore
+from .folder import check_folder, write_files
 from .grid import compare_specs, default_grid
 from .report import future_work_5, report_files
 from .table import ONE_SEED, comparison_table
@@ -147,11 +148,11 @@ def run(args: argparse.Namespace) -> int:
     check_folder(out)
     if len(grid["seeds"]) < 2:
         print(f"warning: {ONE_SEED}", file=sys.stderr)
-    store = RunStore(out)
+    store = ResultStore(out)
     frames, failed = [], 0
     for label, runner in zip(labels, runners):
         print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
-        keys, failures = run_specs(args, runner.path, specs, store)
+        keys, failures = run_specs(args, runner.path, specs, store, results_csv=False)
         failed += len(failures)
         frames.append(store.load(keys).assign(model=label))
     if failed:

@@ -12,12 +12,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterable
 from pathlib import Path
 
 from ..atomic_file import write_atomically
 from ..cli_common import UsageError
-from ..sweep import ResultStore
 
 #: The files compare replaces whole on every run.
 OUTPUTS = ("results.csv", "comparison.csv", "report.md", "report.html")
@@ -75,11 +73,3 @@ def write_files(out: Path, texts: dict[str, str]) -> None:
     for name, data in payloads.items():
         write_atomically(out / name, data)
     _record(out, {name: [sha] for name, sha in new.items()})
-
-
-class RunStore(ResultStore):
-    """DIR's run store. results.csv is compare's own (every model, a `model` column), written
-    by write_files with the other outputs: each model's sweep must not replace it."""
-
-    def write_csv(self, keys: Iterable[str] | None = None) -> Path:
-        return self.directory / "results.csv"
