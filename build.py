@@ -14,6 +14,10 @@ two builds of one model with one model identifier. The archive is written reprod
 timestamps, sorted entries, a deterministic compile), so the same sources give the same FMU
 sha256, which results are keyed by.
 
+The example FMUs of examples/ (EXAMPLE_FMUS: ForeignTruck, a vehicle FMU with names and units of
+its own) are built the same way, shipping truck9dof_lib and vehicle_fmi, with their vehicle file
+copied beside them (build/ForeignTruck.toml).
+
 Usage: python build.py [--dest build] [Name ...]
 """
 
@@ -47,6 +51,10 @@ NATIVE = FMU_SRC / "native"
 #: Native FMUs -> the Python model whose equations and variables they are generated from.
 NATIVE_FMUS = {"Truck9DoFNative": "Truck9DoF"}
 ROAD_FMU = "RoadProfile"
+#: Example FMUs of examples/ -> their script; each ships fmu_src's EXAMPLE_LIBRARIES, and its
+#: vehicle file (<Name>.toml beside the script) is copied beside the FMU.
+EXAMPLE_FMUS = {"ForeignTruck": ROOT / "examples" / "foreign_vehicle" / "ForeignTruck.py"}
+EXAMPLE_LIBRARIES = ("truck9dof_lib", SHARED_LIBRARY)
 #: Platforms whose binary the FMU carries: only the one the bridge is compiled for.
 PLATFORM = "linux64"
 
@@ -191,6 +199,19 @@ def build(name: str, script: Path, dest: Path) -> Path:
     return build_fmu(script, dest, libraries(script))
 
 
+def build_example(name: str, dest: Path) -> Path:
+    """An example FMU of examples/ (the truck's physics behind names of its own), with its
+    vehicle file beside it."""
+    script = EXAMPLE_FMUS[name]
+    if not script.is_file():
+        raise BuildError(f"{script} is missing: this tree has no examples/")
+    if str(FMU_SRC) not in sys.path:
+        sys.path.insert(0, str(FMU_SRC))
+    path = build_fmu(script, dest, tuple(FMU_SRC / n for n in EXAMPLE_LIBRARIES))
+    shutil.copyfile(script.with_suffix(".toml"), dest / f"{name}.toml")
+    return path
+
+
 def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe) -> dict:
     """The entries of a native FMU: its binaries (linux64, and win64 when the MinGW cross
     compiler is installed: `apt-get install gcc-mingw-w64-x86-64`), its C sources under
@@ -301,16 +322,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dest", type=Path, default=ROOT / "build")
     args = parser.parse_args(argv)
     sources = fmu_sources()
-    unknown = sorted(set(args.names) - set(sources) - set(NATIVE_FMUS) - {ROAD_FMU})
+    known = {*sources, *NATIVE_FMUS, ROAD_FMU, *EXAMPLE_FMUS}
+    unknown = sorted(set(args.names) - known)
     if unknown:
-        print(f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC}", file=sys.stderr)
+        print(
+            f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC} or examples/",
+            file=sys.stderr,
+        )
         return 2
-    for name in args.names or [*sources, *NATIVE_FMUS, ROAD_FMU]:
+    # A copy of fmu_src/ and build.py alone (as a test makes one) has no examples/ to build.
+    examples = [name for name, script in EXAMPLE_FMUS.items() if script.is_file()]
+    for name in args.names or [*sources, *NATIVE_FMUS, ROAD_FMU, *examples]:
         try:
             if name == ROAD_FMU:
                 path = build_road(args.dest)
             elif name in NATIVE_FMUS:
                 path = build_native(name, args.dest)
+            elif name in EXAMPLE_FMUS:
+                path = build_example(name, args.dest)
             else:
                 path = build(name, sources[name], args.dest)
         except BuildError as error:

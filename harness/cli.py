@@ -24,6 +24,7 @@ from .road.generator import RoadSpecError
 from .road.profile_io import ProfileFileError
 from .runs import CriteriaError
 from .sweep import SchedulerUnreachableError
+from .vehicle import VehicleFileError
 
 #: Exceptions that mean "the input is wrong": exit code 2.
 BAD_INPUT = (
@@ -33,6 +34,7 @@ BAD_INPUT = (
     ProfileFileError,
     RoadSpecError,
     ContractError,
+    VehicleFileError,
     TraceError,
     FmuSetupError,
     RunInputError,

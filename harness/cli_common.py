@@ -60,6 +60,16 @@ def add_fmu_argument(
     parser.add_argument("--fmu", type=Path, default=default, help=f"{what} (default: %(default)s)")
 
 
+def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    """--vehicle FILE: the vehicle file that maps a foreign FMU onto the contract."""
+    parser.add_argument(
+        "--vehicle",
+        type=Path,
+        help="vehicle file (.toml) mapping an FMU with names of its own onto the contract"
+        " (default: <FMU name>.toml beside the FMU, if there is one; docs/harness.md)",
+    )
+
+
 def add_override_argument(parser: argparse.ArgumentParser) -> None:
     """--set NAME=VALUE, repeatable; read back with parse_overrides."""
     parser.add_argument(
@@ -67,7 +77,7 @@ def add_override_argument(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="FMU parameter override in SI units (repeatable)",
+        help="FMU parameter override, in the FMU's names and units (repeatable)",
     )
 
 

@@ -107,7 +107,14 @@ SPREAD_SEEDS = tuple(range(5))
 
 def spread_specs() -> list[RunSpec]:
     return [
-        RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=s, study="seed_spread")
+        RunSpec(
+            speed_kmh=v,
+            iri=i,
+            crossfall_pct=c,
+            seed=s,
+            study="seed_spread",
+            normalisation="dissertation",
+        )
         for v in SPREAD_SPEEDS
         for i in SPREAD_IRIS
         for c in SPREAD_CROSSFALLS

@@ -1,12 +1,18 @@
-"""Road-damage criteria of one run (source sections 2.1.1 and 3).
+"""Road-damage criteria of one run (source sections 2.1.1 and 3), for a vehicle of N axles.
 
-Forces are sampled once per road sample: at sample k the front axle stands on station x_k and
-the rear axle on x_k - L. Every criterion is taken over the test section (x >= 0, after the
-lead-in) and, for the rear tyres, over the samples where the rear axle is on it.
+Forces are sampled once per road sample: at sample k the first axle stands on station x_k and
+axle j on x_k - x_j (x_j its distance behind the first). Every criterion is taken over the test
+section (x >= 0, after the lead-in), each axle's force read when that axle stands on the
+station.
+
+The aggregate criteria are normalised by a static aggregate: the dissertation's base model's
+(STATIC_A1_N, STATIC_A4_N4) in `reproduce`, so that Tables E.1-E.49 compare as published; the
+vehicle's own (`static_aggregates`) everywhere else. The absolute values are reported too.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,58 +22,78 @@ TYRES = ("fl", "fr", "rl", "rr")
 #: front + rear static tyre force per side, 30 588 + 39 029 N, and their fourth powers.
 STATIC_A1_N = 69_617.0
 STATIC_A4_N4 = 3.2e18
+DISSERTATION_STATIC = (STATIC_A1_N, STATIC_A4_N4)
 PERCENTILES = (95, 99)
+POWERS = (1, 4)
+SIDES = ("L", "R")
+#: Unit of an absolute aggregate of each power, in its column name.
+POWER_UNIT = {1: "N", 4: "N4"}
 
 
 @dataclass(frozen=True)
 class SectionForces:
-    """Tyre forces on the test section, each trace aligned to road stations [N]."""
+    """Tyre forces on the test section, each trace aligned to road stations [N].
+
+    labels name the wheels left then right for each axle, front to rear (fl, fr, rl, rr for
+    two axles); forces[label] is that wheel's force when its axle stands on each station.
+    """
 
     stations_m: np.ndarray
-    front_left: np.ndarray
-    front_right: np.ndarray
-    rear_left: np.ndarray  # rear tyre force when the rear axle is at the same station
-    rear_right: np.ndarray
+    labels: tuple[str, ...]
+    forces: Mapping[str, np.ndarray]
 
     def traces(self) -> tuple[np.ndarray, ...]:
-        """The four tyre-force traces, fl, fr, rl, rr."""
-        return (self.front_left, self.front_right, self.rear_left, self.rear_right)
+        """Every wheel's trace, in label order."""
+        return tuple(self.forces[label] for label in self.labels)
+
+    def side(self, side: str) -> list[np.ndarray]:
+        """The traces of one wheel path (L or R), front to rear."""
+        index = SIDES.index(side)
+        return [self.forces[label] for label in self.labels[index::2]]
 
 
 def align_to_stations(
-    forces: dict[str, np.ndarray],
-    front_stations_m: np.ndarray,
-    wheelbase_m: float,
+    forces: Mapping[str, np.ndarray],
+    first_axle_stations_m: np.ndarray,
+    axle_positions_m: Sequence[float],
     section_m: tuple[float, float],
+    labels: Sequence[str] = TYRES,
 ) -> SectionForces:
-    """Cut the traces to the test section and shift the rear by the wheelbase.
+    """Cut the traces to the test section, each axle's read when it stands on the station.
 
-    forces[k] belongs to the front axle at front_stations_m[k]; the rear axle stands on
-    station x when the front is at x + L, so its trace is read at x + L (interpolated when L is
-    not a whole number of samples).
+    forces[label][k] belongs to the first axle at first_axle_stations_m[k]; axle j stands on
+    station x when the first is at x + x_j, so its traces are read there (interpolated when
+    x_j is not a whole number of samples).
     """
-    x = np.asarray(front_stations_m, dtype=float)
+    x = np.asarray(first_axle_stations_m, dtype=float)
     start, end = section_m
     if end - start <= 0:
         raise ValueError(f"empty test section {section_m}")
-    if x[-1] < end + wheelbase_m - 1e-9 * max(1.0, abs(end)):
+    last = float(max(axle_positions_m))
+    if x[-1] < end + last - 1e-9 * max(1.0, abs(end)):
         raise ValueError(
             f"the run ends with the front axle at {x[-1]:.3f} m: the rear axle needs the road up"
-            f" to {end + wheelbase_m:.3f} m to cross the test section ending at {end:.3f} m"
+            f" to {end + last:.3f} m to cross the test section ending at {end:.3f} m"
         )
     keep = (x >= start - 1e-9) & (x <= end + 1e-9)
     stations = x[keep]
-    rear = {
-        side: np.interp(stations + wheelbase_m, x, np.asarray(forces[f"Fz_r{side}"], float))
-        for side in "lr"
-    }
-    return SectionForces(
-        stations_m=stations,
-        front_left=np.asarray(forces["Fz_fl"], float)[keep],
-        front_right=np.asarray(forces["Fz_fr"], float)[keep],
-        rear_left=rear["l"],
-        rear_right=rear["r"],
-    )
+    aligned = {}
+    for axle, position in enumerate(axle_positions_m):
+        for label in labels[2 * axle : 2 * axle + 2]:
+            trace = np.asarray(forces[label], float)
+            aligned[label] = (
+                trace[keep] if position == 0 else np.interp(stations + position, x, trace)
+            )
+    return SectionForces(stations_m=stations, labels=tuple(labels), forces=aligned)
+
+
+def static_aggregates(static_wheel_loads_n: Sequence[float]) -> tuple[float, float]:
+    """The vehicle's own static aggregates (A1 [N], A4 [N^4]) of one wheel path: the sum over
+    axles of half the axle's static load on a level road, to the power n. Both paths share it,
+    as both share the dissertation's, so that a crossfall shows as L above R."""
+    loads = np.asarray(static_wheel_loads_n, float)
+    half_axle = (loads[0::2] + loads[1::2]) / 2.0
+    return float(np.sum(half_axle)), float(np.sum(half_axle**4))
 
 
 def percentage_difference(left: float, right: float) -> float:
@@ -75,16 +101,20 @@ def percentage_difference(left: float, right: float) -> float:
     return 100.0 * (left - right) / (0.5 * (left + right))
 
 
-def aggregate(front: np.ndarray, rear: np.ndarray, power: int) -> np.ndarray:
-    """Eq. 3: the n-th power aggregate force of one side at each station [N^n]."""
-    return front**power + rear**power
+def aggregate(traces: Sequence[np.ndarray], power: int) -> np.ndarray:
+    """Eq. 3: the n-th power aggregate force of one wheel path at each station [N^n]: the sum
+    over its axles."""
+    total = traces[0] ** power
+    for trace in traces[1:]:
+        total = total + trace**power
+    return total
 
 
 def contact_stress_damage(
-    front: np.ndarray, rear: np.ndarray, power: int, areas_m2: tuple[float, float]
+    traces: Sequence[np.ndarray], power: int, areas_m2: Sequence[float]
 ) -> np.ndarray:
     """Eq. 5: sum over axles of (P_j / a_j)^n at each station, a_j the nominal contact area."""
-    return (front / areas_m2[0]) ** power + (rear / areas_m2[1]) ** power
+    return aggregate([trace / area for trace, area in zip(traces, areas_m2)], power)
 
 
 def dafc(a4: np.ndarray, static_a4: float = STATIC_A4_N4) -> float:
@@ -92,38 +122,37 @@ def dafc(a4: np.ndarray, static_a4: float = STATIC_A4_N4) -> float:
     return 1.65 * float(np.std(a4)) / static_a4 + 1.0
 
 
-def criteria(section: SectionForces) -> dict[str, float]:
-    """The results-schema criteria of one run (harness README, 'Results')."""
-    traces = {
-        "fl": section.front_left,
-        "fr": section.front_right,
-        "rl": section.rear_left,
-        "rr": section.rear_right,
-    }
+def criteria(
+    section: SectionForces, static: tuple[float, float] = DISSERTATION_STATIC
+) -> dict[str, float]:
+    """The results-schema criteria of one run (docs/harness.md, 'Results').
+
+    static: (A1, A4) the aggregates are normalised by; the absolute values are the columns
+    named with their unit (A4_L_p95_N4).
+    """
     out: dict[str, float] = {}
-    for tyre, force in traces.items():
+    for label in section.labels:
+        force = section.forces[label]
         mean = float(np.mean(force))
-        out[f"mean_{tyre}"] = mean
-        out[f"dlc_{tyre}"] = float(np.std(force)) / mean  # Eq. 2
-    sides = {
-        "L": (section.front_left, section.rear_left),
-        "R": (section.front_right, section.rear_right),
-    }
+        out[f"mean_{label}"] = mean
+        out[f"dlc_{label}"] = float(np.std(force)) / mean  # Eq. 2
     stats: dict[str, dict[str, float]] = {}
-    for power, static in ((1, STATIC_A1_N), (4, STATIC_A4_N4)):
-        for side, (front, rear) in sides.items():
-            a = aggregate(front, rear, power)
+    for power, normaliser in zip(POWERS, static):
+        for side in SIDES:
+            a = aggregate(section.side(side), power)
             name = f"A{power}_{side}"
             stats[name] = {"mean": float(np.mean(a))}
             for p in PERCENTILES:
                 stats[name][f"p{p}"] = float(np.percentile(a, p))
             for key, value in stats[name].items():
-                out[f"{name}_{key}"] = value / static
+                out[f"{name}_{key}"] = value / normaliser
+                out[f"{name}_{key}_{POWER_UNIT[power]}"] = value
             if power == 4:
-                out[f"dafc_{side}"] = dafc(a)
-    for power in (1, 4):
+                out[f"dafc_{side}"] = dafc(a, normaliser)
+    for power in POWERS:
         for key in ("mean", "p95", "p99"):
             out[f"pd_A{power}_{key}"] = percentage_difference(
                 stats[f"A{power}_L"][key], stats[f"A{power}_R"][key]
             )
+    out["static_A1_N"], out["static_A4_N4"] = static
     return out

@@ -25,15 +25,13 @@ def run(args: argparse.Namespace) -> int:
     spacing = 0.01
     x = np.arange(0.0, 60.0, spacing)
     bump = np.where((x > 20.0) & (x < 20.5), 0.02 * np.sin(np.pi * (x - 20.0) / 0.5) ** 2, 0.0)
-    result = runner.run(
-        bump,
-        np.zeros_like(x),
-        communication_step(spacing, speed),
-        {"speed": speed, "crossfall": args.crossfall},
+    result = runner.drive(
+        bump, np.zeros_like(x), communication_step(spacing, speed), speed, args.crossfall
     )
+    labels = runner.layout.labels
     print(f"{args.fmu.name} (sha256 {runner.sha256[:12]}), 80 km/h, crossfall {args.crossfall:.1%}")
-    print(f"{'x [m]':>8} {'Fz_fl':>9} {'Fz_fr':>9} {'Fz_rl':>9} {'Fz_rr':>9}  [N]")
+    print(f"{'x [m]':>8} " + " ".join(f"{'Fz_' + t:>9}" for t in labels) + "  [N]")
     for i in range(0, len(x) + 1, 250):
-        forces = [result.outputs[k][i] for k in ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")]
+        forces = [result.forces[t][i] for t in labels]
         print(f"{i * spacing:8.1f} " + " ".join(f"{f:9.0f}" for f in forces))
     return 0

@@ -1,8 +1,9 @@
 """`python -m harness drive --road FILE`: a vehicle FMU over a measured (or saved) profile.
 
 The profile (CSV x,left,right or ERD) is fed at its own spacing. The test section runs from
-x = 0 (or the first station, if the file has no lead-in) to one wheelbase before the end, so
-that the rear axle crosses all of it. Prints the criteria and writes them as one CSV row.
+x = 0 (or the first station, if the file has no lead-in) to the vehicle's length (first to
+last axle) before the end, so that the last axle crosses all of it. Prints the criteria and
+writes them as one CSV row; the aggregates are normalised by the vehicle's own static ones.
 """
 
 from __future__ import annotations
@@ -19,25 +20,32 @@ from .cli_common import (
     UsageError,
     add_fmu_argument,
     add_override_argument,
+    add_vehicle_argument,
     existing_fmu,
     output_file,
     parse_overrides,
 )
 from .contract import speed_problem
+from .criteria import static_aggregates
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road.profile_io import read_profile
-from .runs import drive_section, finite_criteria, wheelbase_of
+from .runs import (
+    axle_positions_of,
+    drive_section,
+    finite_criteria,
+    static_wheel_loads,
+    vehicle_columns,
+)
 
 #: Parameters with an option of their own here; --set must not contradict them.
 GRID_OPTIONS = {"speed": "--speed", "crossfall": "--crossfall"}
-PRINTED = ("mean_fl", "mean_fr", "mean_rl", "mean_rr", "dlc_fl", "dlc_rl")
-PRINTED += ("A4_L_p95", "A4_R_p95", "pd_A4_p95")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--road", type=Path, required=True, help="profile file (.csv or .erd)")
     add_fmu_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument("--speed", type=float, default=80.0, help="km/h (0-250, default 80)")
     parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
     add_override_argument(parser)
@@ -45,12 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(handler=run)
 
 
-def test_section(profile: RoadProfile, wheelbase_m: float, name: str) -> tuple[float, float]:
-    """From x = 0 (or the first station) to where the rear axle still has road [m]."""
+def test_section(profile: RoadProfile, last_axle_m: float, name: str) -> tuple[float, float]:
+    """From x = 0 (or the first station) to where the last axle still has road [m]."""
     start = 0.0 if profile.x[0] < 0 <= profile.x[-1] else float(profile.x[0])
-    end = float(profile.x[-1]) - wheelbase_m - profile.spacing_m
+    end = float(profile.x[-1]) - last_axle_m - profile.spacing_m
     if end <= start:
-        raise UsageError(f"{name}: the profile is shorter than the wheelbase")
+        raise UsageError(f"{name}: the profile is shorter than the vehicle (first to last axle)")
     return start, end
 
 
@@ -62,21 +70,14 @@ def run(args: argparse.Namespace) -> int:
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     out = output_file(args.out) if args.out else None
     profile = read_profile(args.road)
-    runner = FmuRunner(existing_fmu(args.fmu))
-    parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0, **overrides}
-    runner.check_parameters(parameters)
-    wheelbase = wheelbase_of(runner, parameters)
-    start, end = test_section(profile, wheelbase, str(args.road))
+    runner = FmuRunner(existing_fmu(args.fmu), args.vehicle)
+    setup = (args.speed / 3.6, args.crossfall / 100.0, tuple(sorted(overrides.items())))
+    runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], overrides))
+    start, end = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), str(args.road))
     section, _ = drive_section(
-        runner,
-        profile.x,
-        profile.left,
-        profile.right,
-        profile.spacing_m,
-        parameters,
-        wheelbase,
-        (start, end),
+        runner, profile.x, profile.left, profile.right, profile.spacing_m, setup, (start, end)
     )
+    static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))
     row = {
         "road": str(args.road),
         "speed_kmh": args.speed,
@@ -84,11 +85,17 @@ def run(args: argparse.Namespace) -> int:
         "overrides": json.dumps(overrides, sort_keys=True),
         "section_start_m": start,
         "section_end_m": end,
-        **finite_criteria(section),
+        **finite_criteria(section, static),
+        "normalisation": "vehicle",
         "fmu_sha256": runner.sha256,
+        **vehicle_columns(runner),
     }
-    for key in PRINTED:
+    labels = runner.layout.labels
+    printed = [f"mean_{t}" for t in labels] + [f"dlc_{t}" for t in labels[::2]]
+    for key in (*printed, "A4_L_p95", "A4_R_p95", "pd_A4_p95"):
         print(f"{key:10s} {row[key]:.6g}")
+    if not runner.layout.gravity_tilt:
+        print(f"note: {runner.layout.describe()}")
     if out:
         write_atomically(out, pd.DataFrame([row]).to_csv(index=False))
         print(f"wrote {out}")

@@ -36,7 +36,9 @@ from fmpy.logging import addLoggerProxy
 
 from . import interrupts
 from .archive import extract_checked
-from .contract import MAX_ROAD_HEIGHT_M, ROAD_INPUTS, TYRE_FORCES, check_contract
+from .contract import MAX_ROAD_HEIGHT_M
+from .vehicle import RoadMode, VehicleLayout, layout_from_model
+from .vehicle_file import beside, read_vehicle_file
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
@@ -89,19 +91,28 @@ def file_sha256(path: Path) -> str:
 
 @dataclass
 class RunResult:
-    """Outputs of one run, sampled at every communication point including t = 0."""
+    """Outputs of one run, sampled at every communication point including t = 0.
+
+    outputs are the FMU's own, in its names and units; forces (from `FmuRunner.drive`) are the
+    vertical tyre forces per wheel label [N, compression positive]."""
 
     time_s: np.ndarray
     outputs: dict[str, np.ndarray]
     log: list[str] = field(default_factory=list)
+    forces: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class FmuRunner:
-    """One vehicle FMU, extracted once, run as often as needed."""
+    """One vehicle FMU, extracted once, run as often as needed.
+
+    vehicle_file maps an FMU with names of its own onto the contract; without one, the harness
+    uses `<FMU name>.toml` beside the FMU if there is one, else the project's conventions
+    (`vehicle`).
+    """
 
     _extracted: dict[str, str] = {}
 
-    def __init__(self, fmu_path: str | Path) -> None:
+    def __init__(self, fmu_path: str | Path, vehicle_file: str | Path | None = None) -> None:
         path = Path(fmu_path)
         if not path.is_file():
             raise FileNotFoundError(f"no FMU at {path}")
@@ -116,9 +127,26 @@ class FmuRunner:
             self.md = read_model_description(self.unzip_dir, validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
             raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
-        self.contract = check_contract(self.md, str(path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
+        self.parameter_names = tuple(
+            v.name for v in self.md.modelVariables if v.causality == "parameter"
+        )
+        if vehicle_file is None and beside(path).is_file():
+            vehicle_file = beside(path)
+        self.vehicle_file = Path(vehicle_file) if vehicle_file is not None else None
+        #: The FMU's sha256, or with a vehicle file the sha256 of both: what results are keyed by.
+        self.identity = self.sha256
+        if self.vehicle_file is not None and self.vehicle_file.is_file():
+            both = self.sha256.encode() + self.vehicle_file.read_bytes()
+            self.identity = hashlib.sha256(both).hexdigest()
+        #: Static wheel loads per set-up (runs.static_wheel_loads).
+        self.static_loads: dict[tuple, tuple[float, ...]] = {}
+        self.layout: VehicleLayout = (
+            read_vehicle_file(self.vehicle_file, self.md)
+            if self.vehicle_file is not None
+            else layout_from_model(self.md, str(path))
+        )
 
     def defaults(self) -> dict[str, float]:
         """Parameter start values from modelDescription.xml."""
@@ -139,33 +167,90 @@ class FmuRunner:
         parameters: Mapping[str, float] | None = None,
         outputs: Sequence[str] | None = None,
     ) -> RunResult:
-        """Feed the front-axle road heights, one sample per communication step.
-
-        Sample k is held over [k*step_s, (k+1)*step_s]; the outputs are read at every
-        communication point, so each array has len(road) + 1 values. Any FMI call that does
-        not return OK (or warning) fails the run with the FMU's log; so does Ctrl-C, between
-        two steps (`interrupts`), so that no half-done call ever yields numbers.
-        """
+        """Feed the road heights under the first axle of an FMU that takes them there (the
+        two-axle contract), one sample per communication step; parameters and outputs in the
+        FMU's names. Sample k is held over [k*step_s, (k+1)*step_s]; see run_inputs."""
         left = np.ascontiguousarray(road_left_m, dtype=float)
         right = np.ascontiguousarray(road_right_m, dtype=float)
         if left.shape != right.shape or left.ndim != 1 or left.size == 0:
             raise RunInputError(
                 f"road tracks must be equal-length 1-D arrays, got {left.shape} and {right.shape}"
             )
-        for name, track in (("road_left", left), ("road_right", right)):
-            bad = ~(np.abs(track) <= MAX_ROAD_HEIGHT_M)
+        if self.layout.mode is not RoadMode.FIRST_AXLE:
+            raise RunInputError(
+                f"{self.path.name} takes the road under each wheel ({self.layout.source}):"
+                " drive it with FmuRunner.drive"
+            )
+        return self.run_inputs(
+            self.layout.first_axle_inputs,
+            np.column_stack([left, right]),
+            step_s,
+            parameters,
+            outputs,
+            road_to_si=1.0,
+        )
+
+    def drive(
+        self,
+        road_left_m: np.ndarray,
+        road_right_m: np.ndarray,
+        step_s: float,
+        speed_m_s: float,
+        crossfall: float,
+        overrides: Mapping[str, float] | None = None,
+        outputs: Sequence[str] = (),
+    ) -> RunResult:
+        """Drive the vehicle over the road under its first axle (one sample per step, spacing =
+        speed x step) at a speed [m/s] and crossfall [1], whatever its layout: the result's
+        forces are per wheel label in N. overrides are FMU parameters in its own names."""
+        layout = self.layout
+        parameters = layout.fmu_parameters(speed_m_s, crossfall, overrides or {})
+        self.check_parameters(parameters)
+        values = {**self.defaults(), **parameters}
+        road = layout.road_matrix(road_left_m, road_right_m, speed_m_s * step_s, crossfall, values)
+        wanted = [*layout.force_outputs, *(n for n in outputs if n not in layout.force_outputs)]
+        result = self.run_inputs(
+            layout.road_inputs, road, step_s, parameters, wanted, road_to_si=layout.road_to_si
+        )
+        result.forces = layout.wheel_forces(result.outputs)
+        return result
+
+    def run_inputs(
+        self,
+        inputs: Sequence[str],
+        road: np.ndarray,
+        step_s: float,
+        parameters: Mapping[str, float] | None = None,
+        outputs: Sequence[str] | None = None,
+        road_to_si: float = 1.0,
+    ) -> RunResult:
+        """Feed road[k] (one column per input, FMU units; road_to_si converts to m) over step k.
+
+        The outputs are read at every communication point, so each array has len(road) + 1
+        values. Any FMI call that does not return OK (or warning) fails the run with the FMU's
+        log; so does Ctrl-C, between two steps (`interrupts`), so that no half-done call ever
+        yields numbers.
+        """
+        road = np.ascontiguousarray(road, dtype=float)
+        if road.ndim != 2 or road.shape[1] != len(inputs) or road.shape[0] == 0:
+            raise RunInputError(
+                f"the road must be one column per input ({len(inputs)}), got shape {road.shape}"
+            )
+        for column, name in enumerate(inputs):
+            track = road[:, column]
+            bad = ~(np.abs(track * road_to_si) <= MAX_ROAD_HEIGHT_M)
             if bad.any():
                 index = int(np.argmax(bad))
                 raise RunInputError(
-                    f"{name} sample {index} is {track[index]} m: road heights must be finite and"
-                    f" within +-{MAX_ROAD_HEIGHT_M:g} m"
+                    f"{name} sample {index} is {track[index] * road_to_si} m: road heights must"
+                    f" be finite and within +-{MAX_ROAD_HEIGHT_M:g} m"
                 )
         if not (np.isfinite(step_s) and step_s > 0):
             raise RunInputError(f"communication step must be > 0 s, got {step_s}")
         names = tuple(outputs) if outputs is not None else self.output_names
-        unknown = [n for n in names if n not in self.variables]
+        unknown = [n for n in (*names, *inputs) if n not in self.variables]
         if unknown:
-            raise RunInputError(f"{self.path.name} has no output named {', '.join(unknown)}")
+            raise RunInputError(f"{self.path.name} has no variable named {', '.join(unknown)}")
         parameters = dict(parameters or {})
         self.check_parameters(parameters)
 
@@ -175,7 +260,7 @@ class FmuRunner:
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(ctypes.byref(callbacks))
-        n = left.size
+        n = road.shape[0]
         samples = np.empty((n + 1, len(names)))
         with interrupts.deferred(), _collecting_log(log):
             try:
@@ -208,13 +293,7 @@ class FmuRunner:
                         what="rejected a parameter",
                         error=FmuSetupError,
                     )
-                self._call(
-                    fmu,
-                    log,
-                    "setReal",
-                    [self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1])],
-                    [left[0], right[0]],
-                )
+                self._call(fmu, log, "setReal", [self._vr(i) for i in inputs], list(road[0]))
                 self._call(
                     fmu,
                     log,
@@ -223,7 +302,7 @@ class FmuRunner:
                     error=FmuSetupError,
                 )
                 initialised = True
-                self._loop(fmu, left, right, step_s, names, samples, log)
+                self._loop(fmu, inputs, road, step_s, names, samples, log)
             finally:
                 if initialised:
                     with contextlib.suppress(Exception):  # already failing: free it regardless
@@ -239,9 +318,12 @@ class FmuRunner:
             time_s=np.arange(n + 1) * step_s, outputs=dict(zip(names, samples.T)), log=log
         )
 
-    def check_setup(self, parameters: Mapping[str, float]) -> None:
-        """Raise what run() would raise for these parameters, at the cost of one 1 ms step."""
-        self.run(np.zeros(1), np.zeros(1), 1e-3, parameters, outputs=TYRE_FORCES[:1])
+    def check_setup(
+        self, speed_m_s: float, crossfall: float, overrides: Mapping[str, float] | None = None
+    ) -> RunResult:
+        """Raise what drive() would raise for this set-up, at the cost of one 1 ms step; the
+        result's forces at t = 0 are the static wheel loads on a level road with the crossfall."""
+        return self.drive(np.zeros(1), np.zeros(1), 1e-3, speed_m_s, crossfall, overrides)
 
     def check_parameters(self, parameters: Mapping[str, float]) -> None:
         """Refuse names the FMU has no parameter for, and non-numbers, naming them."""
@@ -251,7 +333,7 @@ class FmuRunner:
             if self.variables.get(n) is None or self.variables[n].causality != "parameter"
         ]
         if unknown:
-            known = ", ".join(self.contract.parameters)
+            known = ", ".join(self.parameter_names)
             raise RunInputError(
                 f"{self.path.name} has no parameter named {', '.join(unknown)} (it has: {known})"
             )
@@ -271,7 +353,7 @@ class FmuRunner:
                 f" {' '.join(log) or _STATUS[failure.status]}"
             ) from failure
 
-    def _loop(self, fmu, left, right, step_s, names, samples, log) -> None:
+    def _loop(self, fmu, inputs, road, step_s, names, samples, log) -> None:
         """The hot loop: raw fmi2 calls, every status checked. The road heights are read from,
         and the outputs written into, one buffer each by pointer offset: no per-step copies."""
         # Fresh function objects without argtypes, fed ctypes values of the exact C types: no
@@ -280,8 +362,8 @@ class FmuRunner:
         set_real, do_step, get_real = (
             fmu.dll[f"fmi2{f}"] for f in ("SetReal", "DoStep", "GetReal")
         )
-        in_vr = (ctypes.c_uint * 2)(self._vr(ROAD_INPUTS[0]), self._vr(ROAD_INPUTS[1]))
-        road = np.ascontiguousarray(np.column_stack([left, right]))  # [k] = (left, right)
+        width = len(inputs)
+        in_vr = (ctypes.c_uint * width)(*[self._vr(name) for name in inputs])
         road_c = ctypes.c_double.from_buffer(road)  # the first height; byref offsets reach the rest
         m = len(names)
         out_vr = (ctypes.c_uint * m)(*[self._vr(k) for k in names])
@@ -296,15 +378,16 @@ class FmuRunner:
                 f" {' '.join(log[-3:])}"
             )
 
-        two, n_out, step = ctypes.c_size_t(2), ctypes.c_size_t(m), ctypes.c_double(step_s)
+        n_in, n_out, step = ctypes.c_size_t(width), ctypes.c_size_t(m), ctypes.c_double(step_s)
+        in_row = 8 * width  # bytes per road sample
         status = get_real(component, out_vr, n_out, byref(samples_c))
         if status > fmi2Warning:
             raise failed("getReal", status, 0)
         time_s = ctypes.c_double
-        for k in range(left.size):
+        for k in range(road.shape[0]):
             if pending():
                 raise interrupts.Interrupted
-            status = set_real(component, in_vr, two, byref(road_c, 16 * k))
+            status = set_real(component, in_vr, n_in, byref(road_c, in_row * k))
             if status > fmi2Warning:
                 raise failed("setReal", status, k)
             status = do_step(component, time_s(k * step_s), step, 1)

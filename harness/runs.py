@@ -16,21 +16,45 @@ from functools import lru_cache
 import numpy as np
 
 from .code_version import code_version
-from .contract import LIFTOFF, TYRE_FORCES, speed_problem
-from .criteria import TYRES, align_to_stations, criteria
+from .contract import speed_problem
+from .criteria import (
+    DISSERTATION_STATIC,
+    POWER_UNIT,
+    POWERS,
+    SIDES,
+    TYRES,
+    align_to_stations,
+    criteria,
+    static_aggregates,
+)
 from .fmu_runner import FmuRunner, communication_step
 from .road.generator import RoadSpec, generate
 
-#: Columns of results.csv, in order (issue 4's schema); provenance columns follow.
+KEYS = ("mean", "p95", "p99")
+#: Columns of results.csv, in order (issue 4's schema, for a two-axle vehicle); a vehicle of
+#: N axles has mean_/dlc_ columns per wheel label of its own (1l, 1r, ...) in their place.
+#: Provenance columns follow.
 RESULT_COLUMNS = (
     ["speed_kmh", "iri", "crossfall_pct", "seed", "study", "variant", "overrides"]
     + [f"mean_{t}" for t in TYRES]
     + [f"dlc_{t}" for t in TYRES]
-    + [f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")]
-    + [f"pd_A{p}_{k}" for p in (1, 4) for k in ("mean", "p95", "p99")]
+    + [f"A{p}_{s}_{k}" for p in POWERS for s in SIDES for k in KEYS]
+    + [f"pd_A{p}_{k}" for p in POWERS for k in KEYS]
     + ["liftoff_s", "wall_s", "fmu_sha256"]
 )
-PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "relation", "road_sha256", "harness_code", "key"]
+#: The aggregates in absolute units, and the static aggregates they were normalised by.
+ABSOLUTE_COLUMNS = [f"A{p}_{s}_{k}_{POWER_UNIT[p]}" for p in POWERS for s in SIDES for k in KEYS]
+ABSOLUTE_COLUMNS += ["static_A1_N", "static_A4_N4", "normalisation"]
+PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "axles", "vehicle", "relation", "road_sha256"]
+PROVENANCE_COLUMNS += ["harness_code", "key"]
+#: What every row has, whatever the vehicle's axle count.
+COMMON_COLUMNS = [
+    c
+    for c in RESULT_COLUMNS + ABSOLUTE_COLUMNS + PROVENANCE_COLUMNS
+    if not c.startswith(("mean_", "dlc_"))
+]
+#: How the aggregate criteria are normalised (RunSpec.normalisation).
+NORMALISATIONS = ("vehicle", "dissertation")
 
 
 @dataclass(frozen=True)
@@ -47,6 +71,9 @@ class RunSpec:
     relation: str = "source"
     length_m: float = 1000.0
     spacing_m: float = 0.01
+    #: Aggregates divided by the vehicle's own static aggregate, or by the dissertation's base
+    #: model's (reproduce: Tables E.1-E.49 compare as published).
+    normalisation: str = "vehicle"
 
     def __post_init__(self) -> None:
         # Numbers as floats, so that 80 and 80.0 give one key (the key hashes their JSON).
@@ -63,6 +90,8 @@ class RunSpec:
             raise ValueError(f"crossfall_pct must be finite, got {self.crossfall_pct}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a whole number >= 0, got {self.seed!r}")
+        if self.normalisation not in NORMALISATIONS:
+            raise ValueError(f"normalisation must be one of {NORMALISATIONS}")
         self.road_spec(run_out_m=0.0).check()
 
     def road_spec(self, run_out_m: float) -> RoadSpec:
@@ -76,13 +105,22 @@ class RunSpec:
             run_out_m=run_out_m,
         )
 
+    @property
+    def speed_m_s(self) -> float:
+        return self.speed_kmh / 3.6
+
+    @property
+    def crossfall(self) -> float:
+        """Crossfall as a slope [1, + = left side lower]."""
+        return self.crossfall_pct / 100.0
+
+    def setup(self) -> tuple[float, float, tuple[tuple[str, float], ...]]:
+        """(speed [m/s], crossfall [1], overrides): what the FMU is instantiated with."""
+        return self.speed_m_s, self.crossfall, self.overrides
+
     def parameters(self) -> dict[str, float]:
-        """FMU parameters of this run, SI units."""
-        return {
-            "speed": self.speed_kmh / 3.6,
-            "crossfall": self.crossfall_pct / 100.0,
-            **dict(self.overrides),
-        }
+        """The set-up in the contract's names (speed, crossfall) and the overrides, SI units."""
+        return {"speed": self.speed_m_s, "crossfall": self.crossfall, **dict(self.overrides)}
 
     def describe(self) -> str:
         """The operating point in words, for messages: '80 km/h, IRI 2 m/km, ...'."""
@@ -97,13 +135,15 @@ class RunSpec:
         words += [f"{name} = {value:g}" for name, value in self.overrides]
         return ", ".join(words)
 
-    def key(self, fmu_sha256: str) -> str:
-        """Content hash of everything that determines the stored row: the FMU, the harness code
-        that turns a spec into numbers (code_version), parameters, road and the row's labels."""
+    def key(self, vehicle_identity: str) -> str:
+        """Content hash of everything that determines the stored row: the FMU and its vehicle
+        file (FmuRunner.identity), the harness code that turns a spec into numbers
+        (code_version), parameters, road and the row's labels."""
         payload = {
-            "fmu": fmu_sha256,
+            "fmu": vehicle_identity,
             "harness": code_version(),
             "labels": [self.study, self.variant],
+            "normalisation": self.normalisation,
             "parameters": self.parameters(),
             "road": {
                 "iri": self.iri,
@@ -126,14 +166,15 @@ class RunFailure:
     key: str = field(default="")
 
 
-_RUNNERS: dict[str, FmuRunner] = {}
+_RUNNERS: dict[tuple[str, str | None], FmuRunner] = {}
 
 
-def _runner(fmu_path: str) -> FmuRunner:
-    """One FmuRunner (one extraction) per FMU per process."""
-    if fmu_path not in _RUNNERS:
-        _RUNNERS[fmu_path] = FmuRunner(fmu_path)
-    return _RUNNERS[fmu_path]
+def _runner(fmu_path: str, vehicle_file: str | None = None) -> FmuRunner:
+    """One FmuRunner (one extraction) per FMU and vehicle file per process."""
+    key = (fmu_path, vehicle_file)
+    if key not in _RUNNERS:
+        _RUNNERS[key] = FmuRunner(fmu_path, vehicle_file)
+    return _RUNNERS[key]
 
 
 @lru_cache(maxsize=16)
@@ -141,17 +182,29 @@ def _road(spec: RoadSpec):
     return generate(spec)
 
 
-def wheelbase_of(runner: FmuRunner, parameters: dict[str, float]) -> float:
-    """a + b of the vehicle (or its 'wheelbase' parameter), after overrides [m]."""
-    values = {**runner.defaults(), **parameters}
-    if "a" in values and "b" in values:
-        return values["a"] + values["b"]
-    if "wheelbase" in values:
-        return values["wheelbase"]
-    raise ValueError(
-        f"{runner.path.name}: the harness needs the wheelbase to align the rear axle; give the"
-        " FMU parameters 'a' and 'b' or 'wheelbase'"
-    )
+def axle_positions_of(
+    runner: FmuRunner, speed_m_s: float, crossfall: float, overrides
+) -> np.ndarray:
+    """Every axle's distance behind the first [m], after overrides."""
+    parameters = runner.layout.fmu_parameters(speed_m_s, crossfall, dict(overrides))
+    return runner.layout.axle_positions({**runner.defaults(), **parameters})
+
+
+def static_wheel_loads(runner: FmuRunner, speed_m_s: float, overrides=()) -> tuple[float, ...]:
+    """The vehicle's static load per wheel label on a level road without crossfall [N]: its
+    outputs at t = 0 (the static equilibrium the FMU starts from); computed once per set-up."""
+    key = (speed_m_s, tuple(sorted(dict(overrides).items())))
+    if key not in runner.static_loads:
+        forces = runner.check_setup(speed_m_s, 0.0, dict(overrides)).forces
+        runner.static_loads[key] = tuple(float(forces[label][0]) for label in runner.layout.labels)
+    return runner.static_loads[key]
+
+
+def static_normaliser(runner: FmuRunner, spec: RunSpec) -> tuple[float, float]:
+    """The (A1, A4) a run's aggregates are divided by (RunSpec.normalisation)."""
+    if spec.normalisation == "dissertation":
+        return DISSERTATION_STATIC
+    return static_aggregates(static_wheel_loads(runner, spec.speed_m_s, spec.overrides))
 
 
 def drive_section(
@@ -160,31 +213,36 @@ def drive_section(
     left_m,
     right_m,
     spacing_m: float,
-    parameters: dict[str, float],
-    wheelbase_m: float,
+    setup: tuple[float, float, tuple],
     section_m: tuple[float, float],
-    outputs=TYRE_FORCES,
+    outputs=(),
 ):
     """Drive the FMU over a sampled road; (tyre forces on the test section, the raw run).
 
-    One road sample per communication step. Output k+1 is read after the step that began with
-    the front axle on station k, so it belongs to station x_k + spacing.
+    setup is (speed [m/s], crossfall [1], overrides). One road sample per communication step.
+    Output k+1 is read after the step that began with the first axle on station k, so it
+    belongs to station x_k + spacing.
     """
-    step = communication_step(spacing_m, parameters["speed"])
-    result = runner.run(left_m, right_m, step, parameters, outputs=outputs)
-    forces = {name: result.outputs[name][1:] for name in TYRE_FORCES}
-    return align_to_stations(forces, x_m + spacing_m, wheelbase_m, section_m), result
+    speed_m_s, crossfall, overrides = setup
+    step = communication_step(spacing_m, speed_m_s)
+    result = runner.drive(left_m, right_m, step, speed_m_s, crossfall, dict(overrides), outputs)
+    forces = {label: trace[1:] for label, trace in result.forces.items()}
+    positions = axle_positions_of(runner, *setup)
+    section = align_to_stations(
+        forces, np.asarray(x_m) + spacing_m, positions, section_m, runner.layout.labels
+    )
+    return section, result
 
 
 class CriteriaError(ArithmeticError):
     """Criteria that are not finite numbers (e.g. a wheel off the road all the time)."""
 
 
-def finite_criteria(section) -> dict[str, float]:
-    """criteria(section), refusing a result that is not a finite number anywhere."""
+def finite_criteria(section, static: tuple[float, float] = DISSERTATION_STATIC) -> dict[str, float]:
+    """criteria(section, static), refusing a result that is not a finite number anywhere."""
     try:
         with np.errstate(all="ignore"):
-            values = criteria(section)
+            values = criteria(section, static)
     except ZeroDivisionError:  # a mean force of 0 N: DLC and Eq. 35 have no value
         values = {"mean_force": math.nan}
     bad = [name for name, value in values.items() if not math.isfinite(value)]
@@ -197,27 +255,31 @@ def finite_criteria(section) -> dict[str, float]:
     return values
 
 
-def run_one(fmu_path: str, spec: RunSpec) -> dict:
+def vehicle_columns(runner: FmuRunner) -> dict[str, object]:
+    """What a row says of the vehicle: its axle count and how it took the road."""
+    return {"axles": len(runner.layout.axles), "vehicle": runner.layout.describe()}
+
+
+def run_one(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> dict:
     """Drive the FMU over the spec's road and return its results row (raises on failure)."""
     start = time.perf_counter()
-    runner = _runner(str(fmu_path))
-    parameters = spec.parameters()
-    wheelbase = wheelbase_of(runner, parameters)
-    run_out = math.ceil((wheelbase + 0.5) / spec.spacing_m) * spec.spacing_m
+    runner = _runner(str(fmu_path), vehicle_file)
+    setup = spec.setup()
+    last_axle = float(axle_positions_of(runner, *setup)[-1])
+    run_out = math.ceil((last_axle + 0.5) / spec.spacing_m) * spec.spacing_m
     road = _road(spec.road_spec(run_out_m=round(run_out, 9)))
-    outputs = TYRE_FORCES + ((LIFTOFF,) if runner.contract.has_liftoff else ())
+    liftoff = runner.layout.liftoff
     section, result = drive_section(
         runner,
         road.x,
         road.left,
         road.right,
         spec.spacing_m,
-        parameters,
-        wheelbase,
+        setup,
         (0.0, spec.length_m),
-        outputs,
+        (liftoff,) if liftoff else (),
     )
-    values = finite_criteria(section)
+    values = finite_criteria(section, static_normaliser(runner, spec))
     row = {
         "speed_kmh": spec.speed_kmh,
         "iri": spec.iri,
@@ -227,12 +289,14 @@ def run_one(fmu_path: str, spec: RunSpec) -> dict:
         "variant": spec.variant,
         "overrides": json.dumps(dict(spec.overrides), sort_keys=True),
         **values,
-        "liftoff_s": float(result.outputs[LIFTOFF][-1]) if LIFTOFF in outputs else float("nan"),
+        "normalisation": spec.normalisation,
+        "liftoff_s": float(result.outputs[liftoff][-1]) if liftoff else float("nan"),
         "fmu_sha256": runner.sha256,
+        **vehicle_columns(runner),
         "relation": spec.relation,
         "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
         "harness_code": code_version(),
-        "key": spec.key(runner.sha256),
+        "key": spec.key(runner.identity),
     }
     row["wall_s"] = round(time.perf_counter() - start, 3)
     return row

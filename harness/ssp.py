@@ -35,7 +35,7 @@ from .fmu_archive import write_fixed_zip
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road_fmu import MODEL_IDENTIFIER, add_road_arguments, road_fmu_bytes, road_of
-from .runs import wheelbase_of
+from .runs import axle_positions_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -282,11 +282,16 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
     vehicle = existing_fmu(args.fmu)
     runner = FmuRunner(vehicle)  # refuses an FMU that breaks the contract
+    if runner.layout.force_outputs != TYRE_FORCES or runner.vehicle_file is not None:
+        raise UsageError(
+            f"{vehicle.name}: ssp packages vehicles of the two-axle contract (road_left/right in,"
+            f" Fz_fl..Fz_rr out); this one is {runner.layout.describe()}"
+        )
     road_base = existing_fmu(args.road_fmu)
     profile = road_of(args)
-    parameters = {"speed": args.speed / 3.6, "crossfall": args.crossfall / 100.0}
-    runner.check_parameters(parameters)
-    section = test_section(profile, wheelbase_of(runner, parameters), "the road")
+    setup = (args.speed / 3.6, args.crossfall / 100.0, ())
+    runner.check_parameters(runner.layout.fmu_parameters(*setup))
+    section = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), "the road")
     out = output_file(args.out)
     if out.suffix.lower() != ".ssp":
         raise UsageError(f"--out {out}: an SSP package's file name ends in .ssp (hosts go by it)")

@@ -35,12 +35,12 @@ from .archive import checked_copy
 from .atomic_file import write_atomically
 from .cli_common import output_file
 from .contract import TYRE_FORCES
-from .criteria import align_to_stations
+from .criteria import TYRES, align_to_stations
 from .drive import test_section
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road.profile_io import read_profile
-from .runs import drive_section, finite_criteria, wheelbase_of
+from .runs import axle_positions_of, drive_section, finite_criteria
 from .ssp import FMPY_PARAMETERS, PARAMETER_SET, VEHICLE, SystemPackage, read_system
 
 LATE = "one step late"
@@ -235,15 +235,13 @@ def drive_reference(
     last_front_station_m (a host may take one step fewer than another: ssp.stop_time)."""
     profile = package_profile(package, workdir)
     runner = FmuRunner(package.extract_vehicle(workdir))
-    parameters = {"speed": package.speed_m_s, "crossfall": package.crossfall}
-    wheelbase = wheelbase_of(runner, parameters)
+    setup = (package.speed_m_s, package.crossfall, ())
+    wheelbase = float(axle_positions_of(runner, *setup)[-1])
     start, end = test_section(profile, wheelbase, package.path.name)
     section_m = (start, min(end, last_front_station_m - wheelbase))
 
     def drive(left: np.ndarray, right: np.ndarray):
-        return drive_section(
-            runner, profile.x, left, right, profile.spacing_m, parameters, wheelbase, section_m
-        )
+        return drive_section(runner, profile.x, left, right, profile.spacing_m, setup, section_m)
 
     started = time.perf_counter()
     section, result = drive(profile.left, profile.right)
@@ -270,8 +268,9 @@ def trace_criteria(trace: HostTrace, package: SystemPackage, reference: Referenc
         )
     stations = reference.first_station_m + package.speed_m_s * trace.time_s
     try:
+        forces = {label: trace.forces[f"Fz_{label}"] for label in TYRES}
         section = align_to_stations(
-            trace.forces, stations, reference.wheelbase_m, reference.section_m
+            forces, stations, (0.0, reference.wheelbase_m), reference.section_m
         )
         return finite_criteria(section)
     except (ValueError, ArithmeticError) as error:

@@ -1,6 +1,7 @@
 """The dissertation's study (section 3): the base grid and the ten parameter studies.
 
-Overrides use the FMU's parameter names and SI units; the labels are the source's.
+Overrides use the FMU's parameter names and SI units; the labels are the source's. The
+aggregates are normalised by the base model's static aggregates, as the source's tables are.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def base_grid(seed: int, quick: bool) -> list[RunSpec]:
     speeds = (STUDY_SPEED_KMH,) if quick else SPEEDS_KMH
     iris = STUDY_IRIS if quick else IRIS
     return [
-        RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=seed)
+        RunSpec(speed_kmh=v, iri=i, crossfall_pct=c, seed=seed, normalisation="dissertation")
         for v in speeds
         for i in iris
         for c in CROSSFALLS_PCT
@@ -76,6 +77,7 @@ def parameter_study_grid(seed: int) -> list[RunSpec]:
             study=study,
             variant=label,
             overrides=tuple(sorted(overrides.items())),
+            normalisation="dissertation",
         )
         for study, variants in PARAMETER_STUDIES.items()
         for label, overrides in variants

@@ -12,6 +12,7 @@ from .cli_common import (
     UsageError,
     add_fmu_argument,
     add_override_argument,
+    add_vehicle_argument,
     existing_fmu,
     non_negative_int,
     number_list,
@@ -24,7 +25,7 @@ from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
 from .figures import write_figures
 from .fmu_runner import FmuRunner
 from .markdown import markdown_table
-from .runs import RunSpec, wheelbase_of
+from .runs import RunSpec, axle_positions_of
 from .study import full_study
 from .sweep import ResultStore, execute
 from .tables import long_form, write_base_tables, write_study_tables
@@ -35,6 +36,7 @@ GRID_OPTIONS = {"speed": "--speeds", "crossfall": "--crossfalls"}
 
 def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
     add_fmu_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument("--out", type=Path, required=out_required, help="output folder")
     parser.add_argument(
         "--workers", type=positive_int, default=None, help="processes (default: all cores)"
@@ -58,15 +60,19 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
 
 def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
     """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front."""
-    for parameters in {tuple(sorted(spec.parameters().items())) for spec in specs}:
-        runner.check_setup(dict(parameters))
-        try:
-            wheelbase_of(runner, dict(parameters))
-        except ValueError as error:
-            raise UsageError(str(error)) from error
+    for setup in {spec.setup() for spec in specs}:
+        runner.check_setup(setup[0], setup[1], dict(setup[2]))
+        axle_positions_of(runner, *setup)
 
 
-def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore, results_csv: bool = True):
+def run_specs(
+    args,
+    fmu: Path,
+    specs: list[RunSpec],
+    store: ResultStore,
+    results_csv: bool = True,
+    vehicle_file: Path | None = None,
+):
     """execute() with the command's pool options; failed runs reported on stderr."""
     keys, failures = execute(
         fmu,
@@ -76,6 +82,7 @@ def run_specs(args, fmu: Path, specs: list[RunSpec], store: ResultStore, results
         scheduler=args.scheduler,
         progress=not args.no_progress,
         results_csv=results_csv,
+        vehicle_file=vehicle_file,
     )
     for failure in failures[:10]:
         print(f"run failed: {failure.spec.describe()}: {failure.message}", file=sys.stderr)
@@ -88,9 +95,9 @@ def _run(args, specs: list[RunSpec], out: Path) -> tuple[ResultStore, list[str],
     """Check the output folder, the FMU and every distinct set-up up front (a refusal leaves
     nothing on disk), then execute into the store in out."""
     output_folder(out)
-    check_setups(FmuRunner(existing_fmu(args.fmu)), specs)
+    check_setups(FmuRunner(existing_fmu(args.fmu), args.vehicle), specs)
     store = ResultStore(out)
-    return store, *run_specs(args, args.fmu, specs, store)
+    return store, *run_specs(args, args.fmu, specs, store, vehicle_file=args.vehicle)
 
 
 def run_reproduce(args: argparse.Namespace) -> int:

@@ -30,12 +30,22 @@ from tqdm import tqdm
 
 from . import interrupts
 from .atomic_file import write_atomically
-from .fmu_runner import FmuRunError, file_sha256
-from .runs import PROVENANCE_COLUMNS, RESULT_COLUMNS, RunFailure, RunSpec, run_one
+from .fmu_runner import FmuRunError, FmuRunner
+from .runs import (
+    ABSOLUTE_COLUMNS,
+    COMMON_COLUMNS,
+    PROVENANCE_COLUMNS,
+    RESULT_COLUMNS,
+    RunFailure,
+    RunSpec,
+    run_one,
+)
 from .worker_pool import worker_pool
 
 #: Marks a run file of this layout: {"format", "key", "row", "sha256" of the row}.
 RUN_FORMAT = "road-damage run 2"
+#: Column order of results.csv: the schema, then absolute aggregates and provenance.
+SCHEMA = RESULT_COLUMNS + ABSOLUTE_COLUMNS + PROVENANCE_COLUMNS
 #: Seconds to wait for a Dask scheduler before giving up.
 SCHEDULER_TIMEOUT_S = 10
 
@@ -58,7 +68,7 @@ class ResultStore:
     """The folder of finished runs (a subclass names other items, their format and fields)."""
 
     FORMAT = RUN_FORMAT
-    FIELDS: tuple[str, ...] = tuple(RESULT_COLUMNS + PROVENANCE_COLUMNS)
+    FIELDS: tuple[str, ...] = tuple(COMMON_COLUMNS)
     ITEM = "run"
 
     def __init__(self, directory: Path, warn: Callable[[str], None] = _warn) -> None:
@@ -135,8 +145,8 @@ class ResultStore:
         rows = [row for row in (self.get(key) for key in keys) if row is not None]
         table = pd.DataFrame(rows)
         if table.empty:
-            return pd.DataFrame(columns=RESULT_COLUMNS + PROVENANCE_COLUMNS)
-        ordered = [c for c in RESULT_COLUMNS + PROVENANCE_COLUMNS if c in table.columns]
+            return pd.DataFrame(columns=SCHEMA)
+        ordered = [c for c in SCHEMA if c in table.columns]
         rest = [c for c in table.columns if c not in ordered]
         table = table[ordered + rest]
         return table.sort_values(
@@ -156,16 +166,19 @@ def execute(
     scheduler: str | None = None,
     progress: bool = True,
     results_csv: bool = True,
+    vehicle_file: Path | None = None,
 ) -> tuple[list[str], list[RunFailure]]:
     """Run every spec not yet in the store. Returns (keys of all specs, failures).
 
-    results_csv=False leaves the folder's results.csv to the caller (compare writes its own).
+    vehicle_file maps a foreign FMU onto the contract (FmuRunner). results_csv=False leaves
+    the folder's results.csv to the caller (compare writes its own).
 
     Raises interrupts.BatchInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
     """
     fmu_path = Path(fmu_path).resolve()
-    sha = file_sha256(fmu_path)
-    keys = [spec.key(sha) for spec in specs]
+    vehicle = str(Path(vehicle_file).resolve()) if vehicle_file is not None else None
+    identity = FmuRunner(fmu_path, vehicle).identity
+    keys = [spec.key(identity) for spec in specs]
     todo = [(spec, key) for spec, key in zip(specs, keys) if not store.has(key)]
     stored = len(specs) - len(todo)
     failures: list[RunFailure] = []
@@ -182,11 +195,11 @@ def execute(
     try:
         if todo:
             if client is not None:
-                results = _on_dask(client, str(fmu_path), todo)
+                results = _on_dask(client, str(fmu_path), vehicle, todo)
             elif (workers or os.cpu_count() or 1) == 1 or len(todo) == 1:
-                results = _in_process(str(fmu_path), todo)
+                results = _in_process(str(fmu_path), vehicle, todo)
             else:
-                results = _on_pool(str(fmu_path), todo, workers or os.cpu_count() or 1)
+                results = _on_pool(str(fmu_path), vehicle, todo, workers or os.cpu_count() or 1)
             with contextlib.closing(results):
                 for spec, key, outcome in results:
                     if isinstance(outcome, dict):
@@ -204,25 +217,27 @@ def execute(
     return keys, failures
 
 
-def _guarded(fmu_path: str, spec: RunSpec) -> dict | str:
+def _guarded(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> dict | str:
     """run_one, with its exception turned into a message (a failed run must not stop a sweep).
 
     An interruption (a BaseException) is not a failure of the run: it passes through.
     """
     try:
-        return run_one(fmu_path, spec)
+        return run_one(fmu_path, spec, vehicle_file)
     except Exception as error:  # reported per run; the sweep goes on
         return " ".join(f"{type(error).__name__}: {error}".split())
 
 
-def _in_process(fmu_path: str, todo):
+def _in_process(fmu_path: str, vehicle_file: str | None, todo):
     for spec, key in todo:
-        yield spec, key, _guarded(fmu_path, spec)
+        yield spec, key, _guarded(fmu_path, spec, vehicle_file)
 
 
-def _on_pool(fmu_path: str, todo, workers: int):
+def _on_pool(fmu_path: str, vehicle_file: str | None, todo, workers: int):
     with worker_pool(workers) as pool:
-        futures = {pool.submit(_guarded, fmu_path, spec): (spec, key) for spec, key in todo}
+        futures = {
+            pool.submit(_guarded, fmu_path, spec, vehicle_file): (spec, key) for spec, key in todo
+        }
         for future in as_completed(futures):
             spec, key = futures[future]
             try:
@@ -252,11 +267,14 @@ def _dask_client(scheduler: str):
         ) from None
 
 
-def _on_dask(client, fmu_path: str, todo):
+def _on_dask(client, fmu_path: str, vehicle_file: str | None, todo):
     from dask.distributed import as_completed as dask_completed
 
     with client:
-        futures = client.map(_guarded, [fmu_path] * len(todo), [s for s, _ in todo], pure=False)
+        n = len(todo)
+        futures = client.map(
+            _guarded, [fmu_path] * n, [s for s, _ in todo], [vehicle_file] * n, pure=False
+        )
         index = {f.key: item for f, item in zip(futures, todo)}
         try:
             for future in dask_completed(futures):

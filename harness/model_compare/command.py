@@ -123,7 +123,8 @@ def _grid(args) -> tuple[dict[str, list], bool]:
 def run(args: argparse.Namespace) -> int:
     if len(args.fmu) < 2:
         raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
-    runners = [FmuRunner(existing_fmu(path)) for path in args.fmu]  # contract checked here
+    # contract (or vehicle file beside the FMU) checked here
+    runners = [FmuRunner(existing_fmu(path)) for path in args.fmu]
     _check_loadable_together(runners)
     labels = _labels(runners)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
@@ -152,7 +153,9 @@ def run(args: argparse.Namespace) -> int:
     frames, failed = [], 0
     for label, runner in zip(labels, runners):
         print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
-        keys, failures = run_specs(args, runner.path, specs, store, results_csv=False)
+        keys, failures = run_specs(
+            args, runner.path, specs, store, results_csv=False, vehicle_file=runner.vehicle_file
+        )
         failed += len(failures)
         frames.append(store.load(keys).assign(model=label))
     if failed:

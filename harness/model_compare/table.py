@@ -32,9 +32,22 @@ def in_points(criterion: str) -> bool:
     return criterion.startswith("pd_")
 
 
+def compared_criteria(results: pd.DataFrame) -> list[str]:
+    """The criteria every model has: per wheel path always; per wheel only where all the
+    models have the same wheels (a 4x2 truck and a semitrailer share only the paths)."""
+    per_wheel = [c for c in results.columns if c.startswith(("mean_", "dlc_"))]
+    shared = [c for c in per_wheel if results[c].notna().all()]
+    ordered = [c for c in CRITERIA if c in shared or not c.startswith(("mean_", "dlc_"))]
+    return ordered + [c for c in shared if c not in ordered]
+
+
 def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
     """One row per (model, cell, criterion); results carry a `model` column and the seeds."""
-    long = results.melt(id_vars=["model", *CELL, "seed"], value_vars=CRITERIA, var_name="criterion")
+    long = results.melt(
+        id_vars=["model", *CELL, "seed"],
+        value_vars=compared_criteria(results),
+        var_name="criterion",
+    )
     base = long[long.model == baseline].drop(columns="model").rename(columns={"value": "base"})
     paired = long.merge(base, on=[*CELL, "seed", "criterion"], how="inner")
     paired["delta"] = paired.value - paired.base

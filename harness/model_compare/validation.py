@@ -49,7 +49,7 @@ def _inputs_digest() -> str:
 
 def validation_key(runner: FmuRunner, label: str) -> str:
     """The key of a model's stored validation: it changes with anything its verdict rests on."""
-    text = json.dumps([VALIDATION_FORMAT, runner.sha256, label, _inputs_digest()])
+    text = json.dumps([VALIDATION_FORMAT, runner.identity, label, _inputs_digest()])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
@@ -73,7 +73,7 @@ def _report_sha256(out: Path, report: str) -> str:
 def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
     folder = output_folder(out / "validation" / label.replace(" ", "_"))
     try:
-        table, plots = evaluate(runner.path)
+        table, plots = evaluate(runner.path, vehicle_file=runner.vehicle_file)
     except (ContractError, FmuRunError) as error:
         message = " ".join(str(error).split())
         return ModelValidation(False, 0, 0, f"could not run: {message}", "-")

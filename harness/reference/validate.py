@@ -28,8 +28,9 @@ import numpy as np
 import pandas as pd
 
 from ..atomic_file import write_atomically
-from ..cli_common import add_fmu_argument, existing_fmu, output_folder
+from ..cli_common import add_fmu_argument, add_vehicle_argument, existing_fmu, output_folder
 from ..contract import ContractError
+from ..criteria import TYRES
 from ..fmu_runner import FmuRunError, FmuRunner
 from .cases import RECORD_EVERY_S
 from .metrics import ROWS, metrics, section_traces, tyre_dlc
@@ -42,6 +43,7 @@ FLOOR_SHARE_OF_DLC = {"force": 0.10, "A1": 0.10, "A4": 0.40, "dlc": 0.0}
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_fmu_argument(parser, "vehicle FMU to validate")
+    add_vehicle_argument(parser)
     parser.add_argument("--out", type=Path, required=True, help="report folder")
     parser.add_argument("--traces", type=Path, default=TRACES, help="reference trace folder")
     parser.set_defaults(handler=run)
@@ -63,29 +65,43 @@ def _same_case(label: str) -> str:
     return label.replace(" ", "").replace("kmh", "km/h").lower()
 
 
-def evaluate(fmu: Path, traces: Path = TRACES) -> tuple[pd.DataFrame, dict]:
+def evaluate(
+    fmu: Path, traces: Path = TRACES, vehicle_file: Path | None = None
+) -> tuple[pd.DataFrame, dict]:
     """Metrics of every case: one row per (case, metric), and the traces for the plots."""
     manifest = load_manifest(traces)
-    runner = FmuRunner(fmu)
+    runner = FmuRunner(fmu, vehicle_file)
+    if runner.layout.labels != TYRES:
+        raise ContractError(
+            f"{fmu.name} has {len(runner.layout.axles)} axles: the reference traces in {traces}"
+            " are of the two-axle truck"
+        )
     published = pd.read_csv(PUBLISHED)
     rows, plots = [], {}
     for meta in manifest["cases"]:
         case = load_case(meta["name"], traces, manifest)
-        parameters = {
-            k: v
-            for k, v in case.parameters.items()
-            if k in ("speed", "crossfall") or k in case.meta.get("overrides", {})
-        }
-        missing = [k for k in parameters if k not in runner.contract.parameters]
+        overrides = {k: case.parameters[k] for k in case.meta.get("overrides", {})}
+        missing = [k for k in overrides if k not in runner.parameter_names]
         if missing:
             raise ContractError(
                 f"{fmu.name} has no parameter {', '.join(missing)}, which case {case.name} needs"
             )
         left, right, step = held_inputs(case)
-        names = [n for n in case.reference.columns if n != "time" and n in runner.output_names]
-        result = runner.run(left, right, step, parameters, outputs=names)
+        extra = [n for n in case.reference.columns if n in runner.layout.diagnostics]
+        result = runner.drive(
+            left,
+            right,
+            step,
+            case.parameters["speed"],
+            case.parameters["crossfall"],
+            overrides,
+            extra,
+        )
+        traces = {f"Fz_{label}": force for label, force in result.forces.items()}
+        traces.update({n: result.outputs[n] for n in extra})
+        names = [n for n in case.reference.columns if n in traces]
         ref_time = case.reference.time.to_numpy()
-        ours = {n: np.interp(ref_time, result.time_s, result.outputs[n]) for n in names}
+        ours = {n: np.interp(ref_time, result.time_s, traces[n]) for n in names}
         reference = {n: case.reference[n].to_numpy() for n in names}
         speed = case.parameters["speed"]
         wheelbase = case.parameters["a"] + case.parameters["b"]
@@ -138,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     output_folder(args.out)
     load_manifest(args.traces)  # damaged reference data is bad input (exit 2), not a failure
     try:
-        table, plots = evaluate(existing_fmu(args.fmu), args.traces)
+        table, plots = evaluate(existing_fmu(args.fmu), args.traces, args.vehicle)
     except (ContractError, FmuRunError) as error:  # the FMU under test fails: exit 1
         print(f"validation failed: {' '.join(str(error).split())}", file=sys.stderr)
         return 1

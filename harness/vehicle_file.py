@@ -1,0 +1,275 @@
+"""Vehicle files: a user's own FMU mapped onto the harness's contract (docs/harness.md, "Vehicle
+files").
+
+```toml
+[vehicle]
+speed = "vx"                 # parameter; unit m/s or km/h from the modelDescription
+crossfall = "bank_angle"     # optional parameter; unit 1, %, rad or deg
+force_sign = -1              # optional: -1 where the FMU reports compression as negative
+[[axle]]
+x = 0.0                      # m behind the first axle, or the name of a parameter
+track = 2.0                  # optional, m or a parameter: for crossfall in the road heights
+left = { road = "zr_FL", force = "Ftz_FL" }
+right = { road = "zr_FR", force = "Ftz_FR" }
+```
+
+Everything wrong in the file, or between the file and its FMU, is one VehicleFileError naming
+the file and the key, raised before any run.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from fmpy.model_description import ModelDescription
+
+from .vehicle import (
+    CROSSFALL_UNITS,
+    DIMENSIONS,
+    KNOWN_UNITS,
+    Axle,
+    RoadMode,
+    VehicleFileError,
+    VehicleLayout,
+    Wheel,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+TOP_KEYS = {"vehicle", "axle"}
+VEHICLE_KEYS = {"speed", "crossfall", "force_sign", "liftoff", "road_left", "road_right"}
+AXLE_KEYS = {"x", "track", "left", "right"}
+WHEEL_KEYS = {"road", "force"}
+#: Largest file the harness reads as a vehicle file: a few axles take a few hundred bytes.
+MAX_BYTES = 1 << 20
+
+
+def beside(fmu: Path) -> Path:
+    """The vehicle file the harness looks for when none is given: <FMU name>.toml beside it."""
+    return fmu.with_suffix(".toml")
+
+
+def read_vehicle_file(path: Path, md: ModelDescription) -> VehicleLayout:
+    """The layout a vehicle file gives its FMU, or VehicleFileError saying what is wrong."""
+    where = str(path)
+    if not path.is_file():
+        raise VehicleFileError(f"{where}: no such vehicle file")
+    if path.stat().st_size > MAX_BYTES:
+        raise VehicleFileError(f"{where}: larger than {MAX_BYTES >> 20} MiB, not a vehicle file")
+    try:
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as error:
+        raise VehicleFileError(f"{where}: not UTF-8 text (byte {error.start})") from None
+    except tomllib.TOMLDecodeError as error:
+        raise VehicleFileError(f"{where}: not valid TOML ({error})") from None
+    return _Checker(where, md).layout(data)
+
+
+class _Checker:
+    """Reads the parsed file against the FMU's variables, one check per key."""
+
+    def __init__(self, where: str, md: ModelDescription) -> None:
+        self.where = where
+        self.md = md
+        self.variables = {v.name: v for v in md.modelVariables}
+        self.units = {u.name: u for u in md.unitDefinitions}
+        self.used_inputs: dict[str, str] = {}
+        self.used_outputs: dict[str, str] = {}
+
+    def fail(self, key: str, message: str) -> VehicleFileError:
+        return VehicleFileError(f"{self.where}: {key}: {message}")
+
+    def layout(self, data: dict) -> VehicleLayout:
+        self._only(data, TOP_KEYS, "the file")
+        vehicle = data.get("vehicle")
+        if not isinstance(vehicle, dict):
+            raise self.fail("[vehicle]", "missing (it names the speed parameter at least)")
+        self._only(vehicle, VEHICLE_KEYS, "[vehicle]")
+        axles = data.get("axle")
+        if not isinstance(axles, list) or not axles or not all(isinstance(a, dict) for a in axles):
+            raise self.fail("[[axle]]", "missing: give one [[axle]] table per axle, front first")
+        if "speed" not in vehicle:
+            raise self.fail("[vehicle] speed", "missing: the name of the FMU's speed parameter")
+        speed = self._variable(vehicle["speed"], "parameter", "[vehicle] speed")
+        speed_to_si = self._scale(self.variables[speed], "speed", "[vehicle] speed")
+        crossfall, crossfall_unit = None, "1"
+        if "crossfall" in vehicle:
+            crossfall = self._variable(vehicle["crossfall"], "parameter", "[vehicle] crossfall")
+            crossfall_unit = self.variables[crossfall].unit or ""
+            if crossfall_unit not in CROSSFALL_UNITS:
+                raise self.fail(
+                    "[vehicle] crossfall",
+                    f"'{crossfall}' has unit '{crossfall_unit}'; the harness takes 1, %, rad or"
+                    " deg",
+                )
+        sign = vehicle.get("force_sign", 1)
+        if isinstance(sign, bool) or sign not in (1, -1):
+            raise self.fail("[vehicle] force_sign", f"must be 1 or -1, got {sign!r}")
+        liftoff = None
+        if "liftoff" in vehicle:
+            liftoff = self._variable(vehicle["liftoff"], "output", "[vehicle] liftoff")
+        first = [k for k in ("road_left", "road_right") if k in vehicle]
+        mode = RoadMode.FIRST_AXLE if first else RoadMode.PER_WHEEL
+        if len(first) == 1:
+            raise self.fail(f"[vehicle] {first[0]}", "give road_left and road_right together")
+        first_inputs = (
+            tuple(
+                self._claim_input(vehicle[k], f"[vehicle] {k}") for k in ("road_left", "road_right")
+            )
+            if first
+            else ()
+        )
+        parsed = tuple(self._axle(axle, i, mode) for i, axle in enumerate(axles, start=1))
+        road_inputs = first_inputs or tuple(self.used_inputs)
+        road_units = {
+            self._scale(self.variables[n], "length", "road input " + n) for n in road_inputs
+        }
+        force_units = {
+            self._scale(self.variables[n], "force", "force output " + n) for n in self.used_outputs
+        }
+        for what, scales in (("road inputs", road_units), ("force outputs", force_units)):
+            if len(scales) > 1:
+                raise self.fail("[[axle]]", f"the {what} have different units; use one unit")
+        return VehicleLayout(
+            source=f"vehicle file {self.where}",
+            axles=parsed,
+            mode=mode,
+            first_axle_inputs=first_inputs or ("", ""),
+            speed=speed,
+            speed_to_si=speed_to_si,
+            crossfall=crossfall,
+            crossfall_unit=crossfall_unit,
+            force_to_si=sign * force_units.pop(),
+            road_to_si=road_units.pop(),
+            liftoff=liftoff,
+        )
+
+    def _only(self, table: dict, allowed: set[str], where: str) -> None:
+        unknown = sorted(set(table) - allowed)
+        if unknown:
+            raise self.fail(
+                where, f"unknown key {', '.join(unknown)} (known: {', '.join(sorted(allowed))})"
+            )
+
+    def _variable(self, name, causality: str, key: str) -> str:
+        if not isinstance(name, str) or not name:
+            raise self.fail(key, f"expected the name of {_a(causality)}, got {name!r}")
+        variable = self.variables.get(name)
+        if variable is None:
+            raise self.fail(key, f"the FMU has no variable '{name}'")
+        if variable.causality != causality:
+            raise self.fail(
+                key, f"'{name}' is {_a(variable.causality)} of the FMU, not {_a(causality)}"
+            )
+        if variable.type != "Real":
+            raise self.fail(key, f"'{name}' is {variable.type}, the harness needs Real")
+        return name
+
+    def _claim_input(self, name, key: str) -> str:
+        name = self._variable(name, "input", key)
+        if name in self.used_inputs:
+            raise self.fail(key, f"input '{name}' is already the road of {self.used_inputs[name]}")
+        self.used_inputs[name] = key
+        return name
+
+    def _names(self, value, key: str) -> tuple:
+        names = (value,) if isinstance(value, str) else value
+        if not isinstance(names, list | tuple) or not names:
+            raise self.fail(key, f"expected a name or a list of names, got {value!r}")
+        return tuple(names)
+
+    def _wheel(self, table, key: str, mode: RoadMode) -> Wheel:
+        if not isinstance(table, dict):
+            raise self.fail(key, "missing: give { road = ..., force = ... }")
+        self._only(table, WHEEL_KEYS, key)
+        if "force" not in table:
+            raise self.fail(f"{key}.force", "missing: the FMU output of this wheel's force")
+        forces = []
+        for name in self._names(table["force"], f"{key}.force"):
+            name = self._variable(name, "output", f"{key}.force")
+            if name in self.used_outputs:
+                raise self.fail(f"{key}.force", f"'{name}' is already {self.used_outputs[name]}")
+            self.used_outputs[name] = f"{key}.force"
+            forces.append(name)
+        if mode is RoadMode.FIRST_AXLE:
+            if "road" in table:
+                raise self.fail(
+                    f"{key}.road",
+                    "with road_left/road_right in [vehicle] the FMU takes the road under the"
+                    " first axle only; remove the wheels' road keys (or those two)",
+                )
+            return Wheel((), tuple(forces))
+        if "road" not in table:
+            raise self.fail(
+                f"{key}.road",
+                "missing: the FMU input of this wheel's road height (or give"
+                " road_left/road_right in [vehicle] for an FMU that delays the road itself)",
+            )
+        roads = tuple(
+            self._claim_input(n, f"{key}.road") for n in self._names(table["road"], f"{key}.road")
+        )
+        return Wheel(roads, tuple(forces))
+
+    def _length(self, value, key: str):
+        if isinstance(value, str):
+            return (self._variable(value, "parameter", key),)
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise self.fail(key, f"expected metres or a parameter name, got {value!r}")
+        if value < 0:
+            raise self.fail(key, f"must be >= 0 m, got {value}")
+        return float(value)
+
+    def _axle(self, table: dict, index: int, mode: RoadMode) -> Axle:
+        key = f"axle {index}"
+        self._only(table, AXLE_KEYS, f"[[axle]] {index}")
+        if "x" not in table:
+            raise self.fail(f"{key} x", "missing: metres behind the first axle, or a parameter")
+        x = self._length(table["x"], f"{key} x")
+        if index == 1 and x != 0.0:
+            raise self.fail(
+                f"{key} x",
+                f"the first axle is at x = 0 (axles are measured from it), got {table['x']!r}",
+            )
+        track = self._length(table["track"], f"{key} track") if "track" in table else None
+        return Axle(
+            x=x,
+            left=self._wheel(table.get("left"), f"{key} left", mode),
+            right=self._wheel(table.get("right"), f"{key} right", mode),
+            track=track,
+        )
+
+    def _scale(self, variable, quantity: str, key: str) -> float:
+        """Factor from the variable's unit to SI; no unit means SI."""
+        unit = variable.unit or ""
+        if unit == "":
+            return 1.0
+        if unit in KNOWN_UNITS[quantity]:
+            return KNOWN_UNITS[quantity][unit]
+        definition = self.units.get(unit)
+        base = definition.baseUnit if definition is not None else None
+        if base is not None and not base.offset:
+            exponents = {
+                k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+            }
+            wanted = {k: DIMENSIONS[quantity].get(k, 0) for k in exponents}
+            if exponents == wanted:
+                return float(base.factor)
+        known = ", ".join(KNOWN_UNITS[quantity])
+        raise self.fail(
+            key,
+            f"'{variable.name}' has unit '{unit}', which is not a {quantity} the harness knows"
+            f" ({known}, or a UnitDefinition with the {quantity}'s base units)",
+        )
+
+
+def _a(word: str) -> str:
+    return ("an " if word[:1] in "aeiou" else "a ") + word
