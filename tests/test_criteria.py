@@ -56,9 +56,7 @@ def test_dlc_is_std_over_mean_and_eq35_is_relative_to_the_mean():
     forces["fl"] = 30000.0 + 3000.0 * np.sin(np.arange(x.size))
     c = criteria(align_to_stations(forces, x, TWO_AXLES, (0.0, 10.0)))
     keep = (x >= 0) & (x <= 10.0 + 1e-9)
-    assert c["dlc_fl"] == pytest.approx(
-        np.std(forces["fl"][keep]) / np.mean(forces["fl"][keep])
-    )
+    assert c["dlc_fl"] == pytest.approx(np.std(forces["fl"][keep]) / np.mean(forces["fl"][keep]))
     assert percentage_difference(110.0, 90.0) == pytest.approx(20.0)
 
 
