@@ -87,6 +87,41 @@ def align_to_stations(
     return SectionForces(stations_m=stations, labels=tuple(labels), forces=aligned)
 
 
+#: Consecutive axles at most this far apart form one axle group (tandem, tridem) [m]: 96 in.,
+#: the US federal definition of a tandem axle (23 CFR 658.5), which WIM classifications use.
+GROUP_SPACING_M = 96 * 0.0254
+
+
+def axle_groups(axle_positions_m: Sequence[float]) -> list[list[int]]:
+    """Indices of the axles of each group, front to rear: [[0], [1, 2], [3, 4, 5]] for a 6x4
+    tractor-semitrailer."""
+    groups = [[0]]
+    for i in range(1, len(axle_positions_m)):
+        if axle_positions_m[i] - axle_positions_m[i - 1] <= GROUP_SPACING_M + 1e-9:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
+
+
+def group_criteria(section: SectionForces, groups: Sequence[Sequence[int]]) -> dict[str, float]:
+    """Per axle group g (1 = front): the fourth-power aggregate of each wheel path over the
+    group's axles, its mean and 95th percentile [N^4], and their left/right difference (Eq. 35):
+    which group carries the damage, and the crossfall's share of it."""
+    out: dict[str, float] = {}
+    for g, axles in enumerate(groups, start=1):
+        stats = {}
+        for side in SIDES:
+            traces = section.side(side)
+            a4 = aggregate([traces[i] for i in axles], 4)
+            stats[side] = {"mean": float(np.mean(a4)), "p95": float(np.percentile(a4, 95))}
+            for key, value in stats[side].items():
+                out[f"A4_{side}_{key}_g{g}_N4"] = value
+        for key in ("mean", "p95"):
+            out[f"pd_A4_{key}_g{g}"] = percentage_difference(stats["L"][key], stats["R"][key])
+    return out
+
+
 def static_aggregates(static_wheel_loads_n: Sequence[float]) -> tuple[float, float]:
     """The vehicle's own static aggregates (A1 [N], A4 [N^4]) of one wheel path: the sum over
     axles of half the axle's static load on a level road, to the power n. Both paths share it,

@@ -26,7 +26,7 @@ from .cli_common import (
     parse_overrides,
 )
 from .contract import speed_problem
-from .criteria import static_aggregates
+from .criteria import axle_groups, group_criteria, static_aggregates
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
 from .road.profile_io import read_profile
@@ -78,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         runner, profile.x, profile.left, profile.right, profile.spacing_m, setup, (start, end)
     )
     static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))
+    groups = axle_groups(axle_positions_of(runner, *setup))
     row = {
         "road": str(args.road),
         "speed_kmh": args.speed,
@@ -86,9 +87,10 @@ def run(args: argparse.Namespace) -> int:
         "section_start_m": start,
         "section_end_m": end,
         **finite_criteria(section, static),
+        **group_criteria(section, groups),
         "normalisation": "vehicle",
         "fmu_sha256": runner.sha256,
-        **vehicle_columns(runner),
+        **vehicle_columns(runner, groups),
     }
     labels = runner.layout.labels
     printed = [f"mean_{t}" for t in labels] + [f"dlc_{t}" for t in labels[::2]]

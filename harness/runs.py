@@ -24,7 +24,9 @@ from .criteria import (
     SIDES,
     TYRES,
     align_to_stations,
+    axle_groups,
     criteria,
+    group_criteria,
     static_aggregates,
 )
 from .fmu_runner import FmuRunner, communication_step
@@ -45,7 +47,8 @@ RESULT_COLUMNS = (
 #: The aggregates in absolute units, and the static aggregates they were normalised by.
 ABSOLUTE_COLUMNS = [f"A{p}_{s}_{k}_{POWER_UNIT[p]}" for p in POWERS for s in SIDES for k in KEYS]
 ABSOLUTE_COLUMNS += ["static_A1_N", "static_A4_N4", "normalisation"]
-PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "axles", "vehicle", "relation", "road_sha256"]
+PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "axles", "axle_groups", "vehicle", "relation"]
+PROVENANCE_COLUMNS += ["road_sha256"]
 PROVENANCE_COLUMNS += ["harness_code", "key"]
 #: What every row has, whatever the vehicle's axle count.
 COMMON_COLUMNS = [
@@ -255,9 +258,16 @@ def finite_criteria(section, static: tuple[float, float] = DISSERTATION_STATIC) 
     return values
 
 
-def vehicle_columns(runner: FmuRunner) -> dict[str, object]:
-    """What a row says of the vehicle: its axle count and how it took the road."""
-    return {"axles": len(runner.layout.axles), "vehicle": runner.layout.describe()}
+def vehicle_columns(runner: FmuRunner, groups: list[list[int]]) -> dict[str, object]:
+    """What a row says of the vehicle: its axle count and groups (axle numbers, '1|2-3|4-6'),
+    how it took the road."""
+    return {
+        "axles": len(runner.layout.axles),
+        "axle_groups": "|".join(
+            f"{g[0] + 1}" + (f"-{g[-1] + 1}" if len(g) > 1 else "") for g in groups
+        ),
+        "vehicle": runner.layout.describe(),
+    }
 
 
 def run_one(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> dict:
@@ -280,6 +290,8 @@ def run_one(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> di
         (liftoff,) if liftoff else (),
     )
     values = finite_criteria(section, static_normaliser(runner, spec))
+    groups = axle_groups(axle_positions_of(runner, *setup))
+    values.update(group_criteria(section, groups))
     row = {
         "speed_kmh": spec.speed_kmh,
         "iri": spec.iri,
@@ -292,7 +304,7 @@ def run_one(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> di
         "normalisation": spec.normalisation,
         "liftoff_s": float(result.outputs[liftoff][-1]) if liftoff else float("nan"),
         "fmu_sha256": runner.sha256,
-        **vehicle_columns(runner),
+        **vehicle_columns(runner, groups),
         "relation": spec.relation,
         "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
         "harness_code": code_version(),

@@ -9,9 +9,11 @@ from harness.criteria import (
     STATIC_A1_N,
     STATIC_A4_N4,
     align_to_stations,
+    axle_groups,
     contact_stress_damage,
     criteria,
     dafc,
+    group_criteria,
     percentage_difference,
     static_aggregates,
 )
@@ -99,3 +101,28 @@ def test_aggregates_of_n_axles_sum_every_axle_at_the_station_it_stands_on():
     assert values["A4_R_p99"] == pytest.approx(1.0)
     assert values["static_A1_N"] == 60000.0
     assert set(f"mean_{t}" for t in labels) <= set(values)
+
+
+def test_axle_groups_follow_the_96_inch_tandem_rule():
+    """6x4 tractor-semitrailer: steer | tandem 1.37 m | tridem 1.31 m, 5.3 m apart."""
+    positions = [0.0, 3.8, 5.17, 11.0, 12.31, 13.62]
+    assert axle_groups(positions) == [[0], [1, 2], [3, 4, 5]]
+    assert axle_groups([0.0, 3.5]) == [[0], [1]]
+    assert axle_groups([0.0, 2.4384]) == [[0, 1]]
+    assert axle_groups([0.0, 2.45]) == [[0], [1]]
+
+
+def test_group_aggregates_sum_the_groups_axles_only():
+    x = np.arange(3000) * 0.01 - 5.0
+    labels = ("1l", "1r", "2l", "2r", "3l", "3r")
+    forces = {t: np.full(x.size, 10000.0 * (1 + int(t[0]))) for t in labels}
+    forces["3l"] = forces["3l"] * 1.1
+    section = align_to_stations(forces, x, (0.0, 3.5, 4.8), (0.0, 10.0), labels)
+    values = group_criteria(section, [[0], [1, 2]])
+    assert values["A4_L_mean_g1_N4"] == pytest.approx(20000.0**4)
+    assert values["A4_R_p95_g2_N4"] == pytest.approx(30000.0**4 + 40000.0**4)
+    assert values["A4_L_p95_g2_N4"] == pytest.approx(30000.0**4 + 44000.0**4)
+    assert values["pd_A4_mean_g1"] == 0.0
+    assert values["pd_A4_p95_g2"] == pytest.approx(
+        percentage_difference(30000.0**4 + 44000.0**4, 30000.0**4 + 40000.0**4)
+    )
