@@ -24,6 +24,7 @@ from .road.generator import RoadSpecError
 from .road.profile_io import ProfileFileError
 from .runs import CriteriaError
 from .sweep import SchedulerUnreachableError
+from .trailer_study import command as trailer_command
 from .vehicle import VehicleFileError
 
 #: Exceptions that mean "the input is wrong": exit code 2.
@@ -86,6 +87,11 @@ def build_parser() -> OneLineParser:
         "compare",
         "vehicle FMUs on one grid against the last one; answers Future Work 5",
         compare_command.add_arguments,
+    )
+    command(
+        "trailer-study",
+        "Future Work 3: an N-axle vehicle beside the 4x2 truck, per axle group",
+        trailer_command.add_arguments,
     )
     command("validate", "check a vehicle FMU against the reference traces", validate.add_arguments)
     command(

@@ -124,12 +124,12 @@ class CountedValidations:
         self.calls: list[str] = []
         self.stop_at = stop_at
 
-    def __call__(self, fmu: Path):
+    def __call__(self, fmu: Path, vehicle_file: Path | None = None):
         self.calls.append(fmu.stem)
         if fmu.stem == self.stop_at:
             raise KeyboardInterrupt
         if fmu not in EVALUATED:
-            EVALUATED[fmu] = REAL_EVALUATE(fmu)
+            EVALUATED[fmu] = REAL_EVALUATE(fmu, vehicle_file=vehicle_file)
         return EVALUATED[fmu]
 
 

@@ -1,4 +1,4 @@
-"""Which files of its --out folder compare may replace: only those it wrote itself.
+"""Which files of its --out folder a command may replace: only those it wrote itself.
 
 compare writes results.csv, comparison.csv, report.md and report.html whole, and beside them
 compare.json, its record of the sha256 of each file as written. Before any run it refuses a
@@ -27,49 +27,69 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _recorded(out: Path) -> dict[str, list[str]]:
-    """File name -> the sha256s compare.json lists for it; nothing if it is absent or damaged."""
-    try:
-        record = json.loads((out / RECORD).read_bytes())
-        files = record["files"] if record["format"] == RECORD_FORMAT else {}
-        return {str(name): [str(sha) for sha in shas] for name, shas in files.items()}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return {}
+class OwnedFolder:
+    """The output files one command replaces whole in its folder, and its record of them."""
+
+    def __init__(
+        self,
+        out: Path,
+        outputs: tuple[str, ...] = OUTPUTS,
+        record: str = RECORD,
+        command: str = "compare",
+    ) -> None:
+        self.out, self.outputs, self.record, self.command = out, outputs, out / record, command
+
+    def _recorded(self) -> dict[str, list[str]]:
+        """File name -> the sha256s the record lists for it; nothing if absent or damaged."""
+        try:
+            record = json.loads(self.record.read_bytes())
+            files = record["files"] if record["format"] == RECORD_FORMAT else {}
+            return {str(name): [str(sha) for sha in shas] for name, shas in files.items()}
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return {}
+
+    def check(self) -> None:
+        """Refuse, before any run, a folder with an output file the command did not write."""
+        recorded = self._recorded()
+        for name in self.outputs:
+            path = self.out / name
+            if not path.exists():
+                continue
+            if path.is_file() and _sha256(path.read_bytes()) in recorded.get(name, ()):
+                continue
+            why = (
+                f"its sha256 is not among those {self.record} records: another command wrote it"
+                " or it was edited since"
+                if recorded
+                else f"there is no readable {self.record}, {self.command}'s record of the files"
+                " it wrote"
+            )
+            raise UsageError(
+                f"--out {self.out}: {path} was not written by {self.command} ({why}); choose"
+                " another folder or move the file away"
+            )
+
+    def _write_record(self, files: dict[str, list[str]]) -> None:
+        text = json.dumps({"format": RECORD_FORMAT, "files": files}, indent=1)
+        write_atomically(self.record, text)
+
+    def write(self, texts: dict[str, str]) -> None:
+        """Replace the output files with texts (name -> content), recording each."""
+        payloads = {name: text.encode("utf-8") for name, text in texts.items()}
+        new = {name: _sha256(data) for name, data in payloads.items()}
+        old = self._recorded()
+        both = {name: list(dict.fromkeys([*old.get(name, []), sha])) for name, sha in new.items()}
+        self._write_record(both)
+        for name, data in payloads.items():
+            write_atomically(self.out / name, data)
+        self._write_record({name: [sha] for name, sha in new.items()})
 
 
 def check_folder(out: Path) -> None:
-    """Refuse, before any run, a folder with an output file that compare did not write."""
-    recorded = _recorded(out)
-    for name in OUTPUTS:
-        path = out / name
-        if not path.exists():
-            continue
-        if path.is_file() and _sha256(path.read_bytes()) in recorded.get(name, ()):
-            continue
-        why = (
-            f"its sha256 is not among those {out / RECORD} records: another command wrote it"
-            " or it was edited since"
-            if recorded
-            else f"there is no readable {out / RECORD}, compare's record of the files it wrote"
-        )
-        raise UsageError(
-            f"--out {out}: {path} was not written by compare ({why}); choose another folder"
-            " or move the file away"
-        )
-
-
-def _record(out: Path, files: dict[str, list[str]]) -> None:
-    write_atomically(out / RECORD, json.dumps({"format": RECORD_FORMAT, "files": files}, indent=1))
+    """compare's check: refuse a folder with an output file that compare did not write."""
+    OwnedFolder(out).check()
 
 
 def write_files(out: Path, texts: dict[str, str]) -> None:
     """Replace compare's output files with texts (name -> content), recording each."""
-    payloads = {name: text.encode("utf-8") for name, text in texts.items()}
-    new = {name: _sha256(data) for name, data in payloads.items()}
-    old = _recorded(out)
-    _record(
-        out, {name: list(dict.fromkeys([*old.get(name, []), sha])) for name, sha in new.items()}
-    )
-    for name, data in payloads.items():
-        write_atomically(out / name, data)
-    _record(out, {name: [sha] for name, sha in new.items()})
+    OwnedFolder(out).write(texts)
