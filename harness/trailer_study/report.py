@@ -132,13 +132,19 @@ def _shares_figure(shares: pd.DataFrame, out: Path) -> str:
     for k, group in enumerate(groups):
         rows = shares[shares.group == group].set_index("iri").loc[iris]
         positions = np.arange(len(iris)) + k * width
-        ax.bar(positions, rows.share_of_added_pct, width, yerr=rows.share_of_added_sd.fillna(0))
+        ax.bar(
+            positions,
+            rows.share_of_added_pct,
+            width,
+            yerr=rows.share_of_added_sd.fillna(0),
+            label=f"axles {group}",
+        )
         ax.scatter(positions, rows.share_of_flat_damage_pct, color="k", marker="_", s=200, zorder=3)
-        ax.bar_label(ax.containers[-1], labels=[f"axles {group}"] * len(iris), fontsize=6)
     ax.set_xticks(np.arange(len(iris)) + 0.4 - width / 2, [f"IRI {i:g}" for i in iris])
     ax.set_ylabel("share of the added low-path A4 [%]")
     ax.set_title("which axle group carries the crossfall's damage (bars; -: share on the flat)")
     ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=7)
     return _save(fig, out / "figures" / "crossfall_damage_shares.png")
 
 
