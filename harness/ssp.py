@@ -30,6 +30,7 @@ from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, t
 from .archive import check_archive, checked_bytes
 from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
 from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
+from .criteria import TYRES
 from .drive import test_section
 from .fmu_archive import write_fixed_zip
 from .fmu_runner import FmuRunner
@@ -60,8 +61,10 @@ def _connector(parent: Element, name: str, kind: str, unit: str | None = None) -
     SubElement(connector, _q("ssc", "Real"), {"unit": unit} if unit else {})
 
 
-def system_structure(vehicle_source: str, stop_time_s: float, step_s: float) -> bytes:
-    """SystemStructure.ssd of the road driving the vehicle."""
+def system_structure(
+    vehicle_source: str, stop_time_s: float, step_s: float, force_outputs: tuple[str, ...]
+) -> bytes:
+    """SystemStructure.ssd of the road driving the vehicle (its tyre forces: force_outputs)."""
     root = Element(
         _q("ssd", "SystemStructureDescription"),
         {f"xmlns:{k}": NS[k] for k in ("ssd", "ssc", "osp")},
@@ -76,7 +79,7 @@ def system_structure(vehicle_source: str, stop_time_s: float, step_s: float) -> 
         (
             VEHICLE,
             vehicle_source,
-            [(n, "input", "m") for n in ROAD_INPUTS] + [(n, "output", "N") for n in TYRE_FORCES],
+            [(n, "input", "m") for n in ROAD_INPUTS] + [(n, "output", "N") for n in force_outputs],
         ),
     )
     for name, source, connectors in components:
@@ -157,6 +160,7 @@ def write_ssp(
     speed_m_s: float,
     crossfall: float,
     out: Path,
+    force_outputs: tuple[str, ...] = TYRE_FORCES,
 ) -> Path:
     """The .ssp of `vehicle_fmu` (a checked copy) on `profile` (in a copy of road_base_fmu)."""
     vehicle_source = f"resources/{vehicle_fmu.name}"
@@ -168,7 +172,7 @@ def write_ssp(
     step = communication_step(profile, speed_m_s)
     entries = {
         "SystemStructure.ssd": system_structure(
-            vehicle_source, stop_time(profile, speed_m_s), step
+            vehicle_source, stop_time(profile, speed_m_s), step, force_outputs
         ),
         PARAMETERS: parameter_values(speed_m_s, crossfall, ("",)),
         FMPY_PARAMETERS: parameter_values(speed_m_s, crossfall, (f"{ROAD}.", f"{VEHICLE}.")),
@@ -189,6 +193,9 @@ class SystemPackage:
     crossfall: float
     vehicle_entry: str  # the vehicle FMU inside the package
     profile_csv: bytes  # the road the RoadProfile FMU plays
+    #: The vehicle's tyre-force outputs and their wheel labels (its layout), once it is read.
+    force_outputs: tuple[str, ...] = TYRE_FORCES
+    labels: tuple[str, ...] = TYRES
 
     def extract_vehicle(self, folder: Path) -> Path:
         """The vehicle FMU, copied out of the package into folder."""
@@ -282,10 +289,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
     vehicle = existing_fmu(args.fmu)
     runner = FmuRunner(vehicle)  # refuses an FMU that breaks the contract
-    if runner.layout.force_outputs != TYRE_FORCES or runner.vehicle_file is not None:
+    if runner.vehicle_file is not None:
         raise UsageError(
-            f"{vehicle.name}: ssp packages vehicles of the two-axle contract (road_left/right in,"
-            f" Fz_fl..Fz_rr out); this one is {runner.layout.describe()}"
+            f"{vehicle.name}: ssp packages the project's vehicles (road_left/right in, tyre"
+            f" forces in N out), not one mapped by a vehicle file ({runner.layout.describe()})"
         )
     road_base = existing_fmu(args.road_fmu)
     profile = road_of(args)
@@ -296,7 +303,9 @@ def run(args: argparse.Namespace) -> int:
     if out.suffix.lower() != ".ssp":
         raise UsageError(f"--out {out}: an SSP package's file name ends in .ssp (hosts go by it)")
     speed = args.speed / 3.6
-    path = write_ssp(profile, vehicle, road_base, speed, args.crossfall / 100.0, out)
+    path = write_ssp(
+        profile, vehicle, road_base, speed, args.crossfall / 100.0, out, runner.layout.force_outputs
+    )
     print(
         f"wrote {path}: {vehicle.name} on {MODEL_IDENTIFIER} ({profile.x.size} stations),"
         f" speed {speed:.6g} m/s, crossfall {args.crossfall:g} %, step"

@@ -34,8 +34,7 @@ from . import interrupts
 from .archive import checked_copy
 from .atomic_file import write_atomically
 from .cli_common import output_file
-from .contract import TYRE_FORCES
-from .criteria import TYRES, align_to_stations
+from .criteria import align_to_stations
 from .drive import test_section
 from .fmu_runner import FmuRunner
 from .road.generator import RoadProfile
@@ -46,7 +45,8 @@ from .ssp import FMPY_PARAMETERS, PARAMETER_SET, VEHICLE, SystemPackage, read_sy
 LATE = "one step late"
 #: The rows after the criteria, and their units.
 FACTS = {"max_abs_force_difference_N": "N", "section_end_m": "m", "run_seconds": "s"}
-SHOWN = ("mean_fl", "mean_rr", "dlc_fl", "dlc_rl", "A4_L_p95", "A4_R_p95", "pd_A4_p95")
+#: The criteria printed: the first and last wheel's, then the paths'.
+SHOWN = ("mean_{first}", "mean_{last}", "dlc_{first}", "A4_L_p95", "A4_R_p95", "pd_A4_p95")
 
 
 class HostError(RuntimeError):
@@ -87,7 +87,7 @@ def run_fmpy(package: SystemPackage, workdir: Path) -> HostTrace:
         tempfile.tempdir = saved
     # one row after each step; its time column adds up the step, so count the steps instead
     steps = np.arange(1, result.size + 1) * package.step_s
-    return HostTrace(steps, {name: result[f"{VEHICLE}.{name}"] for name in TYRE_FORCES})
+    return HostTrace(steps, {name: result[f"{VEHICLE}.{name}"] for name in package.force_outputs})
 
 
 def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
@@ -108,7 +108,7 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
     execution.add_observer(observer)
     truck = next(s.index for s in execution.slave_infos() if s.name.decode() == VEHICLE)
     references = {v.name.decode(): v.reference for v in execution.slave_variables(truck)}
-    forces = [references[name] for name in TYRE_FORCES]
+    forces = [references[name] for name in package.force_outputs]
     steps = math.ceil(package.stop_time_s / package.step_s - 1e-9)
     rows, times = [], []
     for _ in range(steps):
@@ -117,7 +117,9 @@ def run_libcosim(package: SystemPackage, workdir: Path) -> HostTrace:
         rows.append(observer.last_real_values(truck, forces))
         times.append(execution.status().current_time * 1e-9)
     table = np.asarray(rows, dtype=float)
-    return HostTrace(np.asarray(times), {n: table[:, i] for i, n in enumerate(TYRE_FORCES)})
+    return HostTrace(
+        np.asarray(times), {n: table[:, i] for i, n in enumerate(package.force_outputs)}
+    )
 
 
 def ecos_binary(workdir: Path) -> Path:
@@ -191,7 +193,7 @@ def run_ecos(package: SystemPackage, workdir: Path) -> HostTrace:
     table = table[table["iterations"] > 0]  # ecos also writes the initial values
     return HostTrace(  # its time column has 6 significant digits: count the steps instead
         table["iterations"].to_numpy(float) * package.step_s,
-        {name: table[f"{VEHICLE}::{name}"].to_numpy(float) for name in TYRE_FORCES},
+        {name: table[f"{VEHICLE}::{name}"].to_numpy(float) for name in package.force_outputs},
     )
 
 
@@ -216,7 +218,7 @@ class Reference:
     time_s: np.ndarray
     forces: dict[str, np.ndarray]
     section_m: tuple[float, float]
-    wheelbase_m: float
+    axle_positions_m: tuple[float, ...]
     first_station_m: float
     seconds: float  # wall time of the drive run
 
@@ -236,9 +238,9 @@ def drive_reference(
     profile = package_profile(package, workdir)
     runner = FmuRunner(package.extract_vehicle(workdir))
     setup = (package.speed_m_s, package.crossfall, ())
-    wheelbase = float(axle_positions_of(runner, *setup)[-1])
-    start, end = test_section(profile, wheelbase, package.path.name)
-    section_m = (start, min(end, last_front_station_m - wheelbase))
+    positions = tuple(float(x) for x in axle_positions_of(runner, *setup))
+    start, end = test_section(profile, positions[-1], package.path.name)
+    section_m = (start, min(end, last_front_station_m - positions[-1]))
 
     def drive(left: np.ndarray, right: np.ndarray):
         return drive_section(runner, profile.x, left, right, profile.spacing_m, setup, section_m)
@@ -251,9 +253,9 @@ def drive_reference(
         criteria=finite_criteria(section),
         one_step_late=finite_criteria(late),
         time_s=result.time_s[1:],
-        forces={name: result.outputs[name][1:] for name in TYRE_FORCES},
+        forces={name: result.outputs[name][1:] for name in package.force_outputs},
         section_m=section_m,
-        wheelbase_m=wheelbase,
+        axle_positions_m=positions,
         first_station_m=float(profile.x[0]),
         seconds=seconds,
     )
@@ -261,16 +263,17 @@ def drive_reference(
 
 def trace_criteria(trace: HostTrace, package: SystemPackage, reference: Reference) -> dict:
     """The criteria of a host's run: its forces at stations x0 + speed t, cut like drive's."""
-    if all(not np.any(trace.forces[name]) for name in TYRE_FORCES):
+    if all(not np.any(trace.forces[name]) for name in package.force_outputs):
         raise HostError(
             "all tyre forces are 0 N: the vehicle FMU did not run (ecos, for one, goes on"
             " when fmi2Instantiate fails; its --logLevel debug says why)"
         )
     stations = reference.first_station_m + package.speed_m_s * trace.time_s
     try:
-        forces = {label: trace.forces[f"Fz_{label}"] for label in TYRES}
+        labels = package.labels
+        forces = {t: trace.forces[name] for t, name in zip(labels, package.force_outputs)}
         section = align_to_stations(
-            forces, stations, (0.0, reference.wheelbase_m), reference.section_m
+            forces, stations, reference.axle_positions_m, reference.section_m, labels
         )
         return finite_criteria(section)
     except (ValueError, ArithmeticError) as error:
@@ -294,7 +297,7 @@ def largest_force_difference(trace: HostTrace, reference: Reference) -> float:
                 )
             )
         )
-        for n in TYRE_FORCES
+        for n in trace.forces
     )
 
 
@@ -358,7 +361,9 @@ def run(args: argparse.Namespace) -> int:
         # the hosts get a fresh archive of the checked entries, never the user's file
         copy = Path(folder) / "checked" / args.system.name  # not where the vehicle goes
         package = replace(package, path=checked_copy(args.system, copy))
-        FmuRunner(package.extract_vehicle(Path(folder)))  # refuses one that breaks the contract
+        # refuses one that breaks the contract; its layout names the forces the hosts give
+        layout = FmuRunner(package.extract_vehicle(Path(folder))).layout
+        package = replace(package, force_outputs=layout.force_outputs, labels=layout.labels)
         try:
             table = compare(package, hosts, Path(folder))
         except HostError as error:
@@ -366,7 +371,8 @@ def run(args: argparse.Namespace) -> int:
             return 2 if isinstance(error, PackageRefusedError) else 1
     columns = [LATE, *hosts]
     print(f"{'criterion':28s}{'drive':>12s}" + "".join(f"{c + ' - drive':>22s}" for c in columns))
-    for key in [*SHOWN, *FACTS]:
+    shown = [k.format(first=package.labels[0], last=package.labels[-1]) for k in SHOWN]
+    for key in [*shown, *FACTS]:
         drive = table.at[key, "drive"]
         cells = "".join(f"{_difference(table.at[key, c], drive, key):>22s}" for c in columns)
         print(f"{key:28s}{drive:12.6g}{cells}")
