@@ -61,6 +61,8 @@ class VehicleSlave(Fmi2Slave):
     absent_diagnostics: Mapping[str, str] = {}
     #: Parameters -> the model's stepper; raises ParameterError for a set-up it refuses.
     make_stepper: Callable[[Mapping[str, float]], ExactStepper]
+    #: What the road inputs are the heights under (their descriptions).
+    road_input_wheels = ("front left", "front right")
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -72,8 +74,9 @@ class VehicleSlave(Fmi2Slave):
 
         self.road_left = 0.0
         self.road_right = 0.0
-        self._register("road_left", "m", "road height under the front left wheel", "input")
-        self._register("road_right", "m", "road height under the front right wheel", "input")
+        left_wheel, right_wheel = self.road_input_wheels
+        self._register("road_left", "m", f"road height under the {left_wheel} wheel", "input")
+        self._register("road_right", "m", f"road height under the {right_wheel} wheel", "input")
         self._input_vrs = list(self.vars)  # [road_left, road_right]
         self._parameter_vrs: dict[int, str] = {}
         for spec in self.parameters:
@@ -90,18 +93,27 @@ class VehicleSlave(Fmi2Slave):
             self.units[spec.name] = spec.unit
             self._parameter_vrs[vr] = spec.name
         # Outputs live in one list that do_step replaces whole: [Fz(4), diagnostics(8), lift-off].
-        self._values = [0.0] * (len(TYRE_OUTPUTS) + len(DIAGNOSTIC_OUTPUTS) + 1)
+        outputs, diagnostics = self._tyre_output_specs(), self._diagnostic_specs()
+        self._values = [0.0] * (len(outputs) + len(diagnostics) + 1)
         self._output_slot: dict[int, int] = {}
-        outputs = [
-            (name, "N", f"{_wheel(name)} vertical tyre force, >= 0") for name in TYRE_OUTPUTS
-        ]
-        diagnostics = [
-            (name, unit, self.absent_diagnostics.get(name, text))
-            for name, unit, text in DIAGNOSTIC_OUTPUTS
-        ]
         for slot, (name, unit, text) in enumerate([*outputs, *diagnostics, LIFTOFF_OUTPUT]):
             self._output_slot[len(self.vars)] = slot
             self._register(name, unit, text, "output", getter=self._slot_getter(slot))
+
+    def _tyre_output_specs(self) -> list[tuple[str, str, str]]:
+        """(name, unit, description) of the vertical tyre-force outputs, in output order."""
+        return [(name, "N", f"{_wheel(name)} vertical tyre force, >= 0") for name in TYRE_OUTPUTS]
+
+    def _diagnostic_specs(self) -> list[tuple[str, str, str]]:
+        """(name, unit, description) of the diagnostic outputs after the tyre forces."""
+        return [
+            (name, unit, self.absent_diagnostics.get(name, text))
+            for name, unit, text in DIAGNOSTIC_OUTPUTS
+        ]
+
+    def _data_files(self) -> list[Path]:
+        """Files besides the Python sources that the model reads (hashed into the GUID)."""
+        return []
 
     def _register(self, name: str, unit: str, description: str, causality: str, getter=None):
         output = causality == "output"
@@ -130,7 +142,8 @@ class VehicleSlave(Fmi2Slave):
         script = Path(inspect.getfile(type(self))).resolve()
         packages = [Path(__file__).resolve().parent]  # this package, then the model's
         packages += [script.parent / name for name in self.libraries]
-        make_reproducible(root, [script, *(p for d in packages for p in d.glob("*.py"))])
+        sources = [script, *(p for d in packages for p in d.glob("*.py")), *self._data_files()]
+        make_reproducible(root, sources)
         return root
 
     # ----- values in and out -------------------------------------------------------------------
@@ -217,3 +230,26 @@ def _wheel(name: str) -> str:
     """'Fz_fl' -> 'front left'."""
     axle = {"f": "front", "r": "rear"}[name[3]]
     return f"{axle} {'left' if name[4] == 'l' else 'right'}"
+
+
+class MultiAxleSlave(VehicleSlave):
+    """A vehicle with N axles (vehicle_fmi.multi_stepper): road heights under the first axle
+    in, `Fz_<i>l`, `Fz_<i>r` per axle (a dual pair is one wheel station) and the model's
+    diagnostics out. The FMU script names them with the model's parameter table."""
+
+    road_input_wheels = ("first axle's left", "first axle's right")
+    #: (name, unit, description) of the wheel-force outputs, axle 1 left, right, ...
+    wheel_outputs: tuple[tuple[str, str, str], ...] = ()
+    #: (name, unit, description) of the diagnostic outputs after them.
+    diagnostic_outputs: tuple[tuple[str, str, str], ...] = ()
+    #: Data files the model reads (e.g. its parameter file), hashed into the GUID.
+    data_files: tuple[str, ...] = ()
+
+    def _tyre_output_specs(self) -> list[tuple[str, str, str]]:
+        return list(self.wheel_outputs)
+
+    def _diagnostic_specs(self) -> list[tuple[str, str, str]]:
+        return list(self.diagnostic_outputs)
+
+    def _data_files(self) -> list[Path]:
+        return [Path(p) for p in self.data_files]
