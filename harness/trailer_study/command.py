@@ -134,8 +134,6 @@ def run(args: argparse.Namespace) -> int:
     grid = _grid(args)
     if FLAT not in grid["crossfalls"]:
         raise UsageError("--crossfalls must include 0: the crossfall's effect is taken from it")
-    if len(grid["seeds"]) < 2:
-        print("warning: with one road seed the seed spread is unknown", file=sys.stderr)
     if grid["heights"] and args.payload_parameter not in vehicle.parameter_names:
         raise UsageError(
             f"{args.fmu.name} has no parameter {args.payload_parameter!r} for the payload CoG"
@@ -151,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
     folder.check()
     check_setups(vehicle, base + payload)
     check_setups(baseline, base)
+    if len(grid["seeds"]) < 2:
+        print("warning: with one road seed the seed spread is unknown", file=sys.stderr)
     store = ResultStore(out)
     frames, failed = [], 0
     for runner, specs in ((vehicle, base + payload), (baseline, base)):
