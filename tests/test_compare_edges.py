@@ -203,3 +203,25 @@ def test_compares_own_folder_is_refused_once_a_user_edits_its_report(
     assert done.returncode == 2
     assert f"{report} was not written by compare (its sha256 is not among those" in done.stderr
     assert report.read_text() == edited
+
+
+@pytest.mark.slow
+def test_vehicles_of_different_axle_counts_compare_per_wheel_path(vehicle_fmus, tmp_path):
+    """A 6-axle semitrailer against the 4x2 truck: only the per-path criteria are compared
+    (each vehicle normalised by its own static aggregate, the absolute damage beside), and the
+    report says so instead of answering Future Work 5."""
+    out = tmp_path / "cmp"
+    fmus = [vehicle_fmus["TractorSemitrailer"], vehicle_fmus["Truck9DoF"]]
+    args = compare_args(fmus, out, "--seeds", "0,1", "--no-validation")
+    done = run_harness(*args, timeout=900)
+    assert done.returncode == 0, done.stderr
+    table = pd.read_csv(out / "comparison.csv")
+    criteria = set(table.criterion)
+    assert {"A4_L_p95", "pd_A4_p95", "A4_L_p95_N4"} <= criteria
+    assert not any(c.startswith(("mean_", "dlc_")) for c in criteria)
+    results = pd.read_csv(out / "results.csv")
+    assert set(results.groupby("model").axles.first()) == {6, 2}
+    absolute = table[(table.criterion == "A4_L_p95_N4") & (table.model == "TractorSemitrailer")]
+    assert (absolute.difference > 0).all()  # 42 t on six axles does more damage per pass
+    report = (out / "report.md").read_text()
+    assert "compared per wheel path" in report and "Future Work 5" not in report.split("\n\n")[1]

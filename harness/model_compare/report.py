@@ -15,7 +15,7 @@ import pandas as pd  # noqa: E402
 
 from ..atomic_file import save_figure_atomically  # noqa: E402
 from ..markdown import markdown_table, markdown_to_html  # noqa: E402
-from .table import CRITERIA, ONE_SEED, spread_known  # noqa: E402
+from .table import ONE_SEED, spread_known  # noqa: E402
 
 #: The two criteria Future Work 5 is about: the low side's damage, and the left/right split.
 DAMAGE, SPLIT = "A4_L_p95", "pd_A4_p95"
@@ -91,17 +91,31 @@ def _trend(start: pd.Series, end: pd.Series) -> str:
     return f"{verdict} ({change})"
 
 
+def same_wheels(table: pd.DataFrame) -> bool:
+    """Whether every model has the baseline's wheels (the per-wheel criteria are compared)."""
+    return any(c.startswith("mean_") for c in table.criterion.unique())
+
+
 def future_work_5(table: pd.DataFrame, baseline: str) -> str:
-    """The report's first paragraph: the source's Future Work 5, answered with this run."""
+    """The report's first paragraph: the source's Future Work 5, answered with this run; for
+    models of different axle counts, their per-path damage against the baseline's."""
     head = headline(table)
     speed, iri = head.speed_kmh, head.iri
     others = [m for m in dict.fromkeys(table.model) if m != baseline]
     at = " and ".join(f"{c:g} %" for c in head.crossfalls)
-    sentences = [
-        "**Future Work 5** asks whether a simple model can estimate the road damage with"
-        " crossfall if the load on each tyre is known. Here every model stands on the static"
-        f" tyre loads of {baseline}. At {speed:g} km/h and IRI {iri:g} m/km, at {at} crossfall:"
-    ]
+    if same_wheels(table):
+        opening = (
+            "**Future Work 5** asks whether a simple model can estimate the road damage with"
+            " crossfall if the load on each tyre is known. Here every model stands on the static"
+            f" tyre loads of {baseline}."
+        )
+    else:
+        opening = (
+            "The models have different wheels (axle counts), so they are compared per wheel"
+            " path: the aggregate criteria sum every axle of a path, each normalised by its own"
+            " vehicle's static aggregate."
+        )
+    sentences = [f"{opening} At {speed:g} km/h and IRI {iri:g} m/km, at {at} crossfall:"]
     for model in others:
         damage = [_cell(table, model, DAMAGE, speed, iri, c) for c in head.crossfalls]
         split = [_cell(table, model, SPLIT, speed, iri, c) for c in head.crossfalls]
@@ -114,7 +128,8 @@ def future_work_5(table: pd.DataFrame, baseline: str) -> str:
             f" ({' and '.join(_signed(s.difference, s.unit) for s in split)})."
         )
     sentences.append(_growth(table, head, others))
-    sentences.append(_verdict(table, others))
+    if same_wheels(table):
+        sentences.append(_verdict(table, others))
     sentences.append(_significance(table, baseline))
     return " ".join(sentences)
 
@@ -354,7 +369,8 @@ def report_files(
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     head = headline(table)
-    paths = [_figure(table, c, head.speed_kmh, baseline, figures) for c in CRITERIA]
+    criteria = list(dict.fromkeys(table.criterion))
+    paths = [_figure(table, c, head.speed_kmh, baseline, figures) for c in criteria]
     speed_path = _speed_figure(table, head, baseline, figures)
     provenance = pd.DataFrame(
         [
@@ -391,7 +407,8 @@ def report_files(
         "",
     ]
     for criterion in (DAMAGE, SPLIT, "dlc_fl", "mean_fl"):
-        lines += [f"![{criterion}](figures/fig_{criterion}.png)", ""]
+        if criterion in criteria:
+            lines += [f"![{criterion}](figures/fig_{criterion}.png)", ""]
     if speed_path is not None:
         lines += ["![speed](figures/fig_speed.png)", ""]
     lines += [

@@ -20,6 +20,8 @@ from ..runs import RESULT_COLUMNS
 
 CELL = ["speed_kmh", "iri", "crossfall_pct"]
 CRITERIA = [c for c in RESULT_COLUMNS if c.split("_")[0] in ("mean", "dlc", "A1", "A4", "pd")]
+#: The damage per pass in absolute units: what tells vehicles of different weight apart.
+CRITERIA += ["A4_L_p95_N4", "A4_R_p95_N4"]
 #: Said on stderr and in the report when the grid has one seed.
 ONE_SEED = (
     "with one road seed the seed-to-seed spread is unknown, so no difference is tested against"
