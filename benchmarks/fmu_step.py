@@ -1,9 +1,10 @@
 """Per-step cost of the vehicle FMUs through fmpy against an empty FMU with the same interface.
 
-Truck9DoF, QuarterCar, PitchPlane, Truck9DoFNative and the empty NullTruck (a pythonfmu FMU that
-does nothing: the floor of any pythonfmu FMU) are driven by the harness's own loop (FmuRunner)
-over the same road, interleaved, best of several repeats; the ratio to NullTruck is what the
-FMI call costs with the model inside.
+Truck9DoF, QuarterCar, PitchPlane, Truck9DoFNative, the 6-axle TractorSemitrailer (and its
+native build, where build.py has one) and the empty NullTruck (a pythonfmu FMU that does
+nothing: the floor of any pythonfmu FMU) are driven by the harness's own loop (FmuRunner) over
+the same road, interleaved, best of several repeats; the ratio to NullTruck is what the FMI
+call costs with the model inside ("tyre forces": each model's own, 4 or 12).
 Run: python benchmarks/fmu_step.py [--steps 20000 --repeats 7]
 """
 
@@ -21,10 +22,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import build  # noqa: E402
-from harness.contract import TYRE_FORCES  # noqa: E402
 from harness.fmu_runner import FmuRunner  # noqa: E402
 
-MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative")
+MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative", "TractorSemitrailer")
+MODELS += tuple(n for n in ("TractorSemitrailerNative",) if n in build.NATIVE_FMUS)
 
 
 def build_null(dest: Path) -> Path:
@@ -47,8 +48,9 @@ def measure(steps: int, repeats: int) -> dict[tuple[str, str], float]:
         step = 0.01 / (80 / 3.6)
         best: dict[tuple[str, str], float] = {}
         for _ in range(repeats):
-            for what, outputs in (("all outputs", None), ("tyre forces", TYRE_FORCES)):
+            for what in ("all outputs", "tyre forces"):
                 for label, runner in runners.items():
+                    outputs = None if what == "all outputs" else runner.layout.force_outputs
                     start = time.perf_counter()
                     runner.run(left, right, step, outputs=outputs)
                     per_step = (time.perf_counter() - start) / steps * 1e6
@@ -68,7 +70,7 @@ def main() -> int:
         print(f"  reading {what}: empty FMU {null:.2f}")
         for name in MODELS:
             value = best[name, what]
-            print(f"    {name:15s} {value:6.2f}   {value / null:.2f}x the empty FMU")
+            print(f"    {name:24s} {value:6.2f}   {value / null:.2f}x the empty FMU")
     print("  (targets: Truck9DoF 1.5x, limit 2.5x; Truck9DoFNative below 0.5x)")
     return 0
 

@@ -30,9 +30,10 @@ class NullTruck(Fmi2Slave):
         self.road_right = 0.0
         self.speed = 80 / 3.6
         self.crossfall = 0.0
+        self.wheelbase = 3.5  # the axle layout the harness reads (docs/harness.md, "Vehicles")
         for name in ("road_left", "road_right"):
             self.register_variable(Real(name, causality=Fmi2Causality.input))
-        for name in ("speed", "crossfall"):
+        for name in ("speed", "crossfall", "wheelbase"):
             self.register_variable(
                 Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
             )
