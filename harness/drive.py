@@ -74,10 +74,10 @@ def run(args: argparse.Namespace) -> int:
     setup = (args.speed / 3.6, args.crossfall / 100.0, tuple(sorted(overrides.items())))
     runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], overrides))
     start, end = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), str(args.road))
+    static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))  # refuses first
     section, _ = drive_section(
         runner, profile.x, profile.left, profile.right, profile.spacing_m, setup, (start, end)
     )
-    static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))
     groups = axle_groups(axle_positions_of(runner, *setup))
     row = {
         "road": str(args.road),

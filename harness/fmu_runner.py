@@ -38,7 +38,7 @@ from . import interrupts
 from .archive import extract_checked
 from .contract import MAX_ROAD_HEIGHT_M
 from .vehicle import RoadMode, VehicleLayout, layout_from_model
-from .vehicle_file import beside, read_vehicle_file
+from .vehicle_file import beside, read_vehicle_file, vehicle_file_bytes
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
@@ -132,21 +132,22 @@ class FmuRunner:
         self.parameter_names = tuple(
             v.name for v in self.md.modelVariables if v.causality == "parameter"
         )
-        if vehicle_file is None and beside(path).is_file():
-            vehicle_file = beside(path)
+        near = beside(path)
+        if vehicle_file is None and (near.exists() or near.is_symlink()):
+            vehicle_file = near  # whatever it is: a folder or a dangling link is named, not passed
         self.vehicle_file = Path(vehicle_file) if vehicle_file is not None else None
-        #: The FMU's sha256, or with a vehicle file the sha256 of both: what results are keyed by.
-        self.identity = self.sha256
-        if self.vehicle_file is not None and self.vehicle_file.is_file():
-            both = self.sha256.encode() + self.vehicle_file.read_bytes()
-            self.identity = hashlib.sha256(both).hexdigest()
-        #: Static wheel loads per set-up (runs.static_wheel_loads).
-        self.static_loads: dict[tuple, tuple[float, ...]] = {}
         self.layout: VehicleLayout = (
             read_vehicle_file(self.vehicle_file, self.md)
             if self.vehicle_file is not None
             else layout_from_model(self.md, str(path))
         )
+        #: The FMU's sha256, or with a vehicle file the sha256 of both: what results are keyed by.
+        self.identity = self.sha256
+        if self.vehicle_file is not None:
+            both = self.sha256.encode() + vehicle_file_bytes(self.vehicle_file)
+            self.identity = hashlib.sha256(both).hexdigest()
+        #: Static wheel loads per set-up (runs.static_wheel_loads).
+        self.static_loads: dict[tuple, tuple[float, ...]] = {}
 
     def defaults(self) -> dict[str, float]:
         """Parameter start values from modelDescription.xml."""
@@ -322,8 +323,20 @@ class FmuRunner:
         self, speed_m_s: float, crossfall: float, overrides: Mapping[str, float] | None = None
     ) -> RunResult:
         """Raise what drive() would raise for this set-up, at the cost of one 1 ms step; the
-        result's forces at t = 0 are the static wheel loads on a level road with the crossfall."""
-        return self.drive(np.zeros(1), np.zeros(1), 1e-3, speed_m_s, crossfall, overrides)
+        result's forces at t = 0 are the static wheel loads on a level road with the crossfall.
+
+        A static load at or below 0 N is refused: a vehicle that stands carries its weight on
+        every wheel, so the sign (force_sign) or the output is wrong."""
+        result = self.drive(np.zeros(1), np.zeros(1), 1e-3, speed_m_s, crossfall, overrides)
+        standing = {label: float(force[0]) for label, force in result.forces.items()}
+        label = min(standing, key=standing.get)
+        if standing[label] <= 0.0:
+            raise FmuSetupError(
+                f"{self.path.name}: the static load of wheel {label} is {standing[label]:.6g} N"
+                f" ({self.layout.source}); a standing vehicle presses on every wheel: check the"
+                " force outputs and force_sign (-1 where the FMU reports compression as negative)"
+            )
+        return result
 
     def check_parameters(self, parameters: Mapping[str, float]) -> None:
         """Refuse names the FMU has no parameter for, and non-numbers, naming them."""

@@ -172,12 +172,21 @@ class RunFailure:
 _RUNNERS: dict[tuple[str, str | None], FmuRunner] = {}
 
 
-def _runner(fmu_path: str, vehicle_file: str | None = None) -> FmuRunner:
-    """One FmuRunner (one extraction) per FMU and vehicle file per process."""
+class VehicleChangedError(RuntimeError):
+    """The FMU or its vehicle file is not what the sweep's keys were computed from."""
+
+
+def _runner(fmu_path: str, vehicle_file: str | None = None, identity: str | None = None):
+    """One FmuRunner (one extraction) per FMU and vehicle file per process, read anew when the
+    files changed since: a run is stored under the key of what computed it, or not at all."""
     key = (fmu_path, vehicle_file)
-    if key not in _RUNNERS:
-        _RUNNERS[key] = FmuRunner(fmu_path, vehicle_file)
-    return _RUNNERS[key]
+    runner = _RUNNERS.get(key)
+    if runner is None or (identity is not None and runner.identity != identity):
+        runner = _RUNNERS[key] = FmuRunner(fmu_path, vehicle_file)
+    if identity is not None and runner.identity != identity:
+        what = f"{fmu_path} or {vehicle_file}" if vehicle_file else fmu_path
+        raise VehicleChangedError(f"{what} changed since the sweep began; rerun it")
+    return runner
 
 
 @lru_cache(maxsize=16)
@@ -270,10 +279,15 @@ def vehicle_columns(runner: FmuRunner, groups: list[list[int]]) -> dict[str, obj
     }
 
 
-def run_one(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> dict:
-    """Drive the FMU over the spec's road and return its results row (raises on failure)."""
+def run_one(
+    fmu_path: str, spec: RunSpec, vehicle_file: str | None = None, identity: str | None = None
+) -> dict:
+    """Drive the FMU over the spec's road and return its results row (raises on failure).
+
+    identity: the FmuRunner.identity the caller keyed the run by; a runner of other files is
+    refused (VehicleChangedError)."""
     start = time.perf_counter()
-    runner = _runner(str(fmu_path), vehicle_file)
+    runner = _runner(str(fmu_path), vehicle_file, identity)
     setup = spec.setup()
     last_axle = float(axle_positions_of(runner, *setup)[-1])
     run_out = math.ceil((last_axle + 0.5) / spec.spacing_m) * spec.spacing_m

@@ -28,7 +28,14 @@ from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
 from .archive import check_archive, checked_bytes
-from .cli_common import NATIVE_FMU, UsageError, add_fmu_argument, existing_fmu, output_file
+from .cli_common import (
+    NATIVE_FMU,
+    UsageError,
+    add_fmu_argument,
+    add_vehicle_argument,
+    existing_fmu,
+    output_file,
+)
 from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from .criteria import TYRES
 from .drive import test_section
@@ -278,6 +285,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--crossfall", type=float, default=0.0, help="%%, + = left side lower (default 0)"
     )
     add_fmu_argument(parser, "vehicle FMU; the native one runs in any host", NATIVE_FMU)
+    add_vehicle_argument(parser)
     parser.add_argument("--out", type=Path, required=True, help="the .ssp to write")
     parser.set_defaults(handler=run)
 
@@ -288,7 +296,7 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.crossfall) and abs(args.crossfall) <= 15):
         raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
     vehicle = existing_fmu(args.fmu)
-    runner = FmuRunner(vehicle)  # refuses an FMU that breaks the contract
+    runner = FmuRunner(vehicle, args.vehicle)  # refuses an FMU that breaks the contract
     if runner.vehicle_file is not None:
         raise UsageError(
             f"{vehicle.name}: ssp packages the project's vehicles (road_left/right in, tyre"

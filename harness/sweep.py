@@ -176,8 +176,9 @@ def execute(
     Raises interrupts.BatchInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
     """
     fmu_path = Path(fmu_path).resolve()
-    vehicle = str(Path(vehicle_file).resolve()) if vehicle_file is not None else None
-    identity = FmuRunner(fmu_path, vehicle).identity
+    vehicle_path = str(Path(vehicle_file).resolve()) if vehicle_file is not None else None
+    identity = FmuRunner(fmu_path, vehicle_path).identity
+    vehicle = (vehicle_path, identity)  # each run is computed by these files, or fails
     keys = [spec.key(identity) for spec in specs]
     todo = [(spec, key) for spec, key in zip(specs, keys) if not store.has(key)]
     stored = len(specs) - len(todo)
@@ -217,26 +218,26 @@ def execute(
     return keys, failures
 
 
-def _guarded(fmu_path: str, spec: RunSpec, vehicle_file: str | None = None) -> dict | str:
+def _guarded(fmu_path: str, spec: RunSpec, vehicle: tuple[str | None, str]) -> dict | str:
     """run_one, with its exception turned into a message (a failed run must not stop a sweep).
 
     An interruption (a BaseException) is not a failure of the run: it passes through.
     """
     try:
-        return run_one(fmu_path, spec, vehicle_file)
+        return run_one(fmu_path, spec, *vehicle)
     except Exception as error:  # reported per run; the sweep goes on
         return " ".join(f"{type(error).__name__}: {error}".split())
 
 
-def _in_process(fmu_path: str, vehicle_file: str | None, todo):
+def _in_process(fmu_path: str, vehicle, todo):
     for spec, key in todo:
-        yield spec, key, _guarded(fmu_path, spec, vehicle_file)
+        yield spec, key, _guarded(fmu_path, spec, vehicle)
 
 
-def _on_pool(fmu_path: str, vehicle_file: str | None, todo, workers: int):
+def _on_pool(fmu_path: str, vehicle, todo, workers: int):
     with worker_pool(workers) as pool:
         futures = {
-            pool.submit(_guarded, fmu_path, spec, vehicle_file): (spec, key) for spec, key in todo
+            pool.submit(_guarded, fmu_path, spec, vehicle): (spec, key) for spec, key in todo
         }
         for future in as_completed(futures):
             spec, key = futures[future]
@@ -267,13 +268,13 @@ def _dask_client(scheduler: str):
         ) from None
 
 
-def _on_dask(client, fmu_path: str, vehicle_file: str | None, todo):
+def _on_dask(client, fmu_path: str, vehicle, todo):
     from dask.distributed import as_completed as dask_completed
 
     with client:
         n = len(todo)
         futures = client.map(
-            _guarded, [fmu_path] * n, [s for s, _ in todo], [vehicle_file] * n, pure=False
+            _guarded, [fmu_path] * n, [s for s, _ in todo], [vehicle] * n, pure=False
         )
         index = {f.key: item for f, item in zip(futures, todo)}
         try:

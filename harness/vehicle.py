@@ -34,6 +34,9 @@ from .contract import (
     check_contract,
 )
 
+#: The longest a vehicle may be, first to last axle [m]: road trains of four trailers reach
+#: about 53 m; beyond this a length is a slip of the units.
+MAX_LENGTH_M = 100.0
 #: Wheel labels of a two-axle vehicle, as the results schema has always named them.
 TWO_AXLE_LABELS = ("fl", "fr", "rl", "rr")
 N_AXLE_FORCE = re.compile(r"Fz_(\d+)([lr])")
@@ -147,6 +150,11 @@ class VehicleLayout:
                 f"{self.source}: the axles stand at {', '.join(f'{v:g}' for v in x)} m behind the"
                 " first: they must start at 0 and increase from front to rear"
             )
+        if x[-1] > MAX_LENGTH_M:
+            raise VehicleFileError(
+                f"{self.source}: the last axle stands {x[-1]:g} m behind the first; no road"
+                f" vehicle is longer than {MAX_LENGTH_M:g} m (metres, not millimetres?)"
+            )
         return x
 
     def tracks(self, values: Mapping[str, float]) -> np.ndarray:
@@ -167,6 +175,13 @@ class VehicleLayout:
         """The FMU's parameters for a forward speed [m/s] and crossfall [1, + = left lower]:
         in its own names and units. Without a crossfall parameter the crossfall is not among
         them (road_matrix tilts the road instead)."""
+        own = {self.speed: "--speed", self.crossfall: "--crossfall"}
+        for name in dict(overrides):
+            if name in own:
+                raise VehicleFileError(
+                    f"--set {name}: it is the vehicle's {own[name][2:]} parameter"
+                    f" ({self.source}); use {own[name]}"
+                )
         out = {self.speed: speed_m_s / self.speed_to_si}
         if self.crossfall is not None:
             out[self.crossfall] = CROSSFALL_UNITS[self.crossfall_unit](crossfall)

@@ -43,6 +43,7 @@ else:  # pragma: no cover - Python 3.10
 
 TOP_KEYS = {"vehicle", "axle"}
 VEHICLE_KEYS = {"speed", "crossfall", "force_sign", "liftoff", "road_left", "road_right"}
+VEHICLE_KEYS |= {"unused_inputs"}
 AXLE_KEYS = {"x", "track", "left", "right"}
 WHEEL_KEYS = {"road", "force"}
 #: Largest file the harness reads as a vehicle file: a few axles take a few hundred bytes.
@@ -56,18 +57,39 @@ def beside(fmu: Path) -> Path:
 
 def read_vehicle_file(path: Path, md: ModelDescription) -> VehicleLayout:
     """The layout a vehicle file gives its FMU, or VehicleFileError saying what is wrong."""
+    return _Checker(str(path), md).layout(_parsed(path))
+
+
+def vehicle_file_bytes(path: Path) -> bytes:
+    """The bytes of a vehicle file, or VehicleFileError: not a regular file (a folder, a FIFO,
+    a dangling link), unreadable, or too large to be one (checked before reading)."""
     where = str(path)
-    if not path.is_file():
-        raise VehicleFileError(f"{where}: no such vehicle file")
-    if path.stat().st_size > MAX_BYTES:
-        raise VehicleFileError(f"{where}: larger than {MAX_BYTES >> 20} MiB, not a vehicle file")
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+        if path.is_dir():
+            raise VehicleFileError(f"{where}: is a folder, not a vehicle file")
+        if not path.exists():
+            raise VehicleFileError(f"{where}: no such vehicle file")
+        if not path.is_file():
+            raise VehicleFileError(f"{where}: not a regular file")
+        if path.stat().st_size > MAX_BYTES:
+            raise VehicleFileError(
+                f"{where}: larger than {MAX_BYTES >> 20} MiB, not a vehicle file"
+            )
+        return path.read_bytes()
+    except OSError as error:  # permission denied, a symlink loop, ...
+        raise VehicleFileError(f"{where}: cannot be read ({error.strerror or error})") from None
+
+
+def _parsed(path: Path) -> dict:
+    where = str(path)
+    try:
+        return tomllib.loads(vehicle_file_bytes(path).decode("utf-8-sig"))  # a BOM is allowed
     except UnicodeDecodeError as error:
         raise VehicleFileError(f"{where}: not UTF-8 text (byte {error.start})") from None
     except tomllib.TOMLDecodeError as error:
         raise VehicleFileError(f"{where}: not valid TOML ({error})") from None
-    return _Checker(where, md).layout(data)
+    except RecursionError:
+        raise VehicleFileError(f"{where}: nested too deeply to be a vehicle file") from None
 
 
 class _Checker:
@@ -100,7 +122,9 @@ class _Checker:
         crossfall, crossfall_unit = None, "1"
         if "crossfall" in vehicle:
             crossfall = self._variable(vehicle["crossfall"], "parameter", "[vehicle] crossfall")
-            crossfall_unit = self.variables[crossfall].unit or ""
+            variable = self.variables[crossfall]
+            declared = variable.declaredType
+            crossfall_unit = variable.unit or getattr(declared, "unit", None) or ""
             if crossfall_unit not in CROSSFALL_UNITS:
                 raise self.fail(
                     "[vehicle] crossfall",
@@ -125,6 +149,7 @@ class _Checker:
             else ()
         )
         parsed = tuple(self._axle(axle, i, mode) for i, axle in enumerate(axles, start=1))
+        self._all_inputs_given(vehicle.get("unused_inputs", []))
         road_inputs = first_inputs or tuple(self.used_inputs)
         road_units = {
             self._scale(self.variables[n], "length", "road input " + n) for n in road_inputs
@@ -148,6 +173,25 @@ class _Checker:
             road_to_si=road_units.pop(),
             liftoff=liftoff,
         )
+
+    def _all_inputs_given(self, unused) -> None:
+        """Every input of the FMU gets a road, or is named in unused_inputs: an input left at
+        its start value (a rear wheel of a file cut short) would give the front axle's damage
+        as if it were the vehicle's."""
+        key = "[vehicle] unused_inputs"
+        if not isinstance(unused, list) or not all(isinstance(n, str) for n in unused):
+            raise self.fail(key, f"expected a list of input names, got {unused!r}")
+        for name in unused:
+            self._variable(name, "input", key)
+        inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
+        left = [n for n in inputs if n not in self.used_inputs and n not in unused]
+        if left:
+            raise self.fail(
+                "[[axle]]",
+                f"the FMU's input{'s' if len(left) > 1 else ''} {', '.join(left)} get no road;"
+                " map every road input to a wheel (is the file complete?), or list inputs the"
+                " harness should leave alone in [vehicle] unused_inputs",
+            )
 
     def _only(self, table: dict, allowed: set[str], where: str) -> None:
         unknown = sorted(set(table) - allowed)
@@ -240,6 +284,8 @@ class _Checker:
                 f"the first axle is at x = 0 (axles are measured from it), got {table['x']!r}",
             )
         track = self._length(table["track"], f"{key} track") if "track" in table else None
+        if track == 0.0:
+            raise self.fail(f"{key} track", "must be > 0 m")
         return Axle(
             x=x,
             left=self._wheel(table.get("left"), f"{key} left", mode),
@@ -248,8 +294,9 @@ class _Checker:
         )
 
     def _scale(self, variable, quantity: str, key: str) -> float:
-        """Factor from the variable's unit to SI; no unit means SI."""
-        unit = variable.unit or ""
+        """Factor from the variable's unit (or its declared type's) to SI; no unit means SI."""
+        declared = getattr(variable.declaredType, "unit", None) if variable.declaredType else None
+        unit = variable.unit or declared or ""
         if unit == "":
             return 1.0
         if unit in KNOWN_UNITS[quantity]:

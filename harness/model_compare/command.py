@@ -40,9 +40,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fmu",
         type=Path,
-        action="append",
+        action=_FmuAction,
+        dest="models",
         required=True,
         help="vehicle FMU, repeated for each model; the last one is the baseline",
+    )
+    parser.add_argument(
+        "--vehicle",
+        type=Path,
+        action=_VehicleAction,
+        dest="models",
+        help="vehicle file of the --fmu just before it (default: <FMU name>.toml beside the FMU,"
+        " if there is one)",
     )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     grid = default_grid()
@@ -65,6 +74,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-validation", action="store_true", help="skip `harness validate` of each model"
     )
     parser.set_defaults(handler=run)
+
+
+class _FmuAction(argparse.Action):
+    """--fmu appends a model [FMU, no vehicle file yet]."""
+
+    def __call__(self, parser, namespace, value, option_string=None):
+        models = list(getattr(namespace, self.dest, None) or [])
+        setattr(namespace, self.dest, [*models, [value, None]])
+
+
+class _VehicleAction(argparse.Action):
+    """--vehicle gives the vehicle file of the --fmu just before it."""
+
+    def __call__(self, parser, namespace, value, option_string=None):
+        models = getattr(namespace, self.dest, None) or []
+        if not models or models[-1][1] is not None:
+            parser.error(f"--vehicle {value}: give it right after the --fmu it maps")
+        models[-1][1] = value
 
 
 def _labels(runners: list[FmuRunner]) -> list[str]:
@@ -121,10 +148,10 @@ def _grid(args) -> tuple[dict[str, list], bool]:
 
 
 def run(args: argparse.Namespace) -> int:
-    if len(args.fmu) < 2:
+    if len(args.models) < 2:
         raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
     # contract (or vehicle file beside the FMU) checked here
-    runners = [FmuRunner(existing_fmu(path)) for path in args.fmu]
+    runners = [FmuRunner(existing_fmu(path), vehicle) for path, vehicle in args.models]
     _check_loadable_together(runners)
     labels = _labels(runners)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
@@ -167,7 +194,10 @@ def run(args: argparse.Namespace) -> int:
     baseline = labels[-1]
     table = comparison_table(results, baseline)
     validations = {} if args.no_validation else validate_models(runners, labels, out)
-    fmus = {label: {"path": str(r.path), "sha256": r.sha256} for label, r in zip(labels, runners)}
+    fmus = {
+        label: {"path": str(r.path), "sha256": r.sha256, "vehicle": r.layout.describe()}
+        for label, r in zip(labels, runners)
+    }
     texts = {
         "results.csv": results.to_csv(index=False),
         "comparison.csv": table.to_csv(index=False),

@@ -375,6 +375,7 @@ def report_files(
     provenance = pd.DataFrame(
         [
             {"model": m, "FMU": info["path"], "sha256": info["sha256"][:16]}
+            | {"vehicle": info["vehicle"]}
             for m, info in fmus.items()
         ]
     )
