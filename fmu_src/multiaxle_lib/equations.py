@@ -298,7 +298,12 @@ class PartsForces:
             m += body.m * (np.outer(z, z) + np.outer(y, y) + np.outer(xr, xr))
             m += body.I_roll * np.outer(roll, roll) + body.I_pitch * np.outer(pitch, pitch)
         for axle, ax in zip(parts.axles, rows["axles"]):
+            # An axle moves fore and aft with its body at its roll centre, where it is tied to
+            # it: a towed body's axles swing with the tractor's pitch through the kingpin.
+            b = axle.body
+            x_axle = x_rows[b] + (axle.h_rc - bodies[b].h) * rows["pitch"][b]
             m += axle.m * (np.outer(ax["z"], ax["z"]) + np.outer(ax["Y"], ax["Y"]))
+            m += axle.m * np.outer(x_axle, x_axle)
             m += axle.I_roll * np.outer(ax["roll"], ax["roll"])
         k = self.elastic_stiffness(rows)
         body_sums, axle_sums = self.overturning_terms()

@@ -18,7 +18,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import tomllib
+try:  # Python 3.11+; the host Python of a 3.10 FMU importer needs tomli
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
 from vehicle_fmi.parameters import ParameterSpec, Plausible
 
 VEHICLES = Path(__file__).resolve().parent / "vehicles"

@@ -69,3 +69,18 @@ CASES = (
     ),
     Case("cf5_iri2_80kmh_ecc300", 80, 2, 5, {"eccentricity": 0.3}),
 )
+
+
+# ----- the tractor-semitrailer --------------------------------------------------------------------
+#: Its test section: half the truck's, which halves the stored traces (the models meet the same
+#: road, so the comparison needs no longer statistics); the lead-in is the truck's.
+SEMITRAILER_SECTION_M = 500.0
+#: Cases of TractorSemitrailer (fmu_src/multiaxle_lib/vehicles/tractor_semitrailer.toml). No
+#: published cells exist for it: `tables` only sorts its metrics into the Table D layout.
+SEMITRAILER_CASES = (
+    Case("flat_iri2_80kmh", 80, 2, tables=FLAT),
+    Case("cf5_iri2_80kmh", 80, 2, 5, tables=CROSSFALL),
+    Case("flat_iri10_80kmh", 80, 10, tables=FLAT),
+    Case("flat_iri2_40kmh", 40, 2, tables=FLAT),
+    Case("flat_iri2_120kmh", 120, 2, tables=FLAT),
+)

@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 from ..atomic_file import save_figure_atomically, write_atomically  # noqa: E402
 from ..fmu_runner import file_sha256  # noqa: E402
 from ..markdown import markdown_to_html  # noqa: E402
-from .metrics import ROWS  # noqa: E402
+from .metrics import metric_row  # noqa: E402
 from .validate import FLOOR_MINIMUM, FLOOR_SHARE_OF_DLC  # noqa: E402
 
 TITLES = {
@@ -41,7 +41,7 @@ def _table_markdown(part: pd.DataFrame) -> str:
             published = f"{row.published:.2f}" if np.isfinite(row.published) else "-"
             cells.append(f"{row.ours:.2f} ({published}){mark}")
         kind = {"force": "force", "A1": "A1", "A4": "A4", "dlc": "DLC"}[metric.split("_")[0]]
-        lines.append(f"| {kind}: {ROWS[metric][2]} | " + " | ".join(cells) + " |")
+        lines.append(f"| {kind}: {metric_row(metric)[2]} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -60,6 +60,16 @@ def _plot_case(name, time, ours, reference, case, out: Path) -> Path:
     ]
     if abs(case.parameters.get("k_arb_f", 0.0)) > 0:
         panels[-1] = ("M_arb_f", "front anti-roll bar moment [kN m]", 1e-3)
+    if "Fz_fl" not in ours:  # N axles: first and last axle, the bodies' roll, the coupling
+        axles = sorted({int(n[3:-1]) for n in ours if n.startswith("Fz_")})
+        bodies = [n[5:] for n in ours if n.startswith("roll_")]
+        panels = [
+            ("Fz_1l", "axle 1 left wheel force [kN]", 1e-3),
+            (f"Fz_{axles[-1]}l", f"axle {axles[-1]} left wheel force [kN]", 1e-3),
+            ("Fy_1", "axle 1 lateral force [kN]", 1e-3),
+            *((f"roll_{b}", f"{b} roll [mrad]", 1e3) for b in bodies),
+            ("M_coupling", "fifth-wheel roll moment [kN m]", 1e-3),
+        ]
     panels = [p for p in panels if p[0] in ours]
     fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.1 * len(panels)), sharex=True)
     for ax, (key, label, scale) in zip(np.atleast_1d(axes), panels):
@@ -75,6 +85,30 @@ def _plot_case(name, time, ours, reference, case, out: Path) -> Path:
     save_figure_atomically(fig, path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _parts_vehicle_header(table: pd.DataFrame, fmu: Path) -> list[str]:
+    """The first lines of a report on a vehicle built from parts: no published cells."""
+    failed = table[~table.within & table.accepted]
+    return [
+        f"# Validation of {fmu.name} against the multibody reference",
+        "",
+        f"FMU sha256 `{file_sha256(fmu)}`; reference: {table.attrs['vehicle']}, Exudyn model"
+        f" harness/reference/multibody_articulated.py, traces {table.attrs.get('traces', '')}."
+        " The metrics are those of Tables D.1-D.8 per wheel station (a dual pair is one), the"
+        " aggregates A1 and A4 per side summed over every axle at common road stations. **No"
+        " published cells exist for this vehicle** (the dissertation's are of the two-axle"
+        " truck): every limit is the floor: for tyre and first-power aggregate forces"
+        f" {FLOOR_SHARE_OF_DLC['force']:.0%} of the reference DLC (in %) and"
+        f" {FLOOR_MINIMUM['force']} % at least, for fourth-power aggregates"
+        f" {FLOOR_SHARE_OF_DLC['A4']:.0%} of it and {FLOOR_MINIMUM['A4']} % at least, for the DLC"
+        f" {FLOOR_MINIMUM['dlc']} % (docs/validation.md). Each cell: our metric (-); over: the"
+        " cell's limit is given.",
+        "",
+        f"**{'PASS' if failed.empty else 'FAIL'}**: {int(table.accepted.sum())} metrics,"
+        f" {len(failed)} over their limit.",
+        "",
+    ]
 
 
 def write_report(table: pd.DataFrame, plots: dict, fmu: Path, out: Path) -> Path:
@@ -98,6 +132,8 @@ def write_report(table: pd.DataFrame, plots: dict, fmu: Path, out: Path) -> Path
         f" {int((~table.accepted).sum())} over the floor.",
         "",
     ]
+    if table.attrs.get("vehicle"):
+        lines = _parts_vehicle_header(table, fmu)
     for name in ("D.1", "D.2", "D.3", "D.4", "D.5", "D.6", "D.7", "D.8"):
         part = table[table.table == name]
         if not part.empty:

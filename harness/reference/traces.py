@@ -114,15 +114,15 @@ def store_case(directory: Path, entry: dict, files: dict[str, bytes], order: lis
     return path
 
 
-def generator_record(tool: str, version: str, solver: str) -> dict:
+def generator_record(tool: str, version: str, solver: str, model_file: Path = MODEL_FILE) -> dict:
     """What made a case: tool, solver, Python and the multibody model's sha256."""
     return {
         "tool": tool,
         "version": version,
         "solver": solver,
         "python": platform.python_version(),
-        "model_file": MODEL_FILE.name,
-        "model_sha256": sha256(MODEL_FILE),
+        "model_file": model_file.name,
+        "model_sha256": sha256(model_file),
     }
 
 
