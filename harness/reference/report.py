@@ -134,6 +134,9 @@ def write_report(table: pd.DataFrame, plots: dict, fmu: Path, out: Path) -> Path
     ]
     if table.attrs.get("vehicle"):
         lines = _parts_vehicle_header(table, fmu)
+    lines += [f"Vehicle: {table.attrs.get('layout', '-')}.", ""]
+    for note in table.attrs.get("skipped", []):
+        lines += [f"Not run: case {note}.", ""]
     for name in ("D.1", "D.2", "D.3", "D.4", "D.5", "D.6", "D.7", "D.8"):
         part = table[table.table == name]
         if not part.empty:

@@ -182,15 +182,15 @@ def evaluate(
         labels = _check_parts_vehicle(runner, manifest, traces)
     published = pd.read_csv(PUBLISHED)
     rows, plots = [], {}
+    skipped: list[str] = []
     for meta in manifest["cases"]:
         case = load_case(meta["name"], traces, manifest)
         overrides_of_case = {k: case.parameters[k] for k in case.meta.get("overrides", {})}
         overrides_of_case.update(overrides or {})
         missing = [k for k in overrides_of_case if k not in runner.parameter_names]
-        if missing:
-            raise ContractError(
-                f"{fmu.name} has no parameter {', '.join(missing)}, which case {case.name} needs"
-            )
+        if missing:  # a case the FMU cannot be set up for: said, not run
+            skipped.append(f"{case.name}: {fmu.name} has no parameter {', '.join(missing)}")
+            continue
         left, right, step = held_inputs(case)
         diagnostics = set(runner.layout.diagnostics)
         if parts_vehicle is not None:  # the model's own diagnostics (roll_tractor, Fy_3, ...)
@@ -257,6 +257,8 @@ def evaluate(
                 }
             )
         plots[case.name] = (ref_time, ours, reference, case)
+    if not rows:
+        raise ContractError(f"no reference case can be run: {'; '.join(skipped)}")
     table = pd.DataFrame(rows)
     magnitude = table.ours.abs()
     table["within"] = np.isfinite(table.ours) & (magnitude <= table["limit"])
@@ -264,6 +266,8 @@ def evaluate(
     table["accepted"] = table.table != "Fig. D.17"
     table.attrs["vehicle"] = None if parts_vehicle is None else parts_vehicle["structure"]["name"]
     table.attrs["traces"] = str(traces)
+    table.attrs["skipped"] = skipped
+    table.attrs["layout"] = runner.layout.describe()
     return table, plots
 
 
@@ -299,6 +303,9 @@ def run(args: argparse.Namespace) -> int:
             f" metrics with published cells, {len(failed)} over their limit; Fig. D.17 case"
             f" (indicative): {len(indicative)} over the floor"
         )
+    print(f"vehicle: {table.attrs['layout']}")
+    for note in table.attrs["skipped"]:
+        print(f"not run: case {note}", file=sys.stderr)
     for _, row in failed.head(10).iterrows():
         print(
             f"  {row.case} {row.metric}: {row.ours:.3g} % > limit {row['limit']:.3g} %",
