@@ -49,7 +49,18 @@ BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
 SHARED_LIBRARY = "vehicle_fmi"
 NATIVE = FMU_SRC / "native"
 #: Native FMUs -> the Python model whose equations and variables they are generated from.
-NATIVE_FMUS = {"Truck9DoFNative": "Truck9DoF"}
+NATIVE_FMUS = {
+    "Truck9DoFNative": "Truck9DoF",
+    "TractorSemitrailerNative": "TractorSemitrailer",
+    "Tractor4x2SemitrailerNative": "Tractor4x2Semitrailer",
+}
+#: The C of a native vehicle (fmu_src/native): the truck's, and one file for every N-axle
+#: vehicle (a MultiAxleSlave), each with the header generate.py writes for it.
+TRUCK_C = ("truck9dof_native.c", "truck9dof_model.h")
+MULTIAXLE_C = ("multiaxle_native.c", "multiaxle_model.h")
+#: Headers every native FMU ships under sources/, and those the vehicles add.
+NATIVE_HEADERS = ("fmi2_common.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h", "uri.h")
+VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "vehicle_face.h")
 ROAD_FMU = "RoadProfile"
 #: Example FMUs of examples/ -> their script; each ships fmu_src's EXAMPLE_LIBRARIES, and its
 #: vehicle file (<Name>.toml beside the script) is copied beside the FMU.
@@ -212,10 +223,13 @@ def build_example(name: str, dest: Path) -> Path:
     return path
 
 
-def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe) -> dict:
+def _native_archive(
+    name: str, source: Path, headers: dict[str, bytes], describe, shared=NATIVE_HEADERS
+) -> dict:
     """The entries of a native FMU: its binaries (linux64, and win64 when the MinGW cross
     compiler is installed: `apt-get install gcc-mingw-w64-x86-64`), its C sources under
-    sources/ (to compile it for another platform) and modelDescription.xml, describe(guid).
+    sources/ (to compile it for another platform: source, the shared headers of fmu_src/native
+    and the generated ones) and modelDescription.xml, describe(guid).
 
     The GUID is the digest of the sources, generated headers included.
     """
@@ -223,17 +237,7 @@ def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe
         scratch = Path(scratch)
         for file, data in headers.items():
             (scratch / file).write_bytes(data)
-        shared = [
-            NATIVE / n
-            for n in (
-                "fmi2_common.h",
-                "fmi2_unsupported.h",
-                "linalg.h",
-                "live_instances.h",
-                "uri.h",
-            )
-        ]
-        sources = {p.name: p.read_bytes() for p in (source, *shared)}
+        sources = {p.name: p.read_bytes() for p in (source, *(NATIVE / n for n in shared))}
         sources.update(headers)
         digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
         guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
@@ -251,25 +255,37 @@ def _native_archive(name: str, source: Path, headers: dict[str, bytes], describe
     return entries
 
 
+def native_c(model: str) -> tuple[str, str]:
+    """(C file, generated header) of the native build of the Python model fmu_src/<model>.py."""
+    libraries(fmu_sources()[model])  # fmu_src on sys.path
+    from vehicle_fmi.slave import MultiAxleSlave
+
+    slave = getattr(importlib.import_module(model), model)
+    return MULTIAXLE_C if issubclass(slave, MultiAxleSlave) else TRUCK_C
+
+
 def build_native(name: str, dest: Path) -> Path:
-    """Truck9DoFNative: C generated from the Python model (fmu_src/native), no Python at run
-    time."""
+    """A native vehicle (NATIVE_FMUS): C generated from the Python model (fmu_src/native), no
+    Python at run time."""
+    model = NATIVE_FMUS[name]
+    source, header_name = native_c(model)
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as scratch:
-        header = Path(scratch) / "truck9dof_model.h"
+        header = Path(scratch) / header_name
         done = subprocess.run(
-            [sys.executable, str(NATIVE / "generate.py"), str(header)],
+            [sys.executable, str(NATIVE / "generate.py"), str(header), model],
             capture_output=True,
             text=True,
         )
         if done.returncode != 0:
-            raise BuildError(f"generating {header.name} failed:\n{done.stderr.strip()}")
+            raise BuildError(f"generating {header.name} for {name} failed:\n{done.stderr.strip()}")
         generated = {header.name: header.read_bytes()}
     entries = _native_archive(
         name,
-        NATIVE / "truck9dof_native.c",
+        NATIVE / source,
         generated,
-        lambda guid: _native_model_description(NATIVE_FMUS[name], name, guid),
+        lambda guid: _native_model_description(model, name, guid),
+        shared=NATIVE_HEADERS + VEHICLE_HEADERS,
     )
     return write_fixed_zip(dest / f"{name}.fmu", entries)
 
@@ -293,7 +309,8 @@ def build_road(dest: Path) -> Path:
 
 
 def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
-    """The Python model's modelDescription.xml, made the native FMU's."""
+    """The Python model's modelDescription.xml, made the native FMU's: its name, GUID and
+    model identifier, no execution tool; the variables, units and structure stay the model's."""
     script = fmu_sources()[model]
     libraries(script)  # fmu_src on sys.path
     slave = getattr(importlib.import_module(model), model)(
@@ -302,8 +319,16 @@ def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
     root = slave.to_xml()
     root.set("modelName", identifier)
     root.set("guid", guid)
+    origin = ", ".join(f"fmu_src/{library}" for library in slave.libraries)
+    data = [
+        f"fmu_src/{Path(p).relative_to(FMU_SRC).as_posix()}"
+        if Path(p).is_relative_to(FMU_SRC)
+        else Path(p).name
+        for p in getattr(slave, "data_files", ())
+    ]
     root.set(
-        "generationTool", "road-damage toolkit build.py: C generated from fmu_src/truck9dof_lib"
+        "generationTool",
+        f"road-damage toolkit build.py: C generated from {', '.join([origin, *data])}",
     )
     root.set("description", root.get("description") + "; native C, no Python at run time")
     co_simulation = root.find("CoSimulation")

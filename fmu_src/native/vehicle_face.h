@@ -1,0 +1,227 @@
+/*
+ * The FMI face of a native vehicle: vehicle_fmi/slave.py's VehicleSlave in C, with its statuses
+ * and its words (docs/fmi.md), for truck9dof_native.c and multiaxle_native.c. Road heights under
+ * the first axle in, fixed parameters, outputs computed at the end of a step (the static loads
+ * before initialisation ends).
+ *
+ * The including file includes fmi2_common.h and its generated header (N_PARAMETERS,
+ * PARAMETER_TABLE, PARAMETER_RANGE, N_OUTPUTS, OUTPUT_NAMES, VR_ROAD_LEFT, VR_ROAD_RIGHT,
+ * VR_FIRST_PARAMETER, VR_FIRST_OUTPUT, MAX_ROAD_HEIGHT_M), defines VEHICLE, its instance type,
+ * which begins with `FmuBase base` and has the members
+ *
+ *     double p[N_PARAMETERS], road_left, road_right, outputs[N_OUTPUTS]; int prepared;
+ *
+ * and before including this file declares
+ *
+ *     static int vehicle_step(VEHICLE *v, double time_s, double step_s, double left, double right,
+ *         char *why, size_t size);   0; -1 the step discarded, why filled; -2 out of memory
+ *     static void vehicle_release(VEHICLE *v);   frees what the instance holds besides itself
+ *
+ * and model_prepare (fmi2_common.h), which may use range_problems and initial_road_problem.
+ */
+#ifndef NATIVE_VEHICLE_FACE_H
+#define NATIVE_VEHICLE_FACE_H
+
+/* ----- parameter checks (vehicle_fmi/parameters.py, range_problems) -------------------------- */
+
+/* Append one problem to a "; "-separated list. */
+static void append_problem(char *out, size_t size, const char *problem)
+{
+    if (out[0]) strncat(out, "; ", size - strlen(out) - 1);
+    strncat(out, problem, size - strlen(out) - 1);
+}
+
+/* Non-finite values, non-positive ones where > 0 is required, negative ones where >= 0 is, and
+ * values beyond their kind's range: one message per parameter at fault, naming it. 1 if any. */
+static int range_problems(const double *p, char *out, size_t size)
+{
+    out[0] = '\0';
+    char value[64];
+    for (int k = 0; k < N_PARAMETERS; k++) {
+        const ParameterInfo *spec = &PARAMETER_TABLE[k];
+        const ParameterRange *range = &PARAMETER_RANGE[k];
+        double v = p[k];
+        char problem[256] = "";
+        if (!isfinite(v))
+            snprintf(problem, sizeof problem, "parameter '%s' must be finite, got %s", spec->name,
+                repr(value, sizeof value, v));
+        else if (spec->must_be_positive && v <= 0.0)
+            snprintf(problem, sizeof problem, "parameter '%s' must be > 0 %s, got %s", spec->name,
+                spec->unit, repr(value, sizeof value, v));
+        else if (spec->non_negative && v < 0.0)
+            snprintf(problem, sizeof problem, "parameter '%s' must be >= 0 %s, got %s", spec->name,
+                spec->unit, repr(value, sizeof value, v));
+        else if (range->kind && !(range->low <= v && v <= range->high))
+            snprintf(problem, sizeof problem,
+                "parameter '%s' = %s %s is outside %g to %g %s, the range the model admits for %s",
+                spec->name, repr(value, sizeof value, v), spec->unit, range->low, range->high, spec->unit,
+                range->kind);
+        if (problem[0]) append_problem(out, size, problem);
+    }
+    return out[0] != '\0';
+}
+
+/* The small-angle model's crossfall limit, as both Python models word it. */
+static void crossfall_problem(double crossfall, char *out, size_t size)
+{
+    char value[64], limit[64];
+    snprintf(out, size,
+        "parameter 'crossfall' = %s is beyond +-%s (15 %%), outside the small-angle model's range",
+        repr(value, sizeof value, crossfall), repr(limit, sizeof limit, MAX_ABS_CROSSFALL));
+}
+
+/* The initial road heights must be road heights (VehicleSlave._ensure_prepared). 1 with
+ * "ValueError: ..." in error if not. */
+static int initial_road_problem(double left, double right, char *error, size_t size)
+{
+    const char *names[2] = {"road_left", "road_right"};
+    double heights[2] = {left, right};
+    for (int i = 0; i < 2; i++)
+        if (!(fabs(heights[i]) <= MAX_ROAD_HEIGHT_M)) {
+            char h[64];
+            snprintf(error, size,
+                "ValueError: initial %s = %s m is not a road height (finite, within +-%g m)",
+                names[i], repr(h, sizeof h, heights[i]), MAX_ROAD_HEIGHT_M);
+            return 1;
+        }
+    return 0;
+}
+
+/* ----- FMI 2.0 ------------------------------------------------------------------------------ */
+
+static void model_defaults(fmi2Component c)
+{
+    VEHICLE *v = c;
+    for (int k = 0; k < N_PARAMETERS; k++) v->p[k] = PARAMETER_TABLE[k].start;
+    v->road_left = v->road_right = 0.0;
+    v->base.phase = INSTANTIATED;
+    v->prepared = 0;
+    memset(v->outputs, 0, sizeof v->outputs);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+    fmi2Boolean loggingOn)
+{
+    (void)fmuResourceLocation, (void)visible;
+    VEHICLE *v = calloc(1, sizeof *v);
+    if (v == NULL) return NULL;
+    fmu_base_init(&v->base, instanceName, functions, loggingOn);
+    if (!fmu_instantiate_refused(&v->base, fmuType, fmuGUID) && live_add(v) == 0) {
+        model_defaults(v);
+        return v;
+    }
+    free(v->base.name);
+    free(v);
+    return NULL;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    VEHICLE *v = c;
+    if (v == NULL || !live_remove(v)) return;
+    vehicle_release(v);
+    free(v->base.name);
+    free(v);
+}
+
+#define THE_VEHICLE(c) VEHICLE *v = (VEHICLE *)(c); if (v == NULL) return fmi2Error
+
+static int is_parameter(fmi2ValueReference vr) { return vr >= VR_FIRST_PARAMETER && vr < VR_FIRST_PARAMETER + N_PARAMETERS; }
+static int is_output(fmi2ValueReference vr) { return vr >= VR_FIRST_OUTPUT && vr < VR_FIRST_OUTPUT + N_OUTPUTS; }
+static int is_input(fmi2ValueReference vr) { return vr == VR_ROAD_LEFT || vr == VR_ROAD_RIGHT; }
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    THE_VEHICLE(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (is_output(vr[i])) {
+            fmu_log(&v->base, fmi2Error, "fmi2SetReal: ValueError: '%s' is an output and cannot be set",
+                OUTPUT_NAMES[vr[i] - VR_FIRST_OUTPUT]);
+            return fmi2Error;
+        }
+        if (!is_input(vr[i]) && !is_parameter(vr[i])) {
+            fmu_log(&v->base, fmi2Error, "fmi2SetReal: KeyError: 'no variable with value reference %u'", vr[i]);
+            return fmi2Error;
+        }
+        if (v->base.phase == STEPPING && is_parameter(vr[i])) {
+            fmu_log(&v->base, fmi2Error,
+                "fmi2SetReal: FixedParameterError: parameter '%s' is fixed and cannot be changed"
+                " after initialisation; the instance goes on with its old value",
+                PARAMETER_TABLE[vr[i] - VR_FIRST_PARAMETER].name);
+            return fmi2Error;
+        }
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] == VR_ROAD_LEFT) v->road_left = value[i];
+        else if (vr[i] == VR_ROAD_RIGHT) v->road_right = value[i];
+        else v->p[vr[i] - VR_FIRST_PARAMETER] = value[i];
+    }
+    if (v->base.phase != STEPPING) v->prepared = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    THE_VEHICLE(c);
+    for (size_t i = 0; i < nvr; i++) {
+        if (is_output(vr[i])) {
+            char error[2048];
+            if (model_prepare(v, error, sizeof error) != 0) {
+                fmu_log(&v->base, fmi2Error, "fmi2GetReal: %s", error);
+                return fmi2Error;
+            }
+            value[i] = v->outputs[vr[i] - VR_FIRST_OUTPUT];
+        } else if (is_parameter(vr[i])) {
+            value[i] = v->p[vr[i] - VR_FIRST_PARAMETER];
+        } else if (vr[i] == VR_ROAD_LEFT) {
+            value[i] = v->road_left;
+        } else if (vr[i] == VR_ROAD_RIGHT) {
+            value[i] = v->road_right;
+        } else {
+            fmu_log(&v->base, fmi2Error, "fmi2GetReal: KeyError: 'no variable with value reference %u'", vr[i]);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+    fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    THE_VEHICLE(c);
+    double time = currentCommunicationPoint, h = communicationStepSize;
+    char a[64], b[64], s[64];
+    if (v->base.phase != STEPPING) {
+        fmu_log(&v->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
+        return fmi2Error;
+    }
+    if (!(isfinite(h) && h > 0.0)) { /* FMI 2.0 requires > 0: an invalid argument, not a step */
+        fmu_log(&v->base, fmi2Error, "fmi2DoStep: ValueError: communication step must be a finite number > 0 s, got %s",
+            repr(s, sizeof s, h));
+        return fmi2Error;
+    }
+    if (!(fabs(v->road_left) <= MAX_ROAD_HEIGHT_M && fabs(v->road_right) <= MAX_ROAD_HEIGHT_M)) {
+        fmu_log(&v->base, fmi2Error,
+            "road input at t = %s s is not a road height (road_left = %s, road_right = %s; finite"
+            " and within +-%g m); step discarded, outputs hold their last values",
+            repr(s, sizeof s, time), repr(a, sizeof a, v->road_left), repr(b, sizeof b, v->road_right),
+            MAX_ROAD_HEIGHT_M);
+        return fmi2Discard;
+    }
+    char why[512];
+    int status = vehicle_step(v, time, h, v->road_left, v->road_right, why, sizeof why);
+    if (status == -2) {
+        fmu_log(&v->base, fmi2Error, "fmi2DoStep: out of memory");
+        return fmi2Error;
+    }
+    if (status != 0) {
+        fmu_log(&v->base, fmi2Error, "%s; step discarded, outputs hold their last values", why);
+        return fmi2Discard;
+    }
+    v->base.last_successful_time = time + h;
+    return fmi2OK;
+}
+
+#endif
