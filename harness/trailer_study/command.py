@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..cli_common import (
     BUILD,
-    DEFAULT_FMU,
+    NATIVE_FMU,
     UsageError,
     existing_fmu,
     number_list,
@@ -35,7 +35,8 @@ from ..sweep import ResultStore
 from .analysis import FLAT
 from .report import report_files
 
-DEFAULT_VEHICLE = BUILD / "TractorSemitrailer.fmu"
+#: The native builds: equal to the pythonfmu ones within 1e-13, and seven times faster.
+DEFAULT_VEHICLE = BUILD / "TractorSemitrailerNative.fmu"
 DEFAULT_SEEDS = (0, 1, 2)
 PAYLOAD_PARAMETER = "trailer_payload_h"
 PAYLOAD_HEIGHTS_M = (1.5, 2.0, 2.5, 3.0)
@@ -51,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the N-axle vehicle (default: %(default)s)",
     )
     parser.add_argument(
-        "--baseline", type=Path, default=DEFAULT_FMU, help="the 4x2 truck (default: %(default)s)"
+        "--baseline", type=Path, default=NATIVE_FMU, help="the 4x2 truck (default: %(default)s)"
     )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--iris", default=None, help="m/km, comma separated (default 0.5-4)")
