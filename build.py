@@ -41,7 +41,7 @@ from xml.etree.ElementTree import tostring
 
 ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))
-from harness.fmu_archive import write_fixed_zip  # noqa: E402
+from harness.vehicles.fmu_archive import write_fixed_zip  # noqa: E402
 
 FMU_SRC = ROOT / "fmu_src"
 BRIDGE_SOURCE = FMU_SRC / "bridge" / "fmi2_python_bridge.c"
@@ -293,8 +293,8 @@ def build_native(name: str, dest: Path) -> Path:
 def build_road(dest: Path) -> Path:
     """RoadProfile.fmu (fmu_src/native/road_profile.c), shipping a generated road: IRI 2 m/km,
     seed 0, 1000 m, as `harness profile --iri 2` makes it (`harness road-fmu` ships others)."""
-    from harness import road_fmu
     from harness.road.generator import RoadSpec, generate
+    from harness.toolchain import road_fmu
 
     dest.mkdir(parents=True, exist_ok=True)
     profile = generate(RoadSpec(iri=2.0, seed=0))

@@ -1,4 +1,4 @@
-"""The checked extraction (harness/archive.py) against fmpy's plain extract, side by side.
+"""The checked extraction (harness/vehicles/archive.py) against fmpy's plain extract, side by side.
 
 Every FMU the harness runs is unpacked once per process; the check reads each entry through
 before unpacking it, so it costs about one more decompression of the archive.
@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT))
 
 from fmpy import extract  # noqa: E402
 
-from harness.archive import extract_checked  # noqa: E402
+from harness.vehicles.archive import extract_checked  # noqa: E402
 
 FMUS = ("Truck9DoF", "Truck9DoFNative", "RoadProfile")
 REPEATS = 20

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import build  # noqa: E402
-from harness.fmu_runner import FmuRunner  # noqa: E402
+from harness.vehicles.fmu_runner import FmuRunner  # noqa: E402
 
 MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative", "TractorSemitrailer")
 MODELS += tuple(n for n in ("TractorSemitrailerNative",) if n in build.NATIVE_FMUS)

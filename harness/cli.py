@@ -11,21 +11,24 @@ import errno
 import os
 import sys
 
-from . import demo, drive, interrupts, road_fmu, ssp, ssp_check, study_commands
-from .archive import ArchiveError
 from .cli_common import OneLineParser, UsageError, help_text
-from .contract import ContractError
-from .fmu_runner import FmuRunError, FmuSetupError, RunInputError
 from .model_compare import command as compare_command
 from .reference import make_reference, validate
 from .reference.traces import TraceError
 from .road import commands as road_commands
 from .road.generator import RoadSpecError
 from .road.profile_io import ProfileFileError
-from .runs import CriteriaError
-from .sweep import SchedulerUnreachableError
+from .runs import drive, interrupts
+from .runs.run import CriteriaError
+from .runs.sweep import SchedulerUnreachableError
+from .study import commands as study_commands
+from .toolchain import road_fmu, ssp, ssp_check
 from .trailer_study import command as trailer_command
-from .vehicle import VehicleFileError
+from .vehicles import demo
+from .vehicles.archive import ArchiveError
+from .vehicles.contract import ContractError
+from .vehicles.fmu_runner import FmuRunError, FmuSetupError, RunInputError
+from .vehicles.layout import VehicleFileError
 
 #: Exceptions that mean "the input is wrong": exit code 2.
 BAD_INPUT = (

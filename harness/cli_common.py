@@ -11,7 +11,7 @@ import math
 import os
 from pathlib import Path
 
-from .contract import speed_problem
+from .vehicles.contract import speed_problem
 
 BUILD = Path(__file__).resolve().parent.parent / "build"
 DEFAULT_FMU = BUILD / "Truck9DoF.fmu"

@@ -42,7 +42,7 @@ def native_fmu(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def truck_runner(truck_fmu):
-    from harness.fmu_runner import FmuRunner
+    from harness.vehicles.fmu_runner import FmuRunner
 
     return FmuRunner(truck_fmu)
 

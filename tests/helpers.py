@@ -122,7 +122,7 @@ class HandDriven:
         from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
         from fmpy.logging import addLoggerProxy
 
-        from harness.fmu_runner import _LOG_TO_CURRENT_RUN, _collecting_log
+        from harness.vehicles.fmu_runner import _LOG_TO_CURRENT_RUN, _collecting_log
 
         self.md = read_model_description(str(fmu_path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}

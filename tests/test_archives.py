@@ -1,5 +1,5 @@
 """Hostile archives: no FMU or SSP package the harness reads or hands to a host writes outside
-its folder, and each is refused in one line with exit code 2 (harness/archive.py).
+its folder, and each is refused in one line with exit code 2 (harness/vehicles/archive.py).
 
 Each crafted archive aims at a watched file outside any folder the harness or a host unpacks
 into; the tests hold that file's bytes and time stamp, and the folder it is in, unchanged.
@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 from helpers import run_harness
 
-from harness import archive
-from harness.archive import ArchiveError, check_archive, checked_copy
+from harness.vehicles import archive
+from harness.vehicles.archive import ArchiveError, check_archive, checked_copy
 
 HOSTS = ("fmpy", "libcosim", "ecos")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.criteria import (
+from harness.runs.criteria import (
     STATIC_A1_N,
     STATIC_A4_N4,
     align_to_stations,

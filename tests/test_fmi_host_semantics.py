@@ -17,8 +17,8 @@ import pytest
 from conftest import ROOT
 from helpers import HandDriven, build_test_fmu, published_static_loads
 
-from harness.contract import TYRE_FORCES
-from harness.fmu_runner import FmuRunner, FmuSetupError
+from harness.vehicles.contract import TYRE_FORCES
+from harness.vehicles.fmu_runner import FmuRunner, FmuSetupError
 
 OK, ERROR = 0, 3
 
@@ -153,7 +153,7 @@ def test_instances_leave_nothing_behind_in_the_interpreter(truck_fmu):
     script = textwrap.dedent(f"""
         import gc, sys
         import numpy as np
-        from harness.fmu_runner import FmuRunner
+        from harness.vehicles.fmu_runner import FmuRunner
         runner = FmuRunner({str(truck_fmu)!r})
         def counts():
             gc.collect()

@@ -16,10 +16,10 @@ import pytest
 from conftest import ROOT
 from helpers import alive, build_test_fmu, children, interrupt, sweep_command
 
-from harness import interrupts
-from harness.fmu_runner import FmuRunError, FmuRunner
-from harness.runs import RunSpec
-from harness.sweep import ResultStore, execute
+from harness.runs import interrupts
+from harness.runs.run import RunSpec
+from harness.runs.sweep import ResultStore, execute
+from harness.vehicles.fmu_runner import FmuRunError, FmuRunner
 
 GRID = dict(iris=(1, 2, 3, 4), crossfalls=(0, 2, 4), length_m=1000.0)
 INTERRUPTED = re.compile(
@@ -160,7 +160,7 @@ def test_ctrl_c_stops_ssp_check_in_any_host_and_leaves_nothing(
     no temporary folder or ecos process is left (only this test's count: another ssp-check may
     be running on the machine)."""
     from harness.road.generator import RoadSpec, generate
-    from harness.ssp import write_ssp
+    from harness.toolchain.ssp import write_ssp
 
     profile = generate(RoadSpec(iri=2.0, seed=0, length_m=1000.0))
     system = write_ssp(profile, native_fmu, road_fmu, 80 / 3.6, 0.02, tmp_path / "system.ssp")

@@ -15,7 +15,6 @@ from conftest import ROOT
 from helpers import harness_command
 from helpers import run_harness as harness
 
-from harness.fmu_runner import FmuRunner
 from harness.reference import traces
 from harness.reference.cases import CASES
 from harness.reference.make_reference import planned_entry, up_to_date
@@ -27,7 +26,8 @@ from harness.reference.traces import (
     load_manifest,
     store_case,
 )
-from harness.worker_pool import WORKER_GRACE_S
+from harness.runs.worker_pool import WORKER_GRACE_S
+from harness.vehicles.fmu_runner import FmuRunner
 
 GENERATOR = {"tool": "test", "version": "0", "solver": "none"}
 

@@ -23,9 +23,9 @@ from fmpy.validation import validate_fmu
 from helpers import HandDriven, run_harness
 
 import build
-from harness.contract import TYRE_FORCES
-from harness.fmu_runner import FmuRunner
 from harness.reference.traces import held_inputs, load_case, load_manifest
+from harness.vehicles.contract import TYRE_FORCES
+from harness.vehicles.fmu_runner import FmuRunner
 
 OK, DISCARD, ERROR = 0, 2, 3
 

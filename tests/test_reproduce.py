@@ -11,12 +11,12 @@ from conftest import ROOT
 from helpers import build_test_fmu, harness_command, interrupt
 from helpers import run_harness as harness
 
-from harness.compare import compare
-from harness.contract import ContractError
-from harness.fmu_runner import FmuRunner
-from harness.runs import RESULT_COLUMNS, RunSpec
-from harness.sweep import ResultStore, execute
-from harness.tables import long_form
+from harness.runs.run import RESULT_COLUMNS, RunSpec
+from harness.runs.sweep import ResultStore, execute
+from harness.study.against_published import compare
+from harness.study.tables import long_form
+from harness.vehicles.contract import ContractError
+from harness.vehicles.fmu_runner import FmuRunner
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 from helpers import build_test_fmu, children, run_harness, sweep_command
 
-from harness.sweep import ResultStore
+from harness.runs.sweep import ResultStore
 
 
 def test_a_failed_run_is_named_by_its_operating_point_not_a_raw_runspec(tmp_path):

@@ -13,9 +13,9 @@ import pytest
 from conftest import ROOT
 from helpers import sweep_command
 
-from harness.code_version import result_modules
-from harness.runs import RunSpec
-from harness.sweep import ResultStore, execute
+from harness.runs.code_version import result_modules
+from harness.runs.run import RunSpec
+from harness.runs.sweep import ResultStore, execute
 
 SHORT = dict(length_m=60.0, relation="calibrated")
 
@@ -105,9 +105,11 @@ def test_the_key_covers_labels_and_the_code_that_makes_the_numbers():
     assert plain.key("fmu") != labelled.key("fmu")
     assert plain.key("fmu") == RunSpec(speed_kmh=80.0, iri=2.0, crossfall_pct=1.0).key("fmu")
     names = {path.relative_to(ROOT / "harness").as_posix() for path in result_modules()}
-    assert {"criteria.py", "road/generator.py", "road/iri.py", "study.py", "runs.py"} <= names
-    assert {"fmu_runner.py", "contract.py", "road/spectrum.py"} <= names
-    assert not names & {"cli.py", "figures.py", "tables.py", "sweep.py"}  # no effect on numbers
+    assert {"runs/criteria.py", "road/generator.py", "road/iri.py", "study/design.py"} <= names
+    assert {"runs/run.py", "vehicles/fmu_runner.py", "vehicles/contract.py"} <= names
+    assert {"vehicles/layout.py", "road/spectrum.py"} <= names
+    no_effect = {"cli.py", "study/figures.py", "study/tables.py", "runs/sweep.py"}
+    assert not names & no_effect  # no effect on numbers
 
 
 @pytest.mark.slow

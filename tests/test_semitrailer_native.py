@@ -23,8 +23,8 @@ from fmpy.validation import validate_fmu
 from helpers import STEP_80, HandDriven, run_harness
 
 import build
-from harness.fmu_runner import FmuRunner
 from harness.road.generator import RoadSpec, generate
+from harness.vehicles.fmu_runner import FmuRunner
 
 OK, DISCARD, ERROR = 0, 2, 3
 #: pythonfmu vehicle -> its native build
@@ -285,8 +285,8 @@ def test_the_same_forces_in_ecos_and_libcosim_without_python(fmus, road_fmu, veh
     """The road FMU driving the native vehicle as an SSP system (`harness ssp`) in the ecos
     command line (a clean environment: no Python) and in libcosim, against the pythonfmu twin
     in the same system under fmpy."""
-    from harness import ssp_check
-    from harness.ssp import read_system
+    from harness.toolchain import ssp_check
+    from harness.toolchain.ssp import read_system
 
     packages = {}
     for name in (vehicle, TWINS[vehicle]):

@@ -11,13 +11,13 @@ import pytest
 from helpers import run_harness as harness
 
 import build
-from harness.contract import ContractError
-from harness.fmu_runner import FmuRunner
 from harness.reference import multibody, multibody_articulated
 from harness.reference.cases import SEMITRAILER_CASES
 from harness.reference.traces import TraceError, load_case, load_manifest, sha256
 from harness.reference.validate import default_traces, evaluate
 from harness.reference.vehicles import ARTICULATED_MODEL_FILE, SEMITRAILER
+from harness.vehicles.contract import ContractError
+from harness.vehicles.fmu_runner import FmuRunner
 
 if sys.version_info >= (3, 11):
     import tomllib

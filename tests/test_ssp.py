@@ -12,8 +12,8 @@ import pytest
 from conftest import ROOT
 from helpers import run_harness
 
-from harness import ssp_check
-from harness.ssp import FMPY_PARAMETERS, PARAMETERS, read_system
+from harness.toolchain import ssp_check
+from harness.toolchain.ssp import FMPY_PARAMETERS, PARAMETERS, read_system
 
 #: A host must reproduce drive to rounding; a vehicle fed one step late misses by far more
 #: (test_a_one_step_delay_would_be_seen), so the tolerance can tell the two apart.

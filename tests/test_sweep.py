@@ -12,8 +12,8 @@ import pytest
 from conftest import ROOT
 from helpers import sweep_command
 
-from harness.runs import RESULT_COLUMNS, RunSpec
-from harness.sweep import ResultStore, execute
+from harness.runs.run import RESULT_COLUMNS, RunSpec
+from harness.runs.sweep import ResultStore, execute
 
 SHORT = dict(length_m=60.0, relation="calibrated")
 

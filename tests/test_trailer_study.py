@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from helpers import run_harness
 
-from harness.criteria import percentage_difference
+from harness.runs.criteria import percentage_difference
 
 GRID = ("--iris", "2", "--crossfalls", "0,5", "--seeds", "0,1", "--length", "100")
 

@@ -18,7 +18,7 @@ from truck9dof_lib.model import truck_stepper
 from truck9dof_lib.parameters import DEFAULTS, PARAMETERS, ParameterError
 from vehicle_fmi.stepper import StepError
 
-from harness.fmu_runner import FmuSetupError, RunInputError
+from harness.vehicles.fmu_runner import FmuSetupError, RunInputError
 
 POSITIVE = [p.name for p in PARAMETERS if p.must_be_positive]
 OK, DISCARD, ERROR, FATAL = 0, 2, 3, 4
@@ -150,7 +150,7 @@ def test_process_survives_many_failed_initialisations(truck_fmu):
     """pythonfmu 0.7's binary released a failed slave twice; ours releases it once."""
     script = textwrap.dedent(f"""
         import gc, numpy as np
-        from harness.fmu_runner import FmuRunner, FmuRunError
+        from harness.vehicles.fmu_runner import FmuRunner, FmuRunError
         runner = FmuRunner({str(truck_fmu)!r})
         for i in range(30):
             try:
@@ -172,7 +172,7 @@ def test_process_survives_many_failed_initialisations(truck_fmu):
 def test_every_default_study_and_reference_set_up_is_inside_the_plausible_ranges():
     """The ranges refuse slips of a digit or of the units, never a set-up the project runs."""
     from harness.reference.cases import CASES
-    from harness.study import PARAMETER_STUDIES
+    from harness.study.design import PARAMETER_STUDIES
 
     set_ups = [DEFAULTS] + [case.parameters() for case in CASES]
     set_ups += [overrides for variants in PARAMETER_STUDIES.values() for _, overrides in variants]

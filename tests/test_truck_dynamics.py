@@ -133,8 +133,8 @@ def test_a_step_off_by_a_nanosecond_rounding_does_not_move_the_rear_force(
     switch then falls a sliver before each communication point: read there, the rear force
     must not jump to the next road sample (about 300 N here without the snap in
     vehicle_fmi/road_delay.py)."""
-    from harness.fmu_runner import FmuRunner
     from harness.road.generator import RoadSpec, generate
+    from harness.vehicles.fmu_runner import FmuRunner
 
     runner = FmuRunner(native_fmu if fmu == "Truck9DoFNative" else vehicle_fmus[fmu])
     road = generate(RoadSpec(iri=2.0, seed=0, length_m=60.0))

@@ -12,7 +12,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import build
-from harness.contract import DIAGNOSTICS, TYRE_FORCES, check_contract
+from harness.vehicles.contract import DIAGNOSTICS, TYRE_FORCES, check_contract
 
 
 def test_fmpy_validation_reports_nothing(truck_fmu):

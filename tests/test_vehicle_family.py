@@ -19,8 +19,8 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from helpers import HandDriven, appendix_e, published_static_loads
 
-from harness.contract import TYRE_FORCES, check_contract
-from harness.fmu_runner import FmuRunner, FmuSetupError
+from harness.vehicles.contract import TYRE_FORCES, check_contract
+from harness.vehicles.fmu_runner import FmuRunner, FmuSetupError
 
 MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane")
 SPEED = 80 / 3.6

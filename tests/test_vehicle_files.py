@@ -1,7 +1,7 @@
 """Vehicle files, as a stranger uses them: a foreign FMU (examples/foreign_vehicle/ForeignTruck:
 per-wheel road inputs in mm, forces in kN negative in compression, speed in km/h, no crossfall
 parameter) mapped onto the harness's contract by a TOML file, through `python -m harness` and
-through the Python API (harness.vehicle, harness.vehicle_file, harness.fmu_runner).
+through the Python API (harness.vehicles: layout, vehicle_file, fmu_runner).
 
 - every bad vehicle file is one line on stderr naming the file and the key, exit 2, before any
   run, and nothing is written to --out (beside a copy of the FMU, or with --vehicle);
@@ -31,12 +31,13 @@ from fmpy import read_model_description
 from helpers import interrupt, run_harness, sweep_command
 
 import build
-from harness import cli, runs
-from harness.fmu_runner import FmuRunner
+from harness import cli
 from harness.road.generator import RoadSpec, generate
-from harness.runs import RunSpec
-from harness.sweep import ResultStore, execute
-from harness.vehicle import (
+from harness.runs import run as runs
+from harness.runs.run import RunSpec
+from harness.runs.sweep import ResultStore, execute
+from harness.vehicles.fmu_runner import FmuRunner
+from harness.vehicles.layout import (
     Axle,
     RoadMode,
     VehicleFileError,
@@ -44,7 +45,7 @@ from harness.vehicle import (
     Wheel,
     delayed,
 )
-from harness.vehicle_file import read_vehicle_file
+from harness.vehicles.vehicle_file import read_vehicle_file
 
 EXAMPLE_TOML = ROOT / "examples" / "foreign_vehicle" / "ForeignTruck.toml"
 EXAMPLE = EXAMPLE_TOML.read_text(encoding="utf-8")

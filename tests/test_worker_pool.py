@@ -11,9 +11,9 @@ from concurrent.futures.process import BrokenProcessPool
 import pytest
 from helpers import alive
 
-from harness import interrupts
-from harness import worker_pool as pool_module
-from harness.worker_pool import worker_pool
+from harness.runs import interrupts
+from harness.runs import worker_pool as pool_module
+from harness.runs.worker_pool import worker_pool
 
 
 def _deaf_to_signals(seconds: float) -> int:

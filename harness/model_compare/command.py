@@ -26,9 +26,9 @@ from ..cli_common import (
     positive_int,
     speed_list,
 )
-from ..fmu_runner import FmuRunner
-from ..study_commands import GRID_OPTIONS, check_setups, run_specs
-from ..sweep import ResultStore
+from ..runs.sweep import ResultStore
+from ..study.commands import GRID_OPTIONS, check_setups, run_specs
+from ..vehicles.fmu_runner import FmuRunner
 from .folder import check_folder, write_files
 from .grid import compare_specs, default_grid
 from .report import future_work_5, report_files

@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 
-from ..runs import RunSpec
-from ..study import CROSSFALLS_PCT, SPEEDS_KMH, STUDY_IRIS, STUDY_SPEED_KMH
+from ..runs.run import RunSpec
+from ..study.design import CROSSFALLS_PCT, SPEEDS_KMH, STUDY_IRIS, STUDY_SPEED_KMH
 
 DEFAULT_SEEDS = (0, 1, 2)
 #: The speed slice of the default grid: every other speed of the study at IRI 2.

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..runs import RESULT_COLUMNS
+from ..runs.run import RESULT_COLUMNS
 
 CELL = ["speed_kmh", "iri", "crossfall_pct"]
 CRITERIA = [c for c in RESULT_COLUMNS if c.split("_")[0] in ("mean", "dlc", "A1", "A4", "pd")]

@@ -21,14 +21,14 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..cli_common import output_folder
-from ..code_version import PACKAGE
-from ..contract import ContractError
-from ..fmu_runner import FmuRunError, FmuRunner, file_sha256
-from ..interrupts import BatchInterrupted
 from ..reference.report import write_report as write_validation_report
 from ..reference.traces import TRACES
 from ..reference.validate import PUBLISHED, evaluate
-from ..sweep import ResultStore
+from ..runs.code_version import PACKAGE
+from ..runs.interrupts import BatchInterrupted
+from ..runs.sweep import ResultStore
+from ..vehicles.contract import ContractError
+from ..vehicles.fmu_runner import FmuRunError, FmuRunner, file_sha256
 from .report import ModelValidation
 
 #: Marks a stored validation: {"format", "key", "row", "sha256" of the row}, as a run file.

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..study import KNM_PER_DEG
+from ..study.design import KNM_PER_DEG
 
 ROAD_SPACING_M = 0.02  # input sample spacing of the stored traces [m]
 SECTION_M = 1000.0

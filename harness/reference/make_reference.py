@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import interrupts
 from ..cli_common import UsageError, add_fmu_argument, existing_fmu, output_folder, positive_int
-from ..fmu_runner import FmuRunner
-from ..interrupts import BatchInterrupted
 from ..road.generator import RoadSpec, generate
-from ..worker_pool import worker_pool
+from ..runs import interrupts
+from ..runs.interrupts import BatchInterrupted
+from ..runs.worker_pool import worker_pool
+from ..vehicles.fmu_runner import FmuRunner
 from .cases import CASES, LEAD_IN_M, RECORD_EVERY_S, ROAD_SPACING_M, SECTION_M, Case
 from .traces import (
     CASE_FILE_SUFFIXES,

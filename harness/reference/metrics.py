@@ -21,7 +21,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..criteria import TYRES
+from ..runs.criteria import TYRES
 
 MIN_REFERENCE_N = 1000.0
 

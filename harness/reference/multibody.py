@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import interrupts
-from ..contract import DIAGNOSTICS, TYRE_FORCES
+from ..runs import interrupts
+from ..vehicles.contract import DIAGNOSTICS, TYRE_FORCES
 
 SPRING_LENGTH_M = 0.5
 STEP_S = 5e-4

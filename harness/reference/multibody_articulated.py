@@ -78,7 +78,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import interrupts
+from ..runs import interrupts
 
 try:
     import tomllib

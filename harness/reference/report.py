@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..atomic_file import save_figure_atomically, write_atomically  # noqa: E402
-from ..fmu_runner import file_sha256  # noqa: E402
 from ..markdown import markdown_to_html  # noqa: E402
+from ..vehicles.fmu_runner import file_sha256  # noqa: E402
 from .metrics import metric_row  # noqa: E402
 from .validate import FLOOR_MINIMUM, FLOOR_SHARE_OF_DLC  # noqa: E402
 

@@ -15,7 +15,7 @@ dynamic forces line up, so their disagreement is a fraction of the dynamic load:
   model without the road's dynamics (constant static forces) errs by about 80 % of the DLC.
 - fourth-power aggregates: four times that (a relative force error e is about 4e in the fourth
   power), at least 4 %.
-- DLC: 8 %, the tolerance on DLC of the study's comparison (harness/compare.py).
+- DLC: 8 %, the tolerance on DLC of the study's comparison (harness/study/against_published.py).
 
 A vehicle with N axles (the N-axle convention, e.g. TractorSemitrailer) is validated against
 traces of its own vehicle (reference_data/traces_semitrailer, multibody_articulated.py): every
@@ -37,9 +37,9 @@ import pandas as pd
 
 from ..atomic_file import write_atomically
 from ..cli_common import add_fmu_argument, add_vehicle_argument, existing_fmu, output_folder
-from ..contract import ContractError
-from ..criteria import TYRES
-from ..fmu_runner import FmuRunError, FmuRunner
+from ..runs.criteria import TYRES
+from ..vehicles.contract import ContractError
+from ..vehicles.fmu_runner import FmuRunError, FmuRunner
 from .cases import RECORD_EVERY_S
 from .metrics import metric_row, metrics, section_traces, side_wheels, tyre_dlc, wheel_stations
 from .traces import ROOT, TRACES, TraceError, held_inputs, load_case, load_manifest

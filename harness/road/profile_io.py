@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..atomic_file import write_atomically
-from ..contract import MAX_ROAD_HEIGHT_M
+from ..vehicles.contract import MAX_ROAD_HEIGHT_M
 from .generator import MAX_SAMPLES, RoadProfile
 
 #: The widest sample line a profile needs [bytes]: the harness writes at most 51 (three numbers

@@ -26,12 +26,12 @@ from ..cli_common import (
     output_folder,
     positive_int,
 )
-from ..fmu_runner import FmuRunner
 from ..model_compare.folder import OwnedFolder
-from ..runs import RunSpec
-from ..study import CROSSFALLS_PCT, STUDY_IRIS, STUDY_SPEED_KMH
-from ..study_commands import check_setups, run_specs
-from ..sweep import ResultStore
+from ..runs.run import RunSpec
+from ..runs.sweep import ResultStore
+from ..study.commands import check_setups, run_specs
+from ..study.design import CROSSFALLS_PCT, STUDY_IRIS, STUDY_SPEED_KMH
+from ..vehicles.fmu_runner import FmuRunner
 from .analysis import FLAT
 from .report import report_files
 

@@ -4,7 +4,7 @@ its tyre-force criteria beside `harness drive` on the same road.
 Hosts: fmpy's simulate_ssp, libcosim (libcosimpy) and the ecos command-line tool (a C++ process,
 from the ecospy wheel). Each run gives the four tyre forces at every communication point; the
 front axle is then at x0 + speed t, so the traces are aligned to road stations and cut to the
-test section exactly as `harness drive` does (harness/drive.py: test_section). The host's
+test section exactly as `harness drive` does (harness/runs/drive.py: test_section). The host's
 coupling (what the vehicle sees of the road in each step) is what the comparison measures.
 """
 
@@ -30,16 +30,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import interrupts
-from .archive import checked_copy
-from .atomic_file import write_atomically
-from .cli_common import output_file
-from .criteria import align_to_stations
-from .drive import test_section
-from .fmu_runner import FmuRunner
-from .road.generator import RoadProfile
-from .road.profile_io import read_profile
-from .runs import axle_positions_of, drive_section, finite_criteria
+from ..atomic_file import write_atomically
+from ..cli_common import output_file
+from ..road.generator import RoadProfile
+from ..road.profile_io import read_profile
+from ..runs import interrupts
+from ..runs.criteria import align_to_stations
+from ..runs.drive import test_section
+from ..runs.run import axle_positions_of, drive_section, finite_criteria
+from ..vehicles.archive import checked_copy
+from ..vehicles.fmu_runner import FmuRunner
 from .ssp import FMPY_PARAMETERS, PARAMETER_SET, VEHICLE, SystemPackage, read_system
 
 LATE = "one step late"

@@ -20,7 +20,7 @@ import stat
 import zipfile
 from pathlib import Path, PurePosixPath
 
-from .atomic_file import write_atomically
+from ..atomic_file import write_atomically
 from .fmu_archive import fixed_zip
 
 #: What one archive may unpack to, the FMUs inside a package included, and hold: far above any

@@ -34,10 +34,10 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from . import interrupts
+from ..runs import interrupts
 from .archive import extract_checked
 from .contract import MAX_ROAD_HEIGHT_M
-from .vehicle import RoadMode, VehicleLayout, layout_from_model
+from .layout import RoadMode, VehicleLayout, layout_from_model
 from .vehicle_file import beside, read_vehicle_file, vehicle_file_bytes
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")

@@ -9,7 +9,7 @@ import argparse
 
 import numpy as np
 
-from .cli_common import add_fmu_argument, existing_fmu
+from ..cli_common import add_fmu_argument, existing_fmu
 from .fmu_runner import FmuRunner, communication_step
 
 

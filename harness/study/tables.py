@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from .atomic_file import write_atomically
-from .criteria import percentage_difference
-from .markdown import markdown_table
-from .study import PARAMETER_STUDIES
+from ..atomic_file import write_atomically
+from ..markdown import markdown_table
+from ..runs.criteria import percentage_difference
+from .design import PARAMETER_STUDIES
 
 Column = Callable[[pd.DataFrame], pd.Series]
 

@@ -1,9 +1,9 @@
 """The version of the harness code that shapes a run's numbers, for the run key.
 
 A stored run may only be reused by code that would compute the same numbers. Besides the FMU
-(keyed by its sha256) these are the harness modules a run executes: `harness.runs` and every
+(keyed by its sha256) these are the harness modules a run executes: `harness.runs.run` and every
 harness module it imports, directly or not (criteria, road generator and spectra, IRI
-calibration, the FMU driver, the contract), plus the study definition. The set is found by
+calibration, the FMU driver, the contract), plus the study's design. The set is found by
 following the import statements, so a new import joins the key without anyone remembering to
 add it; the version is the sha256 of those files' bytes.
 """
@@ -15,8 +15,9 @@ import hashlib
 from functools import lru_cache
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent
-ROOTS = ("runs", "study")
+#: The harness package, whose files are named relative to it.
+PACKAGE = Path(__file__).resolve().parent.parent
+ROOTS = ("runs/run", "study/design")
 
 
 def _module_file(dotted: str) -> Path | None:

@@ -10,7 +10,7 @@ import io
 import zipfile
 from pathlib import Path
 
-from .atomic_file import write_atomically
+from ..atomic_file import write_atomically
 
 FIXED_ZIP_TIME = (2021, 1, 16, 0, 0, 0)  # the dissertation's date; any constant will do
 

@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .criteria import percentage_difference
-from .runs import RunSpec
+from ..runs.criteria import percentage_difference
+from ..runs.run import RunSpec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PUBLISHED = ROOT / "reference_data" / "appendix_e.csv"
 SEED_SPREAD = ROOT / "reference_data" / "seed_spread.csv"
 FIXED = {

@@ -15,8 +15,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..road.generator import RoadSpec, generate
+from ..vehicles.contract import speed_problem
+from ..vehicles.fmu_runner import FmuRunner, communication_step
 from .code_version import code_version
-from .contract import speed_problem
 from .criteria import (
     DISSERTATION_STATIC,
     POWER_UNIT,
@@ -29,8 +31,6 @@ from .criteria import (
     group_criteria,
     static_aggregates,
 )
-from .fmu_runner import FmuRunner, communication_step
-from .road.generator import RoadSpec, generate
 
 KEYS = ("mean", "p95", "p99")
 #: Columns of results.csv, in order (issue 4's schema, for a two-axle vehicle); a vehicle of

@@ -27,8 +27,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
-from .archive import check_archive, checked_bytes
-from .cli_common import (
+from ..cli_common import (
     NATIVE_FMU,
     UsageError,
     add_fmu_argument,
@@ -36,14 +35,15 @@ from .cli_common import (
     existing_fmu,
     output_file,
 )
-from .contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
-from .criteria import TYRES
-from .drive import test_section
-from .fmu_archive import write_fixed_zip
-from .fmu_runner import FmuRunner
-from .road.generator import RoadProfile
+from ..road.generator import RoadProfile
+from ..runs.criteria import TYRES
+from ..runs.drive import test_section
+from ..runs.run import axle_positions_of
+from ..vehicles.archive import check_archive, checked_bytes
+from ..vehicles.contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
+from ..vehicles.fmu_archive import write_fixed_zip
+from ..vehicles.fmu_runner import FmuRunner
 from .road_fmu import MODEL_IDENTIFIER, add_road_arguments, road_fmu_bytes, road_of
-from .runs import axle_positions_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

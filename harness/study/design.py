@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .runs import RunSpec
+from ..runs.run import RunSpec
 
 SPEEDS_KMH = (40, 60, 80, 100, 120)
 IRIS = (0.5, 1, 2, 3, 4, 5, 6, 8, 10)

@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from .atomic_file import write_atomically
-from .cli_common import (
+from ..atomic_file import write_atomically
+from ..cli_common import (
     UsageError,
     add_fmu_argument,
     add_override_argument,
@@ -21,13 +21,13 @@ from .cli_common import (
     positive_int,
     speed_list,
 )
-from .compare import SEED_SPREAD, compare, seed_spread, spread_specs
+from ..markdown import markdown_table
+from ..runs.run import RunSpec, axle_positions_of
+from ..runs.sweep import ResultStore, execute
+from ..vehicles.fmu_runner import FmuRunner
+from .against_published import SEED_SPREAD, compare, seed_spread, spread_specs
+from .design import full_study
 from .figures import write_figures
-from .fmu_runner import FmuRunner
-from .markdown import markdown_table
-from .runs import RunSpec, axle_positions_of
-from .study import full_study
-from .sweep import ResultStore, execute
 from .tables import long_form, write_base_tables, write_study_tables
 
 #: The sweep's grid variables: FMU parameters that have an option of their own.

@@ -10,9 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .atomic_file import save_figure_atomically  # noqa: E402
-from .criteria import percentage_difference  # noqa: E402
-from .study import PARAMETER_STUDIES  # noqa: E402
+from ..atomic_file import save_figure_atomically  # noqa: E402
+from ..runs.criteria import percentage_difference  # noqa: E402
+from .design import PARAMETER_STUDIES  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from fmpy.model_description import ModelDescription
 
-from .vehicle import (
+from .layout import (
     CROSSFALL_UNITS,
     DIMENSIONS,
     KNOWN_UNITS,

@@ -28,10 +28,10 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
+from ..atomic_file import write_atomically
+from ..vehicles.fmu_runner import FmuRunError, FmuRunner
 from . import interrupts
-from .atomic_file import write_atomically
-from .fmu_runner import FmuRunError, FmuRunner
-from .runs import (
+from .run import (
     ABSOLUTE_COLUMNS,
     COMMON_COLUMNS,
     PROVENANCE_COLUMNS,

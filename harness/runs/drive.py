@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from .atomic_file import write_atomically
-from .cli_common import (
+from ..atomic_file import write_atomically
+from ..cli_common import (
     UsageError,
     add_fmu_argument,
     add_override_argument,
@@ -25,12 +25,12 @@ from .cli_common import (
     output_file,
     parse_overrides,
 )
-from .contract import speed_problem
+from ..road.generator import RoadProfile
+from ..road.profile_io import read_profile
+from ..vehicles.contract import speed_problem
+from ..vehicles.fmu_runner import FmuRunner
 from .criteria import axle_groups, group_criteria, static_aggregates
-from .fmu_runner import FmuRunner
-from .road.generator import RoadProfile
-from .road.profile_io import read_profile
-from .runs import (
+from .run import (
     axle_positions_of,
     drive_section,
     finite_criteria,

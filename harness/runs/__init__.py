@@ -1,0 +1,1 @@
+"""Runs: one run and its criteria, many in parallel, the checked run store."""

@@ -1,0 +1,1 @@
+"""The dissertation's study: its design, tables, figures and the published values."""

@@ -1,0 +1,1 @@
+"""The vehicle FMUs: the contract, vehicle layouts and files, loading and driving one."""
