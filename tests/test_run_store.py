@@ -123,7 +123,7 @@ def test_a_change_to_criteria_is_not_answered_from_old_runs(truck_fmu, tmp_path)
     command = sweep_command(truck_fmu, out)
     first = subprocess.run(command, cwd=copy, capture_output=True, text=True, timeout=300)
     assert first.returncode == 0, first.stderr
-    criteria = copy / "harness" / "criteria.py"
+    criteria = copy / "harness" / "runs" / "criteria.py"
     source = criteria.read_text()
     doubled = source.replace(
         "float(np.std(force)) / mean  # Eq. 2", "2 * float(np.std(force)) / mean"
