@@ -225,3 +225,21 @@ def test_vehicles_of_different_axle_counts_compare_per_wheel_path(vehicle_fmus, 
     assert (absolute.difference > 0).all()  # 42 t on six axles does more damage per pass
     report = (out / "report.md").read_text()
     assert "compared per wheel path" in report and "Future Work 5" not in report.split("\n\n")[1]
+
+
+@pytest.mark.slow
+def test_a_six_and_a_five_axle_vehicle_compare_per_path_and_a_missing_reference_is_said(
+    vehicle_fmus, tmp_path
+):
+    """Axle 4 of the 5-axle semitrailer is its first trailer axle, of the 6-axle one its
+    second: their per-wheel columns share names, not axles, so only the paths are compared. The
+    5-axle vehicle has no reference traces: its validation says so, and compare goes on."""
+    out = tmp_path / "cmp"
+    fmus = [vehicle_fmus["Tractor4x2Semitrailer"], vehicle_fmus["TractorSemitrailer"]]
+    done = run_harness(*compare_args(fmus, out, "--seeds", "0,1"), timeout=900)
+    assert done.returncode == 0, done.stderr
+    criteria = set(pd.read_csv(out / "comparison.csv").criterion)
+    assert "pd_A4_p95" in criteria
+    assert not any(c.startswith(("mean_", "dlc_")) for c in criteria)
+    report = (out / "report.md").read_text()
+    assert "could not run" in report and "no reference traces" in report

@@ -95,6 +95,7 @@ def test_the_report_answers_in_its_first_paragraph(study):
     "options, message",
     [
         (("--crossfalls", "2,5"), "must include 0"),
+        (("--crossfalls", "0"), "and another crossfall"),
         (("--payload-heights", "2"), "no parameter 'trailer_payload_h'"),
         (("--seeds", "0,x"), "'x' is not a number"),
     ],

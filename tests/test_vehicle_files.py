@@ -1279,3 +1279,41 @@ def test_the_example_fmu_declares_its_units_as_the_readme_says(foreign_fmu):
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["vx"] == "km/h" and units["zr_FL"] == "mm" and units["Ftz_RR"] == "kN"
     assert "crossfall" not in units
+
+
+# ----- found in review --------------------------------------------------------------------------
+def _first_axle_layout(tracks: tuple[float, ...]) -> VehicleLayout:
+    axles = tuple(
+        Axle(x=float(x), left=Wheel((), (f"f{i}l",)), right=Wheel((), (f"f{i}r",)), track=t)
+        for i, (x, t) in enumerate(zip((0.0, 3.5, 5.0), tracks), start=1)
+    )
+    return VehicleLayout(
+        source="test", axles=axles, mode=RoadMode.FIRST_AXLE, first_axle_inputs=("zl", "zr"),
+        crossfall=None,
+    )  # fmt: skip
+
+
+def test_crossfall_in_first_axle_roads_needs_one_track():
+    """The FMU delays the first axle's tilted road to its other axles: with another track there
+    the tilt would twist the vehicle, so it is refused; with one track it is a rigid tilt."""
+    road = np.zeros(10)
+    with pytest.raises(VehicleFileError, match="tracks differ"):
+        _first_axle_layout((2.0, 1.8, 2.0)).road_matrix(road, road, 0.01, 0.03, {})
+    matrix = _first_axle_layout((2.0, 2.0, 2.0)).road_matrix(road, road, 0.01, 0.03, {})
+    assert matrix[0].tolist() == pytest.approx([-0.03, 0.03])
+
+
+def test_a_crossfall_parameter_of_the_other_sign(tmp_path):
+    """crossfall_sign = -1: an FMU whose crossfall is + = right side lower gets it negated."""
+    text = "[vehicle]\nspeed = 'v'\ncrossfall = 'bank'\ncrossfall_sign = -1\n" + "".join(
+        f"[[axle]]\nx = {x}\nleft = {{ road = 'z{i}l', force = 'f{i}l' }}\n"
+        f"right = {{ road = 'z{i}r', force = 'f{i}r' }}\n"
+        for i, x in ((1, 0.0), (2, "'x2'"))
+    )
+    vehicle = tmp_path / "v.toml"
+    vehicle.write_text(text, encoding="utf-8")
+    layout = read_vehicle_file(vehicle, _md(tmp_path, crossfall="1"))
+    assert layout.fmu_parameters(SPEED_80, 0.05, {})["bank"] == -0.05
+    vehicle.write_text(text.replace("crossfall = 'bank'\n", ""), encoding="utf-8")
+    with pytest.raises(VehicleFileError, match="no crossfall parameter to sign"):
+        read_vehicle_file(vehicle, _md(tmp_path, crossfall="1"))

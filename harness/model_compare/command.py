@@ -94,7 +94,7 @@ class _VehicleAction(argparse.Action):
         models[-1][1] = value
 
 
-def _labels(runners: list[FmuRunner]) -> list[str]:
+def model_labels(runners: list[FmuRunner]) -> list[str]:
     """File stems; where two FMUs share one, the sha256 tells them apart."""
     stems = [r.path.stem for r in runners]
     return [
@@ -153,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     # contract (or vehicle file beside the FMU) checked here
     runners = [FmuRunner(existing_fmu(path), vehicle) for path, vehicle in args.models]
     _check_loadable_together(runners)
-    labels = _labels(runners)
+    labels = model_labels(runners)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     grid, speed_slice = _grid(args)
     try:

@@ -96,6 +96,11 @@ def same_wheels(table: pd.DataFrame) -> bool:
     return any(c.startswith("mean_") for c in table.criterion.unique())
 
 
+def four_wheels(table: pd.DataFrame) -> bool:
+    """Whether the models are two-axle vehicles of the contract: Future Work 5's question."""
+    return "mean_fl" in set(table.criterion)
+
+
 def future_work_5(table: pd.DataFrame, baseline: str) -> str:
     """The report's first paragraph: the source's Future Work 5, answered with this run; for
     models of different axle counts, their per-path damage against the baseline's."""
@@ -103,12 +108,14 @@ def future_work_5(table: pd.DataFrame, baseline: str) -> str:
     speed, iri = head.speed_kmh, head.iri
     others = [m for m in dict.fromkeys(table.model) if m != baseline]
     at = " and ".join(f"{c:g} %" for c in head.crossfalls)
-    if same_wheels(table):
+    if four_wheels(table):
         opening = (
             "**Future Work 5** asks whether a simple model can estimate the road damage with"
             " crossfall if the load on each tyre is known. Here every model stands on the static"
             f" tyre loads of {baseline}."
         )
+    elif same_wheels(table):
+        opening = "The models have the same axles; they are compared per wheel and per path."
     else:
         opening = (
             "The models have different wheels (axle counts), so they are compared per wheel"
@@ -128,7 +135,7 @@ def future_work_5(table: pd.DataFrame, baseline: str) -> str:
             f" ({' and '.join(_signed(s.difference, s.unit) for s in split)})."
         )
     sentences.append(_growth(table, head, others))
-    if same_wheels(table):
+    if four_wheels(table):
         sentences.append(_verdict(table, others))
     sentences.append(_significance(table, baseline))
     return " ".join(sentences)
@@ -160,7 +167,8 @@ def _verdict(table: pd.DataFrame, others: list[str]) -> str:
     for model in others:
         damage = _largest(table, model, (DAMAGE,))
         split = _largest(table, model, (SPLIT,))
-        dlc = _largest(table, model, ("dlc_fl", "dlc_fr", "dlc_rl", "dlc_rr"))
+        wheels = tuple(c for c in table.criterion.unique() if c.startswith("dlc_"))
+        dlc = _largest(table, model, wheels)
         parts.append(
             f"{model} stays within {abs(damage.difference):.1f} % on `{DAMAGE}` and"
             f" {abs(split.difference):.1f} points on `{SPLIT}`, while its tyre-force DLC is off"

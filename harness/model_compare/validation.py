@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ..cli_common import output_folder
 from ..reference.report import write_report as write_validation_report
-from ..reference.traces import TRACES
+from ..reference.traces import TRACES, TraceError
 from ..reference.validate import PUBLISHED, evaluate
 from ..runs.code_version import PACKAGE
 from ..runs.interrupts import BatchInterrupted
@@ -41,7 +41,8 @@ ROW_FIELDS = {"key", "report_sha256", *FIELDS}
 def _inputs_digest() -> str:
     """sha256 of the reference data and the harness code a validation's verdict rests on."""
     digest = hashlib.sha256()
-    for path in [TRACES / "manifest.json", PUBLISHED, *sorted(PACKAGE.rglob("*.py"))]:
+    manifests = sorted(TRACES.parent.glob("traces*/manifest.json"))
+    for path in [*manifests, PUBLISHED, *sorted(PACKAGE.rglob("*.py"))]:
         digest.update(str(path.relative_to(PACKAGE.parent)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -74,7 +75,7 @@ def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
     folder = output_folder(out / "validation" / label.replace(" ", "_"))
     try:
         table, plots = evaluate(runner.path, vehicle_file=runner.vehicle_file)
-    except (ContractError, FmuRunError) as error:
+    except (ContractError, FmuRunError, TraceError) as error:  # no reference for it, or it fails
         message = " ".join(str(error).split())
         return ModelValidation(False, 0, 0, f"could not run: {message}", "-")
     write_validation_report(table, plots, runner.path, folder)

@@ -88,7 +88,8 @@ def align_to_stations(
 
 
 #: Consecutive axles at most this far apart form one axle group (tandem, tridem) [m]: 96 in.,
-#: the US federal definition of a tandem axle (23 CFR 658.5), which WIM classifications use.
+#: the most the US federal definition of a tandem axle (23 CFR 658.5) allows between two of its
+#: axles (that rule bounds the group's span; a tridem's is counted axle by axle here).
 GROUP_SPACING_M = 96 * 0.0254
 
 

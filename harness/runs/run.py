@@ -34,8 +34,8 @@ from .criteria import (
 
 KEYS = ("mean", "p95", "p99")
 #: Columns of results.csv, in order (issue 4's schema, for a two-axle vehicle); a vehicle of
-#: N axles has mean_/dlc_ columns per wheel label of its own (1l, 1r, ...) in their place.
-#: Provenance columns follow.
+#: N axles has mean_/dlc_ columns per wheel label of its own (1l, 1r, ...) instead, which
+#: results.csv puts after the provenance columns. Provenance columns follow the schema.
 RESULT_COLUMNS = (
     ["speed_kmh", "iri", "crossfall_pct", "seed", "study", "variant", "overrides"]
     + [f"mean_{t}" for t in TYRES]

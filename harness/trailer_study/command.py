@@ -26,6 +26,7 @@ from ..cli_common import (
     output_folder,
     positive_int,
 )
+from ..model_compare.command import model_labels
 from ..model_compare.folder import OwnedFolder
 from ..runs.run import RunSpec
 from ..runs.sweep import ResultStore
@@ -132,9 +133,13 @@ def run(args: argparse.Namespace) -> int:
     baseline = FmuRunner(existing_fmu(args.baseline))
     if vehicle.sha256 == baseline.sha256:
         raise UsageError(f"--fmu {args.fmu} and --baseline {args.baseline} are the same FMU")
+    names = dict(zip(("vehicle", "baseline"), model_labels([vehicle, baseline])))
     grid = _grid(args)
-    if FLAT not in grid["crossfalls"]:
-        raise UsageError("--crossfalls must include 0: the crossfall's effect is taken from it")
+    if FLAT not in grid["crossfalls"] or len(grid["crossfalls"]) < 2:
+        raise UsageError(
+            "--crossfalls must include 0 and another crossfall: the crossfall's effect is taken"
+            " from the difference"
+        )
     if grid["heights"] and args.payload_parameter not in vehicle.parameter_names:
         raise UsageError(
             f"{args.fmu.name} has no parameter {args.payload_parameter!r} for the payload CoG"
@@ -154,25 +159,30 @@ def run(args: argparse.Namespace) -> int:
         print("warning: with one road seed the seed spread is unknown", file=sys.stderr)
     store = ResultStore(out)
     frames, failed = [], 0
-    for runner, specs in ((vehicle, base + payload), (baseline, base)):
-        print(f"{runner.path.stem}: {len(specs)} runs", file=sys.stderr, flush=True)
+    for runner, label, specs in (
+        (vehicle, names["vehicle"], base + payload),
+        (baseline, names["baseline"], base),
+    ):
+        print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
         keys, failures = run_specs(args, runner.path, specs, store, results_csv=False)
         failed += len(failures)
-        frames.append(store.load(keys).assign(model=runner.path.stem))
+        frames.append(store.load(keys).assign(model=label))
     if failed:
         print(f"{failed} runs failed: no report is written; rerun to retry them", file=sys.stderr)
         return 1
     results = pd.concat(frames, ignore_index=True)
-    results["payload_h_m"] = _payload_heights(results, args.payload_parameter, vehicle)
-    texts, answer = report_files(results, vehicle.path.stem, baseline.path.stem, out)
+    results["payload_h_m"] = _payload_heights(results, args.payload_parameter, vehicle, names)
+    texts, answer = report_files(results, names["vehicle"], names["baseline"], out)
     folder.write({"results.csv": results.to_csv(index=False), **texts})
     print(answer)
     print(f"wrote {out / 'report.md'} and {out / 'report.html'}")
     return 0
 
 
-def _payload_heights(results: pd.DataFrame, parameter: str, vehicle: FmuRunner) -> pd.Series:
+def _payload_heights(
+    results: pd.DataFrame, parameter: str, vehicle: FmuRunner, names: dict[str, str]
+) -> pd.Series:
     """The payload CoG height of the vehicle's rows [m]: its override, else its default."""
     default = vehicle.defaults().get(parameter, float("nan"))
     heights = results.overrides.map(lambda text: json.loads(text).get(parameter, default))
-    return heights.where(results.model == vehicle.path.stem)
+    return heights.where(results.model == names["vehicle"])

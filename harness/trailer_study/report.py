@@ -37,11 +37,17 @@ def _at(table: pd.DataFrame, **where) -> pd.DataFrame:
     return table[mask]
 
 
+def steepest(crossfalls) -> float:
+    """The crossfall the answer and the shares speak of: 5 % where the grid has it."""
+    levels = set(crossfalls)
+    return STEEP if STEEP in levels else max(levels)
+
+
 def answer(results: pd.DataFrame, vehicle: str, baseline: str) -> str:
     """The report's first paragraph, from the numbers of this run."""
     split = pd.concat([split_by_group(results, m) for m in (vehicle, baseline)])
     iri = _nearest(split.iri, HEADLINE_IRI)
-    steep = max(split.crossfall_pct)
+    steep = steepest(split.crossfall_pct)
     cell = _at(split, iri=iri, crossfall_pct=steep)
     ours = _at(cell, model=vehicle)
     base = _at(cell, model=baseline)
@@ -179,7 +185,7 @@ def report_files(
     """report.md and report.html (texts), with tables/ and figures/ written; and the answer."""
     split = pd.concat([split_by_group(results, m) for m in (vehicle, baseline)])
     paired = against_baseline(results, vehicle, baseline)
-    steep = STEEP if STEEP in set(split.crossfall_pct) else max(split.crossfall_pct)
+    steep = steepest(split.crossfall_pct)
     shares = crossfall_damage_shares(results, vehicle, steep)
     payload = payload_effect(results, vehicle)
     tables = {

@@ -107,7 +107,7 @@ class FmuRunner:
 
     vehicle_file maps an FMU with names of its own onto the contract; without one, the harness
     uses `<FMU name>.toml` beside the FMU if there is one, else the project's conventions
-    (`vehicle`).
+    (`layout`).
     """
 
     _extracted: dict[str, str] = {}
@@ -182,13 +182,14 @@ class FmuRunner:
                 f"{self.path.name} takes the road under each wheel ({self.layout.source}):"
                 " drive it with FmuRunner.drive"
             )
+        scale = self.layout.road_to_si  # m -> the FMU's unit
         return self.run_inputs(
             self.layout.first_axle_inputs,
-            np.column_stack([left, right]),
+            np.column_stack([left, right]) / scale,
             step_s,
             parameters,
             outputs,
-            road_to_si=1.0,
+            road_to_si=scale,
         )
 
     def drive(

@@ -109,6 +109,7 @@ class VehicleLayout:
     speed_to_si: float = 1.0  # FMU unit -> m/s
     crossfall: str | None = "crossfall"
     crossfall_unit: str = "1"
+    crossfall_sign: float = 1.0  # -1 where the FMU's crossfall is + = right side lower
     force_to_si: float = 1.0  # FMU unit -> N, the force sign included
     road_to_si: float = 1.0  # FMU unit -> m
     liftoff: str | None = None
@@ -180,11 +181,13 @@ class VehicleLayout:
             if name in own:
                 raise VehicleFileError(
                     f"--set {name}: it is the vehicle's {own[name][2:]} parameter"
-                    f" ({self.source}); use {own[name]}"
+                    f" ({self.source}); give the {own[name][2:]} with the command's own option"
                 )
         out = {self.speed: speed_m_s / self.speed_to_si}
         if self.crossfall is not None:
-            out[self.crossfall] = CROSSFALL_UNITS[self.crossfall_unit](crossfall)
+            out[self.crossfall] = CROSSFALL_UNITS[self.crossfall_unit](
+                self.crossfall_sign * crossfall
+            )
         return {**out, **dict(overrides)}
 
     def road_matrix(
@@ -209,8 +212,18 @@ class VehicleLayout:
         tilt = not self.gravity_tilt and crossfall != 0.0
         if self.mode is RoadMode.FIRST_AXLE:
             columns = [left, right]
-            if tilt:
-                half = self.tracks(values)[0] / 2.0
+            if tilt:  # the FMU delays this tilt to its other axles: one track, or they twist
+                tracks = self.tracks(values)
+                if not np.allclose(tracks, tracks[0], rtol=1e-12, atol=0.0):
+                    listed = ", ".join(f"{t:g}" for t in tracks)
+                    raise VehicleFileError(
+                        f"{self.source}: the FMU takes the road under its first axle and has no"
+                        " crossfall parameter, so the crossfall goes into road heights it delays"
+                        f" to every axle; its axles' tracks differ ({listed} m),"
+                        " which would twist the vehicle: give the FMU a crossfall parameter or"
+                        " road inputs per wheel"
+                    )
+                half = tracks[0] / 2.0
                 columns = [left - crossfall * half, right + crossfall * half]
         else:
             positions = self.axle_positions(values)
@@ -333,7 +346,7 @@ def _n_axle_layout(md, source, numbers, outputs, parameters, diagnostics, liftof
             x=(N_AXLE_POSITION.format(i),),
             left=Wheel((), (f"Fz_{i}l",)),
             right=Wheel((), (f"Fz_{i}r",)),
-            track=(f"track_{i}",) if f"track_{i}" in parameters else None,
+            track=(f"axle{i}_track",) if f"axle{i}_track" in parameters else None,
         )
         for i in numbers
     )

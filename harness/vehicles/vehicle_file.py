@@ -43,7 +43,7 @@ else:  # pragma: no cover - Python 3.10
 
 TOP_KEYS = {"vehicle", "axle"}
 VEHICLE_KEYS = {"speed", "crossfall", "force_sign", "liftoff", "road_left", "road_right"}
-VEHICLE_KEYS |= {"unused_inputs"}
+VEHICLE_KEYS |= {"unused_inputs", "crossfall_sign"}
 AXLE_KEYS = {"x", "track", "left", "right"}
 WHEEL_KEYS = {"road", "force"}
 #: Largest file the harness reads as a vehicle file: a few axles take a few hundred bytes.
@@ -134,6 +134,11 @@ class _Checker:
         sign = vehicle.get("force_sign", 1)
         if isinstance(sign, bool) or sign not in (1, -1):
             raise self.fail("[vehicle] force_sign", f"must be 1 or -1, got {sign!r}")
+        crossfall_sign = vehicle.get("crossfall_sign", 1)
+        if isinstance(crossfall_sign, bool) or crossfall_sign not in (1, -1):
+            raise self.fail("[vehicle] crossfall_sign", f"must be 1 or -1, got {crossfall_sign!r}")
+        if "crossfall_sign" in vehicle and "crossfall" not in vehicle:
+            raise self.fail("[vehicle] crossfall_sign", "there is no crossfall parameter to sign")
         liftoff = None
         if "liftoff" in vehicle:
             liftoff = self._variable(vehicle["liftoff"], "output", "[vehicle] liftoff")
@@ -169,6 +174,7 @@ class _Checker:
             speed_to_si=speed_to_si,
             crossfall=crossfall,
             crossfall_unit=crossfall_unit,
+            crossfall_sign=float(crossfall_sign),
             force_to_si=sign * force_units.pop(),
             road_to_si=road_units.pop(),
             liftoff=liftoff,
