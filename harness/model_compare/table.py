@@ -38,8 +38,9 @@ def compared_criteria(results: pd.DataFrame) -> list[str]:
     """The criteria every model has: per wheel path always; per wheel only where all the
     models have one axle layout (count and groups: a 4x2 truck and a semitrailer share only the
     paths, and axle 4 of a 5-axle and of a 6-axle semitrailer are different axles)."""
-    layouts = results.groupby("model")[["axles", "axle_groups"]].first()
-    same_layout = len(layouts.drop_duplicates()) == 1
+    described = [c for c in ("axles", "axle_groups") if c in results.columns]  # runs say so
+    layouts = results.groupby("model")[described].first() if described else None
+    same_layout = layouts is None or len(layouts.drop_duplicates()) == 1
     per_wheel = [c for c in results.columns if c.startswith(("mean_", "dlc_"))]
     shared = [c for c in per_wheel if same_layout and results[c].notna().all()]
     ordered = [c for c in CRITERIA if c in shared or not c.startswith(("mean_", "dlc_"))]
