@@ -181,7 +181,7 @@ class VehicleLayout:
             if name in own:
                 raise VehicleFileError(
                     f"--set {name}: it is the vehicle's {own[name][2:]} parameter"
-                    f" ({self.source}); give the {own[name][2:]} with the command's own option"
+                    f" ({self.source}); use {own[name]} ({own[name]}s in sweep and compare)"
                 )
         out = {self.speed: speed_m_s / self.speed_to_si}
         if self.crossfall is not None:
