@@ -48,16 +48,17 @@ class Headline:
 
 def headline(table: pd.DataFrame) -> Headline:
     """80 km/h, IRI 2 and crossfalls 2 and 5 % where the grid has them, else the nearest."""
-    speed = _nearest(table.speed_kmh, 80.0)
+    speed = nearest_level(table.speed_kmh, 80.0)
     at_speed = table[table.speed_kmh == speed]
-    iri = _nearest(at_speed.iri, 2.0)
+    iri = nearest_level(at_speed.iri, 2.0)
     crossfalls = sorted(at_speed[at_speed.iri == iri].crossfall_pct.unique())
     wanted = [c for c in (2.0, 5.0) if c in crossfalls] or crossfalls[-2:]
     return Headline(speed, iri, tuple(wanted))
 
 
-def _nearest(values: pd.Series, target: float) -> float:
-    levels = np.array(sorted(values.unique()))
+def nearest_level(values, target: float) -> float:
+    """The value among values (a grid's levels) nearest to target."""
+    levels = np.array(sorted(set(values)))
     return float(levels[np.argmin(np.abs(levels - target))])
 
 

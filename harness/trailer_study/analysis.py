@@ -21,22 +21,27 @@ def group_labels(row: pd.Series) -> list[str]:
     return str(row["axle_groups"]).split("|")
 
 
-def split_by_group(results: pd.DataFrame, model: str) -> pd.DataFrame:
-    """Long table: model, group, iri, crossfall_pct, pd_A4_p95 (mean, sd over seeds) of each
-    axle group, and of the whole vehicle as group 'all'."""
-    rows = results[(results.model == model) & (results.study == "trailer")]
+def _split_per_group(rows: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """pd_A4_p95 (mean, sd over seeds) of each axle group and of the whole vehicle (group
+    'all'), per value of the columns `by`: group, *by, pd_A4_p95, pd_A4_p95_sd."""
     groups = group_labels(rows.iloc[0])
     parts = [("all", "pd_A4_p95")] + [(g, f"pd_A4_p95_g{k}") for k, g in enumerate(groups, 1)]
     frames = []
     for label, column in parts:
-        stats = rows.groupby(CELL)[column].agg(["mean", "std"]).reset_index()
-        frames.append(
-            stats.rename(columns={"mean": "pd_A4_p95", "std": "pd_A4_p95_sd"}).assign(
-                model=model, group=label
-            )
-        )
+        stats = rows.groupby(by)[column].agg(["mean", "std"]).reset_index()
+        renamed = stats.rename(columns={"mean": "pd_A4_p95", "std": "pd_A4_p95_sd"})
+        frames.append(renamed.assign(group=label))
     table = pd.concat(frames, ignore_index=True)
-    return table[["model", "group", *CELL, "pd_A4_p95", "pd_A4_p95_sd"]]
+    return table[["group", *by, "pd_A4_p95", "pd_A4_p95_sd"]]
+
+
+def split_by_group(results: pd.DataFrame, model: str) -> pd.DataFrame:
+    """Long table: model, group, iri, crossfall_pct, pd_A4_p95 (mean, sd over seeds) of each
+    axle group, and of the whole vehicle as group 'all'."""
+    rows = results[(results.model == model) & (results.study == "trailer")]
+    return _split_per_group(rows, CELL).assign(model=model)[
+        ["model", "group", *CELL, "pd_A4_p95", "pd_A4_p95_sd"]
+    ]
 
 
 def against_baseline(results: pd.DataFrame, model: str, baseline: str) -> pd.DataFrame:
@@ -101,15 +106,4 @@ def payload_effect(results: pd.DataFrame, model: str) -> pd.DataFrame:
     rows = results[(results.model == model) & (results.study == "trailer_payload")]
     if rows.empty:
         return pd.DataFrame()
-    groups = group_labels(rows.iloc[0])
-    parts = [("all", "pd_A4_p95")] + [(g, f"pd_A4_p95_g{k}") for k, g in enumerate(groups, 1)]
-    frames = []
-    for label, column in parts:
-        stats = rows.groupby(["payload_h_m", "crossfall_pct"])[column].agg(["mean", "std"])
-        frames.append(
-            stats.reset_index()
-            .rename(columns={"mean": "pd_A4_p95", "std": "pd_A4_p95_sd"})
-            .assign(group=label)
-        )
-    table = pd.concat(frames, ignore_index=True)
-    return table[["group", "payload_h_m", "crossfall_pct", "pd_A4_p95", "pd_A4_p95_sd"]]
+    return _split_per_group(rows, ["payload_h_m", "crossfall_pct"])

@@ -14,6 +14,7 @@ import pandas as pd  # noqa: E402
 
 from ..atomic_file import save_figure_atomically, write_atomically  # noqa: E402
 from ..markdown import markdown_table, markdown_to_html  # noqa: E402
+from ..model_compare.report import nearest_level  # noqa: E402
 from .analysis import (  # noqa: E402
     FLAT,
     HEADLINE_IRI,
@@ -23,11 +24,6 @@ from .analysis import (  # noqa: E402
     payload_effect,
     split_by_group,
 )
-
-
-def _nearest(values, target: float) -> float:
-    levels = np.array(sorted(set(values)))
-    return float(levels[np.argmin(np.abs(levels - target))])
 
 
 def _at(table: pd.DataFrame, **where) -> pd.DataFrame:
@@ -46,7 +42,7 @@ def steepest(crossfalls) -> float:
 def answer(results: pd.DataFrame, vehicle: str, baseline: str) -> str:
     """The report's first paragraph, from the numbers of this run."""
     split = pd.concat([split_by_group(results, m) for m in (vehicle, baseline)])
-    iri = _nearest(split.iri, HEADLINE_IRI)
+    iri = nearest_level(split.iri, HEADLINE_IRI)
     steep = steepest(split.crossfall_pct)
     cell = _at(split, iri=iri, crossfall_pct=steep)
     ours = _at(cell, model=vehicle)
@@ -201,7 +197,7 @@ def report_files(
         figures.append(_payload_figure(payload, out))
     text = answer(results, vehicle, baseline)
     groups = results[results.model == vehicle].iloc[0]
-    iri = _nearest(split.iri, HEADLINE_IRI)
+    iri = nearest_level(split.iri, HEADLINE_IRI)
     lines = [
         f"# Future Work 3: {vehicle} beside {baseline}",
         "",
