@@ -61,6 +61,13 @@ class PartsForces:
         psi = functions.atan(parts.crossfall)
         self.g_normal = parts.g * functions.cos(psi)
         self.g_lateral = parts.g * functions.sin(psi)
+        # Specific forces per unit road geometry at a station (crossfall change, curvature),
+        # linearised about psi as Truck9DoF's (docs/model.md, section 12).
+        cos_psi, sin_psi, v2 = functions.cos(psi), functions.sin(psi), parts.speed**2
+        self.lateral_per_geometry = (parts.g * cos_psi**3, -v2 * cos_psi)
+        self.normal_per_geometry = (-parts.g * sin_psi * cos_psi**2, v2 * sin_psi)
+        # Geometry stations: every axle, then every body's CoG (each mass at its own).
+        self.n_stations = len(axles) + len(bodies)
         # Design loads: the elastic static solution on a level road with the CoGs centred
         # (docs/semitrailer.md, section 5).
         design = PartsForces._rows(self, centred=True)
@@ -318,6 +325,7 @@ class PartsForces:
         for axle, ax in zip(parts.axles, rows["axles"]):
             for spring in ax["springs"]:
                 damping += axle.c * np.outer(spring, spring)
+        geometry = self.geometry_forces(rows)
         # Constant generalised forces: preloads, gravity (normal and lateral), static lateral
         # tyre reactions.
         f0 = self._zeros(n)
@@ -332,7 +340,74 @@ class PartsForces:
                 f0 += self.tyre_loads[2 * i + side] * ax["wheels"][side]
                 road[:, 2 * i + side] = self.tyre_stiffness(i) * ax["wheels"][side]
             f0 += self.static_lateral_reaction(i) * ax["contact"]
-        return {"M": m, "K": k, "C": damping, "Bq": road, "f0": f0}
+        return {"M": m, "K": k, "C": damping, "Bq": road, "f0": f0, "Gq": geometry}
+
+    # ----- road geometry along the path ---------------------------------------------------------
+    def lateral_shares(self) -> list[list]:
+        """s[b][i]: the share of body b's lateral load that axle i reacts [1].
+
+        The lateral loads take the path of the static vertical ones: a body's load goes to its
+        axles in proportion to their design spring loads, and a towed body's kingpin share on
+        to the towing body's axles the same way. On a road of one geometry this is the rule of
+        static_lateral_reaction (each axle reacts its own static load's share), exactly."""
+        parts = self.parts
+        n_axles = self.n_axles
+        own = [[0 * parts.g] * n_axles for _ in parts.bodies]
+        totals = [0 * parts.g for _ in parts.bodies]
+        for i, axle in enumerate(parts.axles):
+            own[axle.body][i] = self.axle_spring_load(i)
+            totals[axle.body] = totals[axle.body] + self.axle_spring_load(i)
+        shares = [[load / totals[b] for load in own[b]] for b in range(len(parts.bodies))]
+        c = parts.coupling
+        if c is not None:
+            kingpin = self.coupling_load / (self.coupling_load + totals[c.rear])
+            shares[c.rear] = [
+                (1 - kingpin) * own_share + kingpin * front_share
+                for own_share, front_share in zip(shares[c.rear], shares[c.front])
+            ]
+        return shares
+
+    def lateral_reaction_rows(self) -> np.ndarray:
+        """R (axles x 2 stations): the change of each axle's steady lateral reaction [N] per
+        unit geometry (crossfall change, curvature) at each station. Every mass's lateral load
+        at its own station is reacted at the contacts, so the reactions change with it and the
+        combination is not pushed sideways by the path (the driver steers it)."""
+        parts, n_axles = self.parts, self.n_axles
+        r = self._zeros((n_axles, 2 * self.n_stations))
+        for i, axle in enumerate(parts.axles):
+            for k in range(2):
+                r[i, 2 * i + k] = r[i, 2 * i + k] - axle.m * self.lateral_per_geometry[k]
+        for b, (body, shares) in enumerate(zip(parts.bodies, self.lateral_shares())):
+            station = n_axles + b
+            for i in range(n_axles):
+                for k in range(2):
+                    column = 2 * station + k
+                    r[i, column] = r[i, column] - shares[i] * body.m * self.lateral_per_geometry[k]
+        return r
+
+    def geometry_forces(self, rows: dict) -> np.ndarray:
+        """Gq (q x 2 stations): generalised forces per unit geometry at each station: the
+        lateral and normal specific-force changes on every mass at its station, and the
+        lateral reactions (lateral_reaction_rows) at the tyre contacts."""
+        parts, n_axles = self.parts, self.n_axles
+        g = self._zeros((self.n_q, 2 * self.n_stations))
+        masses = [
+            (axle.m, ax["Y"], ax["z"], i)
+            for i, (axle, ax) in enumerate(zip(parts.axles, rows["axles"]))
+        ]
+        masses += [
+            (body.m, y, z, n_axles + b)
+            for b, (body, y, z) in enumerate(zip(rows["bodies"], rows["Y"], rows["Z"]))
+        ]
+        for mass, lateral, vertical, station in masses:
+            for k in range(2):
+                g[:, 2 * station + k] += mass * (
+                    self.lateral_per_geometry[k] * lateral - self.normal_per_geometry[k] * vertical
+                )
+        reactions = self.lateral_reaction_rows()
+        for i, ax in enumerate(rows["axles"]):
+            g += np.outer(ax["contact"], reactions[i])
+        return g
 
     # ----- lateral -----------------------------------------------------------------------------
     def static_lateral_reaction(self, i: int):
@@ -365,6 +440,11 @@ class VehicleEquations(PartsForces):
         self.values = dict(values)
         self.speed = parts.speed
         self.axle_offsets_m = tuple(a.x - parts.axles[0].x for a in parts.axles)
+        #: Geometry stations behind the first axle: the axles, then the bodies' CoGs (a CoG
+        #: ahead of the first axle takes the first axle's geometry: the FMU cannot look ahead).
+        self.station_offsets_m = self.axle_offsets_m + tuple(
+            max(0.0, b.x - parts.axles[0].x) for b in parts.bodies
+        )
         self.wheel_names = tuple(f"Fz_{a.index}{side}" for a in parts.axles for side in ("l", "r"))
         mats = self.matrices()
         self.mass_matrix, self.stiffness, self.damping = mats["M"], mats["K"], mats["C"]
@@ -387,6 +467,8 @@ class VehicleEquations(PartsForces):
             a[row, row] = -self.speed / axle.relax
         b = np.zeros((n, 2 * n_a))
         b[n_p : n_p + n_q] = m_inv @ mats["Bq"]
+        self.B_geo = np.zeros((n, 2 * self.n_stations))
+        self.B_geo[n_p : n_p + n_q] = m_inv @ np.asarray(mats["Gq"], dtype=float)
         c = np.zeros(n)
         c[n_p : n_p + n_q] = m_inv @ mats["f0"]
         self.A, self.B, self.c = a, b, c
@@ -442,10 +524,20 @@ class VehicleEquations(PartsForces):
         self.Cy = np.array(c_rows)
         self.Dy = np.zeros((len(c_rows), 2 * self.n_axles))
         self.y0 = np.array(y0)
+        self.Dz_geo = np.zeros((2 * self.n_axles, 2 * self.n_stations))
+        self.Dy_geo = np.zeros((len(c_rows), 2 * self.n_stations))
+        first_fy = 2 * len(parts.bodies)  # the Fy rows follow each body's roll and pitch
+        self.Dy_geo[first_fy : first_fy + self.n_axles] = np.asarray(
+            self.lateral_reaction_rows(), dtype=float
+        )
 
-    def static_state(self, road: np.ndarray) -> np.ndarray:
-        """The state at rest on constant road heights under every wheel."""
-        return np.linalg.solve(self.A, -(self.B @ road + self.c))
+    def static_state(self, road: np.ndarray, geometry: np.ndarray | None = None) -> np.ndarray:
+        """The state at rest on constant road heights under every wheel (and a steady road
+        geometry at every station, if given)."""
+        forcing = self.B @ road + self.c
+        if geometry is not None:
+            forcing = forcing + self.B_geo @ geometry
+        return np.linalg.solve(self.A, -forcing)
 
     def static_wheel_loads(self, road: np.ndarray | None = None) -> np.ndarray:
         """Wheel-station loads at rest [N] (Fz_1l, Fz_1r, ...), on a level road by default."""

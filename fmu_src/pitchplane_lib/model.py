@@ -15,7 +15,7 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
-from truck9dof_lib.model import static_tyre_loads
+from truck9dof_lib.model import static_tyre_response
 from vehicle_fmi.mechanical import MechanicalModel, mechanical_model
 from vehicle_fmi.stepper import ExactStepper
 
@@ -53,6 +53,7 @@ def pitch_plane_model(values: Mapping[str, float]) -> MechanicalModel:
     diagnostics = np.zeros((8, n))
     diagnostics[PITCH_DIAGNOSTIC, [1, len(PATH) + 1]] = 0.5
     left, right = 0, len(PATH)
+    loads, per_geometry = static_tyre_response(values)
     return mechanical_model(
         values,
         mass,
@@ -60,8 +61,9 @@ def pitch_plane_model(values: Mapping[str, float]) -> MechanicalModel:
         stiffness,
         tyre_coordinate=[left + 2, right + 2, left + 3, right + 3],  # fl, fr, rl, rr
         tyre_stiffness_n_per_m=[values["k_t_f"], values["k_t_f"], values["k_t_r"], values["k_t_r"]],
-        static_loads_n=static_tyre_loads(values),
+        static_loads_n=loads,
         diagnostics=diagnostics,
+        geometry_loads_n=per_geometry,
     )
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from truck9dof_lib.model import static_tyre_loads
+from truck9dof_lib.model import static_tyre_response
 from vehicle_fmi.mechanical import MechanicalModel, mechanical_model
 from vehicle_fmi.stepper import ExactStepper
 
@@ -32,6 +32,7 @@ def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
     n = 2 * len(CORNERS)
     mass, damping, stiffness = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
     tyre_coordinate, tyre_stiffness = [], []
+    loads, per_geometry = static_tyre_response(values)
     for corner, (sprung, unsprung) in zip(CORNERS, corner_masses(values)):
         axle = corner[0]
         s, u = 2 * CORNERS.index(corner), 2 * CORNERS.index(corner) + 1
@@ -50,8 +51,9 @@ def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
         stiffness,
         tyre_coordinate,
         tyre_stiffness,
-        static_tyre_loads(values),
+        loads,
         diagnostics=np.zeros((8, n)),
+        geometry_loads_n=per_geometry,
     )
 
 

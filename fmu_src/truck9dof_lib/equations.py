@@ -36,6 +36,9 @@ N_POS, N_VEL = len(POSITIONS), len(VELOCITIES)
 
 # Road inputs: heights under the four wheels [m], front left/right then rear left/right.
 ROAD_INPUTS = ("road_fl", "road_fr", "road_rl", "road_rr")
+# Road geometry at each axle's station, as deviations from the operating point (the crossfall
+# the equations were built for, on a straight road): crossfall [1] and path curvature [1/m].
+GEOMETRY_INPUTS = ("crossfall_f", "curvature_f", "crossfall_r", "curvature_r")
 TYRES = ("fl", "fr", "rl", "rr")
 # Diagnostic outputs after the four tyre forces, in this order.
 DIAGNOSTICS = ("roll_s", "pitch_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
@@ -78,6 +81,16 @@ class TruckForces:
         psi = functions.atan(v["crossfall"])
         self.g_normal = g * functions.cos(psi)  # gravity along -z [m/s2]
         self.g_lateral = g * functions.sin(psi)  # gravity along +y (toward the low, left side)
+        # Specific forces per unit road geometry at a station, linearised about psi
+        # (docs/model.md, section 12): d(g sin psi)/dc = g cos^3 psi, d(g cos psi)/dc =
+        # -g sin psi cos^2 psi for a crossfall change dc; a path curvature kappa adds the
+        # d'Alembert force of the centripetal acceleration V^2 kappa (horizontal, toward the
+        # centre): -V^2 kappa cos psi along y and -V^2 kappa sin psi along z.
+        cos_psi, sin_psi = functions.cos(psi), functions.sin(psi)
+        self.lateral_per_crossfall = g * cos_psi**3
+        self.normal_per_crossfall = -g * sin_psi * cos_psi**2
+        self.lateral_per_curvature = -(self.speed**2) * cos_psi
+        self.normal_per_curvature = self.speed**2 * sin_psi
         self.m_s = v["m_s"]
         self.e = v["eccentricity"]
         self.h_s = v["h_s"]
@@ -130,6 +143,27 @@ class TruckForces:
         """
         return -(self.m_s * axle.share + axle.m_u) * self.g_lateral
 
+    # ----- road geometry along the path ---------------------------------------------------------
+    def station_lateral_change(self, w: np.ndarray, i: int):
+        """Change of the lateral specific force at axle i's station [m/s2, + = left]."""
+        return self.lateral_per_crossfall * w[2 * i] + self.lateral_per_curvature * w[2 * i + 1]
+
+    def station_normal_change(self, w: np.ndarray, i: int):
+        """Change of the normal specific force (gravity-like, along -z) at axle i [m/s2]."""
+        return self.normal_per_crossfall * w[2 * i] + self.normal_per_curvature * w[2 * i + 1]
+
+    def body_change(self, w: np.ndarray, change) -> float:
+        """A station quantity at the sprung CoG: linear between the axle stations, which are
+        the lever-rule shares (the CoG is a from the front axle, b from the rear)."""
+        return sum(axle.share * change(w, i) for i, axle in enumerate(self.axles))
+
+    def lateral_reaction_change(self, w: np.ndarray, i: int) -> float:
+        """Change of axle i's steady lateral reaction with the road geometry [N]: its lever-rule
+        share of the body's lateral force (at the CoG) and its own mass's (at its station)."""
+        axle = self.axles[i]
+        body = self.body_change(w, self.station_lateral_change)
+        return -(self.m_s * axle.share * body + axle.m_u * self.station_lateral_change(w, i))
+
     def cornering_stiffness(self, axle: Axle) -> float:
         """Axle cornering stiffness C_c * F_z at the static axle load [N/rad]."""
         return self.values["C_c"] * self.design_tyre_load(axle) * self.g_normal / self.values["g"]
@@ -169,9 +203,13 @@ class TruckForces:
         """Anti-roll bar moment acting on the axle, + = positive roll [N m]."""
         return self.axles[i].k_arb * (x[2] - self._axle_states(x, i)[1])
 
-    def lateral_tyre_force(self, x: np.ndarray, i: int) -> float:
-        """Total lateral tyre force of axle i: static crossfall reaction + dynamic state [N]."""
-        return self.static_lateral_reaction(self.axles[i]) + x[15 + i]
+    def lateral_tyre_force(self, x: np.ndarray, i: int, w: np.ndarray | None = None) -> float:
+        """Total lateral tyre force of axle i: steady reaction (crossfall, curvature) + dynamic
+        state [N]. The steady part follows the road at once: the driver steers the path."""
+        force = self.static_lateral_reaction(self.axles[i]) + x[15 + i]
+        if w is not None:
+            force += self.lateral_reaction_change(w, i)
+        return force
 
     # ----- equations of motion ----------------------------------------------------------------
     def _mass_matrix(self) -> np.ndarray:
@@ -195,15 +233,25 @@ class TruckForces:
         return m
 
     def generalised_forces(
-        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        tyre_force_extra: np.ndarray | None = None,
+        w: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Right-hand side f of M a = f, acceleration order as VELOCITIES [N, N m]."""
+        """Right-hand side f of M a = f, acceleration order as VELOCITIES [N, N m].
+
+        w: road geometry at the axles (GEOMETRY_INPUTS), None on a straight road of the
+        operating crossfall (the arithmetic then is the original model's, bit for bit)."""
         f = self._zeros(N_VEL)
         roll, pitch = x[2], x[1]
         g_n, g_y = self.g_normal, self.g_lateral
         f[0] = -self.m_s * g_n
         f[1] = self.m_s * g_n * (self.h_s - self.h_pitch_axis) * pitch
         f[3] = self.m_s * g_y
+        if w is not None:
+            f[0] -= self.m_s * self.body_change(w, self.station_normal_change)
+            f[3] += self.m_s * self.body_change(w, self.station_lateral_change)
         for i, axle in enumerate(self.axles):
             s_left, s_right = self.spring_damper_forces(x, i)
             t_left, t_right = self.tyre_forces_linear(x, u, i)
@@ -212,7 +260,10 @@ class TruckForces:
                 t_right += tyre_force_extra[2 * i + 1]
             roll_u = self._axle_states(x, i)[1]
             m_arb = self.anti_roll_moment(x, i)
-            f_y = self.lateral_tyre_force(x, i)
+            f_y = self.lateral_tyre_force(x, i, w)
+            a_y = axle.m_u * g_y  # the axle's own lateral load [N]
+            if w is not None:
+                a_y += axle.m_u * self.station_lateral_change(w, i)
             hp, d = self.h_s - axle.h_rc, axle.h_rc - axle.h_u
             springs, spring_diff = s_left + s_right, s_left - s_right
             w_s = self.design_spring_load(axle)
@@ -225,11 +276,13 @@ class TruckForces:
                 axle.half_spring_track * spring_diff
                 - self.e * springs
                 + hp * w_s * roll
-                + hp * (f_y + axle.m_u * g_y)
+                + hp * (f_y + a_y)
                 - m_arb
             )
-            f[3] += f_y + axle.m_u * g_y
+            f[3] += f_y + a_y
             f[4 + 2 * i] = t_left + t_right - springs - axle.m_u * g_n
+            if w is not None:
+                f[4 + 2 * i] -= axle.m_u * self.station_normal_change(w, i)
             f[5 + 2 * i] = (
                 axle.half_track * (t_left - t_right)
                 - axle.half_spring_track * spring_diff
@@ -238,6 +291,8 @@ class TruckForces:
                 + d * axle.m_u * g_y
                 + m_arb
             )
+            if w is not None:
+                f[5 + 2 * i] += d * axle.m_u * self.station_lateral_change(w, i)
         return f
 
     def position_rates(self, x: np.ndarray) -> np.ndarray:
@@ -262,7 +317,7 @@ class TruckForces:
         forces = [*self.tyre_forces_linear(x, u, 0), *self.tyre_forces_linear(x, u, 1)]
         return np.array(forces, dtype=self._dtype)
 
-    def diagnostics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def diagnostics(self, x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
         """The DIAGNOSTICS outputs [rad, N, N m]."""
         return np.array(
             [
@@ -270,8 +325,8 @@ class TruckForces:
                 x[1],
                 x[4],
                 x[6],
-                self.lateral_tyre_force(x, 0),
-                self.lateral_tyre_force(x, 1),
+                self.lateral_tyre_force(x, 0, w),
+                self.lateral_tyre_force(x, 1, w),
                 self.anti_roll_moment(x, 0),
                 self.anti_roll_moment(x, 1),
             ],
@@ -309,15 +364,20 @@ class TruckEquations(TruckForces):
         self.tyre_force_input = self._tyre_force_input()
         self.Cz, self.Dz, self.fz0 = self._affine_outputs(self.tyre_forces)
         self.Cy, self.Dy, self.y0 = self._affine_outputs(self.diagnostics)
+        self.B_geo, self.Dz_geo, self.Dy_geo = self._geometry_inputs()
 
     def derivatives(
-        self, x: np.ndarray, u: np.ndarray, tyre_force_extra: np.ndarray | None = None
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        tyre_force_extra: np.ndarray | None = None,
+        w: np.ndarray | None = None,
     ) -> np.ndarray:
         """dx/dt, evaluated element by element (slow; the integrator uses the matrices)."""
         dx = np.empty(N_STATES)
         dx[:N_POS] = self.position_rates(x)
         dx[N_POS : N_POS + N_VEL] = self._mass_inverse @ self.generalised_forces(
-            x, u, tyre_force_extra
+            x, u, tyre_force_extra, w
         )
         dx[N_POS + N_VEL :] = self.relaxation_rates(x)
         return dx
@@ -344,9 +404,24 @@ class TruckEquations(TruckForces):
         dy = np.column_stack([output(x0, e) - y0 for e in np.eye(len(ROAD_INPUTS))])
         return cy, dy, y0
 
-    def static_state(self, road: np.ndarray) -> np.ndarray:
-        """The state at rest on constant road heights under the four wheels."""
-        return np.linalg.solve(self.A, -(self.B @ road + self.c))
+    def _geometry_inputs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """B_geo, Dz_geo, Dy_geo: what the road geometry at the axles (GEOMETRY_INPUTS) adds to
+        dx/dt, to the tyre forces and to the diagnostics, per unit."""
+        x0, u0 = np.zeros(N_STATES), np.zeros(len(ROAD_INPUTS))
+        units = np.eye(len(GEOMETRY_INPUTS))
+        b = np.column_stack([self.derivatives(x0, u0, None, e) - self.c for e in units])
+        dz = np.zeros((len(TYRES), len(GEOMETRY_INPUTS)))  # the tyres see heights only
+        y0 = self.diagnostics(x0, u0)
+        dy = np.column_stack([self.diagnostics(x0, u0, e) - y0 for e in units])
+        return b, dz, dy
+
+    def static_state(self, road: np.ndarray, geometry: np.ndarray | None = None) -> np.ndarray:
+        """The state at rest on constant road heights under the four wheels (and a steady road
+        geometry at the axles, GEOMETRY_INPUTS, if given)."""
+        forcing = self.B @ road + self.c
+        if geometry is not None:
+            forcing = forcing + self.B_geo @ geometry
+        return np.linalg.solve(self.A, -forcing)
 
     def check_roll_stability(self) -> None:
         """Refuse a set-up that gravity would roll over, then one with any other growing mode

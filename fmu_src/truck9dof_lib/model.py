@@ -28,6 +28,16 @@ def truck_stepper(values: Mapping[str, float]) -> ExactStepper:
 
 def static_tyre_loads(values: Mapping[str, float]) -> np.ndarray:
     """Truck9DoF's tyre loads at rest on a level road with the set-up's crossfall and
-    eccentricity: fl, fr, rl, rr [N]. QuarterCar and PitchPlane stand on these."""
+    eccentricity: fl, fr, rl, rr [N]."""
+    return static_tyre_response(values)[0]
+
+
+def static_tyre_response(values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """static_tyre_loads, and their change per unit road geometry at the axles (4 x 4, per
+    equations.GEOMETRY_INPUTS) [N per 1, N per 1/m]. QuarterCar and PitchPlane stand on these:
+    on a road whose crossfall or curvature changes, each corner's load follows the truck's
+    static load for the local geometry (docs/model.md, section 12)."""
     equations = truck_equations(values)
-    return equations.Cz @ equations.static_state(np.zeros(4)) + equations.fz0
+    loads = equations.Cz @ equations.static_state(np.zeros(4)) + equations.fz0
+    per_geometry = equations.Cz @ np.linalg.solve(equations.A, -equations.B_geo)
+    return loads, per_geometry + equations.Dz_geo

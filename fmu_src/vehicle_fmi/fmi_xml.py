@@ -25,6 +25,7 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "rad": {"rad": 1},
     "1/rad": {"rad": -1},
+    "1/m": {"m": -1},
     "s": {"s": 1},
     "1": {},
 }

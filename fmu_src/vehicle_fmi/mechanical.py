@@ -4,7 +4,9 @@ Models written as M q'' + C q' + K q = f about their static equilibrium on a lev
 (q: positions, deviations from that equilibrium), standing on four tyres: tyre i (fl, fr, rl,
 rr) presses on coordinate j_i with stiffness k_t,i and carries
 Fz_i = static load_i + k_t,i (u_i - q_j_i), u_i its road height. Here they are put into the
-first-order form x = [q, q'], dx/dt = A x + B u.
+first-order form x = [q, q'], dx/dt = A x + B u. Road geometry (crossfall change, curvature
+at each axle) changes the static loads by given amounts, applied as forces on the tyres'
+coordinates, so that each tyre carries them at rest.
 """
 
 from __future__ import annotations
@@ -31,10 +33,17 @@ class MechanicalModel:
     Dy: np.ndarray
     y0: np.ndarray
     tyre_force_input: np.ndarray
+    B_geo: np.ndarray
+    Dz_geo: np.ndarray
+    Dy_geo: np.ndarray
 
-    def static_state(self, road: np.ndarray) -> np.ndarray:
-        """The state at rest on constant road heights under the four wheels."""
-        return np.linalg.solve(self.A, -(self.B @ road))
+    def static_state(self, road: np.ndarray, geometry: np.ndarray | None = None) -> np.ndarray:
+        """The state at rest on constant road heights under the four wheels (and a steady
+        road geometry at the axles)."""
+        forcing = self.B @ road
+        if geometry is not None:
+            forcing = forcing + self.B_geo @ geometry
+        return np.linalg.solve(self.A, -forcing)
 
 
 def mechanical_model(
@@ -46,11 +55,14 @@ def mechanical_model(
     tyre_stiffness_n_per_m: Sequence[float],
     static_loads_n: Sequence[float],
     diagnostics: np.ndarray,
+    geometry_loads_n: np.ndarray,
 ) -> MechanicalModel:
     """First-order form of the model; the tyres' stiffness is added to the suspension's here.
 
     diagnostics (8 x n_q) maps the positions to the contract's diagnostic outputs (zero rows
-    for what the model has no physics for).
+    for what the model has no physics for). geometry_loads_n (4 x 4) is the static load change
+    of each tyre per unit road geometry at the axles (crossfall change and curvature of the
+    front, then of the rear axle).
     """
     n = mass.shape[0]
     road = np.zeros((n, 4))  # generalised force per unit road height: k_t on j_i
@@ -84,4 +96,7 @@ def mechanical_model(
         Dy=np.zeros((8, 4)),
         y0=np.zeros(8),
         tyre_force_input=tyre_force_input,
+        B_geo=tyre_force_input @ np.asarray(geometry_loads_n, float),
+        Dz_geo=np.zeros((4, 4)),
+        Dy_geo=np.zeros((8, 4)),
     )

@@ -24,6 +24,7 @@ from scipy.linalg import expm
 
 from .parameters import ParameterError
 from .road_delay import DelayLine
+from .road_geometry import GeometryDrive
 from .stepper import (
     LIFTOFF_MARGIN,
     LIFTOFF_SUBSTEP_S,
@@ -43,6 +44,9 @@ class MultiAxleVehicle(Protocol):
     force dF added to the linear one changes dx/dt by tyre_force_input dF. `axle_offsets_m[i]`
     is axle i's distance behind the first axle (0 for the first); `bounded_outputs` maps the
     names of the outputs bounded by MAX_TYRE_FORCE_N to their row in [Fz, diagnostics].
+    The road geometry w = (crossfall change, curvature [1/m]) at each station (the axles, then
+    any further points such as the bodies' CoGs, `station_offsets_m` behind the first axle)
+    adds B_geo w to dx/dt, Dz_geo w to the wheel forces and Dy_geo w to the diagnostics.
     """
 
     values: Mapping[str, float]
@@ -59,9 +63,14 @@ class MultiAxleVehicle(Protocol):
     Dy: np.ndarray
     y0: np.ndarray
     tyre_force_input: np.ndarray
+    station_offsets_m: tuple[float, ...]
+    B_geo: np.ndarray
+    Dz_geo: np.ndarray
+    Dy_geo: np.ndarray
 
-    def static_state(self, road: np.ndarray) -> np.ndarray:
-        """The state at rest on constant road heights under every wheel."""
+    def static_state(self, road: np.ndarray, geometry: np.ndarray | None = None) -> np.ndarray:
+        """The state at rest on constant road heights under every wheel (and a steady
+        geometry w at every station)."""
 
 
 class MultiAxleStepper:
@@ -88,15 +97,26 @@ class MultiAxleStepper:
         self._D = np.vstack([eq.Dz, eq.Dy])
         self._out_rest = np.concatenate([self._fz_rest, self._y_rest])
         self._bounded = list(eq.bounded_outputs.items())
+        self._geometry = GeometryDrive(
+            eq.A,
+            eq.B_geo,
+            self._H,
+            np.vstack([eq.Dz_geo, eq.Dy_geo]),
+            tuple(x / eq.speed for x in eq.station_offsets_m[1:]),
+        )
         self._fast_cache: dict[tuple, np.ndarray] = {}
         self._gamma_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self.liftoff_time_s = 0.0
 
     # ----- initial state ------------------------------------------------------------------------
-    def start(self, left: float, right: float) -> None:
-        """Put the vehicle at rest on the initial road heights (every wheel sees them)."""
+    def start(
+        self, left: float, right: float, crossfall_change: float = 0.0, curvature: float = 0.0
+    ) -> None:
+        """Put the vehicle at rest on the initial road heights and geometry (every wheel and
+        station sees them); crossfall_change is beyond the equations' own crossfall [1]."""
         road = np.tile(np.array([left, right], dtype=float), self.n_axles)
-        self._d = self.eq.static_state(road) - self._x_rest
+        geometry = self._geometry.start(crossfall_change, curvature)
+        self._d = self.eq.static_state(road, geometry) - self._x_rest
         self._operand = np.zeros(self._operand_length)
         self._operand[-1] = 1.0
         self._delays = [DelayLine(delay, (left, right)) for delay in self.delays_s]
@@ -104,16 +124,22 @@ class MultiAxleStepper:
         self.liftoff_time_s = 0.0
         w = self.n_wheels
         unclipped = self._H[:w] @ self._d + self._D[:w] @ road + self._out_rest[:w]
+        if geometry is not None:
+            unclipped += self._geometry.d[:w] @ geometry
         check_wheels_stand(unclipped, self.eq, f"the initial road ({left}, {right}) m")
-        self._set_outputs(self._outputs(self._d, road))
+        self._set_outputs(self._outputs(self._d, road, geometry))
 
     def _set_outputs(self, outputs: np.ndarray) -> None:
         """Publish [Fz (2N), diagnostics, lift-off time] as the list the FMU hands out."""
         self.outputs = [*outputs.tolist(), self.liftoff_time_s]
         self._min_force = min(self.outputs[: self.n_wheels])
 
-    def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
+    def _outputs(
+        self, d: np.ndarray, road: np.ndarray, geometry: np.ndarray | None = None
+    ) -> np.ndarray:
         out = self._H @ d + self._D @ road + self._out_rest
+        if geometry is not None:
+            out += self._geometry.d @ geometry
         np.maximum(out[: self.n_wheels], 0.0, out=out[: self.n_wheels])
         return out
 
@@ -160,15 +186,26 @@ class MultiAxleStepper:
         return g
 
     # ----- stepping -------------------------------------------------------------------------------
-    def step(self, time_s: float, step_s: float, left: float, right: float) -> None:
+    def step(
+        self,
+        time_s: float,
+        step_s: float,
+        left: float,
+        right: float,
+        crossfall_change: float = 0.0,
+        curvature: float = 0.0,
+    ) -> None:
         """Advance from time_s to time_s + step_s with the first axle's heights held at
-        (left, right); the delayed axles read their part of the stored staircase."""
+        (left, right) and its geometry at (crossfall_change, curvature); the delayed axles and
+        stations read their part of the stored staircases."""
         if step_s > MAX_STEP_S:
             raise StepError(
                 f"a communication step of {step_s} s is longer than the {MAX_STEP_S:g} s this FMU"
                 " takes at once; take shorter steps"
             )
         pieces = [delay.advance(time_s, step_s, left, right) for delay in self._delays]
+        front_geometry = (crossfall_change, curvature)
+        geometry = self._geometry.advance(time_s, step_s, *front_geometry)
         if self._min_force > self._margin_n and all(len(p) <= 2 for p in pieces):
             n, operand = self.n_states, self._operand
             operand[:n] = self._d
@@ -189,6 +226,13 @@ class MultiAxleStepper:
                 self._g = self._fast_matrix(key)
                 self._key = key
             result = self._g @ operand
+            added = (
+                None
+                if geometry is None
+                else self._geometry.step_contribution(step_s, front_geometry, geometry)
+            )
+            if added is not None:
+                result += added
             values = result[n:].tolist()
             lowest = min(values[: self.n_wheels])
             highest = max(abs(values[slot]) for _, slot in self._bounded)
@@ -196,13 +240,14 @@ class MultiAxleStepper:
                 lowest > self._margin_n
                 and highest <= MAX_TYRE_FORCE_N
                 and math.isfinite(sum(values))
+                and (geometry is None or added is not None)
             ):
                 self._d = result[:n]
                 values.append(self.liftoff_time_s)
                 self.outputs = values
                 self._min_force = lowest
                 return
-        self._step_with_liftoff(time_s, step_s, left, right, pieces)
+        self._step_with_liftoff(time_s, step_s, left, right, pieces, front_geometry, geometry)
 
     def _step_with_liftoff(
         self,
@@ -211,19 +256,29 @@ class MultiAxleStepper:
         left: float,
         right: float,
         pieces: list[list[tuple[float, float, float]]],
+        front_geometry: tuple[float, float] = (0.0, 0.0),
+        geometry_pieces: list[list[tuple[float, float, float]]] | None = None,
     ) -> None:
-        """RK4 over each piece between the switch points of all delayed axles, with unilateral
-        tyre contact."""
+        """RK4 over each piece between the switch points of all delayed axles (and stations),
+        with unilateral tyre contact."""
         eq = self.eq
         a, b, e_tyre = eq.A, eq.B, eq.tyre_force_input
         cz, dz, fz_rest = eq.Cz, eq.Dz, self._fz_rest
+        b_geo, dz_geo = eq.B_geo, eq.Dz_geo
+        w = None if geometry_pieces is None else np.zeros(b_geo.shape[1])
+
+        def tyre_forces(d: np.ndarray, road: np.ndarray) -> np.ndarray:
+            fz = cz @ d + dz @ road + fz_rest
+            return fz if w is None else fz + dz_geo @ w
 
         def rate(d: np.ndarray, road: np.ndarray) -> np.ndarray:
-            fz = cz @ d + dz @ road + fz_rest
-            pull = np.minimum(fz, 0.0)  # the part of the linear force a real tyre cannot give
-            return a @ d + b @ road - e_tyre @ pull
+            pull = np.minimum(tyre_forces(d, road), 0.0)  # what a real tyre cannot give
+            if w is None:
+                return a @ d + b @ road - e_tyre @ pull
+            return a @ d + b @ road + b_geo @ w - e_tyre @ pull
 
-        ends = sorted({end for axle in pieces for end, _, _ in axle} | {step_s})
+        switches = pieces if geometry_pieces is None else [*pieces, *geometry_pieces]
+        ends = sorted({end for axle in switches for end, _, _ in axle} | {step_s})
         d = self._d.copy()
         road = np.zeros(self.n_wheels)
         road[0], road[1] = left, right
@@ -235,12 +290,14 @@ class MultiAxleStepper:
                     # the piece of axle i covering [begin, end]: the first one ending at or after
                     _, piece_left, piece_right = next(p for p in axle if p[0] >= end)
                     road[2 * i], road[2 * i + 1] = piece_left, piece_right
+                if w is not None:
+                    self._geometry.values_at(front_geometry, geometry_pieces, end, w)
                 duration = end - begin
                 if duration > 0.0:
                     count = max(1, math.ceil(duration / LIFTOFF_SUBSTEP_S - 1e-9))
                     h = duration / count
                     for _ in range(count):
-                        if np.min(cz @ d + dz @ road + fz_rest) < 0.0:
+                        if np.min(tyre_forces(d, road)) < 0.0:
                             airborne_s += h
                         k1 = rate(d, road)
                         k2 = rate(d + 0.5 * h * k1, road)
@@ -248,7 +305,7 @@ class MultiAxleStepper:
                         k4 = rate(d + h * k3, road)
                         d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 begin = end
-            outputs = self._outputs(d, road)
+            outputs = self._outputs(d, road, w)
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(outputs))):
             raise StepError(
                 f"the state is not finite after the step to t = {time_s + step_s} s (road"

@@ -22,6 +22,7 @@ from pythonfmu.variables import Real
 
 from .fmi_xml import complete_model_description, make_reproducible
 from .parameters import ParameterSpec
+from .road_geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M
 from .stepper import MAX_ROAD_HEIGHT_M, ExactStepper, StepError
 
 TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
@@ -36,6 +37,22 @@ DIAGNOSTIC_OUTPUTS = (
     ("M_arb_r", "N.m", "rear anti-roll bar moment"),
 )
 LIFTOFF_OUTPUT = ("liftoff_time", "s", "time during which at least one wheel was off the road")
+#: The road geometry inputs (name, unit, description), after the outputs so that the value
+#: references of the older variables stay as they were.
+GEOMETRY_INPUTS = (
+    (
+        "road_crossfall",
+        "1",
+        "road crossfall under the first axle, + = left side lower, added to the parameter"
+        " 'crossfall' (each axle sees it at its own station)",
+    ),
+    (
+        "road_curvature",
+        "1/m",
+        "path curvature under the first axle, + = curving left: lateral acceleration"
+        " speed^2 * curvature toward the centre (each axle sees it at its own station)",
+    ),
+)
 
 
 class FixedParameterError(ValueError):
@@ -99,6 +116,14 @@ class VehicleSlave(Fmi2Slave):
         for slot, (name, unit, text) in enumerate([*outputs, *diagnostics, LIFTOFF_OUTPUT]):
             self._output_slot[len(self.vars)] = slot
             self._register(name, unit, text, "output", getter=self._slot_getter(slot))
+        self.road_crossfall = 0.0
+        self.road_curvature = 0.0
+        for name, unit, text in GEOMETRY_INPUTS:
+            self._input_vrs.append(len(self.vars))
+            self._register(name, unit, text, "input")
+        self._height_vrs = self._input_vrs[:2]
+        # The crossfall the equations are built for: the parameter plus the initial input.
+        self._initial_road_crossfall = 0.0
 
     def _tyre_output_specs(self) -> list[tuple[str, str, str]]:
         """(name, unit, description) of the vertical tyre-force outputs, in output order."""
@@ -148,9 +173,13 @@ class VehicleSlave(Fmi2Slave):
 
     # ----- values in and out -------------------------------------------------------------------
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        if self._stepping and vrs == self._input_vrs:  # the per-step call: road heights only
-            self.road_left, self.road_right = values
-            return
+        if self._stepping:  # the per-step calls: road heights, with or without the geometry
+            if vrs == self._input_vrs:
+                self.road_left, self.road_right, self.road_crossfall, self.road_curvature = values
+                return
+            if vrs == self._height_vrs:
+                self.road_left, self.road_right = values
+                return
         for vr in vrs:
             var = self.vars.get(vr)
             if var is None:
@@ -191,10 +220,14 @@ class VehicleSlave(Fmi2Slave):
                     f"initial {name} = {height} m is not a road height (finite, within"
                     f" +-{MAX_ROAD_HEIGHT_M:g} m)"
                 )
-        sim = type(self).make_stepper(
-            {spec.name: getattr(self, spec.name) for spec in self.parameters}
-        )
-        sim.start(left, right)
+        values = {spec.name: getattr(self, spec.name) for spec in self.parameters}
+        crossfall, curvature = self.road_crossfall, self.road_curvature
+        if problem := geometry_problem(values["crossfall"], crossfall, curvature):
+            raise ValueError(f"initial {problem}")
+        values["crossfall"] += crossfall  # the operating point: exact there, linear about it
+        sim = type(self).make_stepper(values)
+        sim.start(left, right, 0.0, curvature)
+        self._initial_road_crossfall = crossfall
         self._sim = sim
         self._values = sim.outputs
 
@@ -216,14 +249,44 @@ class VehicleSlave(Fmi2Slave):
                 Fmi2Status.error,
             )
             return False
+        crossfall, curvature = self.road_crossfall, self.road_curvature
+        if problem := geometry_problem(self.crossfall, crossfall, curvature):
+            self.log(
+                f"at t = {current_time} s: {problem}; step discarded, outputs hold their last"
+                " values",
+                Fmi2Status.error,
+            )
+            return False
         sim = self._sim
         try:
-            sim.step(current_time, step_size, left, right)
+            sim.step(
+                current_time,
+                step_size,
+                left,
+                right,
+                crossfall - self._initial_road_crossfall,
+                curvature,
+            )
         except StepError as error:
             self.log(f"{error}; step discarded, outputs hold their last values", Fmi2Status.error)
             return False
         self._values = sim.outputs
         return True
+
+
+def geometry_problem(parameter: float, crossfall: float, curvature: float) -> str | None:
+    """Why the road geometry inputs cannot be taken (None if they can)."""
+    if not (math.isfinite(crossfall) and abs(parameter + crossfall) <= MAX_ABS_CROSSFALL):
+        return (
+            f"road_crossfall = {crossfall} with the parameter crossfall = {parameter} is not a"
+            f" crossfall the model takes (finite, their sum within +-{MAX_ABS_CROSSFALL})"
+        )
+    if not (math.isfinite(curvature) and abs(curvature) <= MAX_ABS_CURVATURE_1_M):
+        return (
+            f"road_curvature = {curvature} 1/m is not a path curvature the model takes (finite,"
+            f" within +-{MAX_ABS_CURVATURE_1_M} 1/m: radius 10 m or more)"
+        )
+    return None
 
 
 def _wheel(name: str) -> str:

@@ -20,6 +20,7 @@ from scipy.linalg import expm
 
 from .parameters import ParameterError
 from .road_delay import DelayLine
+from .road_geometry import GeometryDrive
 
 #: Fraction of the smallest static tyre load below which a step is re-integrated with lift-off.
 LIFTOFF_MARGIN = 0.05
@@ -53,6 +54,9 @@ class LinearVehicle(Protocol):
     Tyre forces Fz = Cz x + Dz u + fz0 (compression positive, as if a tyre could pull);
     diagnostics y = Cy x + Dy u + y0 in the contract's order (zero rows for what a model has no
     physics for). A tyre force dF added to the linear one changes dx/dt by tyre_force_input dF.
+    The road geometry at the axles w = (crossfall change, curvature [1/m]) of the front, then
+    of the rear axle adds B_geo w to dx/dt, Dz_geo w to the tyre forces and Dy_geo w to the
+    diagnostics.
     """
 
     values: Mapping[str, float]
@@ -67,9 +71,13 @@ class LinearVehicle(Protocol):
     Dy: np.ndarray
     y0: np.ndarray
     tyre_force_input: np.ndarray
+    B_geo: np.ndarray
+    Dz_geo: np.ndarray
+    Dy_geo: np.ndarray
 
-    def static_state(self, road: np.ndarray) -> np.ndarray:
-        """The state at rest on constant road heights under the four wheels."""
+    def static_state(self, road: np.ndarray, geometry: np.ndarray | None = None) -> np.ndarray:
+        """The state at rest on constant road heights under the four wheels (and a steady
+        geometry w at the axles)."""
 
 
 class ExactStepper:
@@ -97,26 +105,36 @@ class ExactStepper:
         self._H = np.vstack([eq.Cz, eq.Cy])
         self._D = np.vstack([eq.Dz, eq.Dy])
         self._out_rest = np.concatenate([self._fz_rest, self._y_rest])
+        self._geometry = GeometryDrive(
+            eq.A, eq.B_geo, self._H, np.vstack([eq.Dz_geo, eq.Dy_geo]), (self.delay_s,)
+        )
         self.liftoff_time_s = 0.0
 
     # ----- initial state ------------------------------------------------------------------------
-    def start(self, left: float, right: float) -> None:
-        """Put the truck at rest on the initial road heights (all four wheels see them)."""
+    def start(
+        self, left: float, right: float, crossfall_change: float = 0.0, curvature: float = 0.0
+    ) -> None:
+        """Put the truck at rest on the initial road heights and geometry (all four wheels see
+        them). crossfall_change is the road's crossfall beyond the one the equations were built
+        for [1], curvature the path's [1/m, + = left]."""
         road = np.array([left, right, left, right])
+        geometry = self._geometry.start(crossfall_change, curvature)
         # Two buffers [deviation state, u_front, u_rear_a, u_rear_b, 1, outputs]: the fast step
         # multiplies the first OPERAND entries of one into the other, then swaps them, so a
         # rejected step leaves the state untouched without a copy.
         # (buffer, its operand, its input slots, its outputs): views made once, not per step
         self._current, self._spare = self._views(), self._views()
         n = self.n_states
-        self._z[:n] = self.eq.static_state(road) - self._x_rest
+        self._z[:n] = self.eq.static_state(road, geometry) - self._x_rest
         self._z[self._operand - 1] = 1.0
         self._delay = DelayLine(self.delay_s, (left, right))
         self._last_step, self._last_split = math.nan, math.nan
         self.liftoff_time_s = 0.0
         unclipped = self._H @ self._z[:n] + self._D @ road + self._out_rest
+        if geometry is not None:
+            unclipped += self._geometry.d @ geometry
         _check_stands(unclipped[:4], self.eq.values, f"the initial road ({left}, {right}) m")
-        self._set_outputs(self._outputs(self._z[:n], road))
+        self._set_outputs(self._outputs(self._z[:n], road, geometry))
 
     def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A new fast-step buffer and its views: operand, input slots, outputs."""
@@ -133,8 +151,12 @@ class ExactStepper:
         self.outputs = [*outputs.tolist(), self.liftoff_time_s]
         self._min_force = min(self.outputs[:4])
 
-    def _outputs(self, d: np.ndarray, road: np.ndarray) -> np.ndarray:
+    def _outputs(
+        self, d: np.ndarray, road: np.ndarray, geometry: np.ndarray | None = None
+    ) -> np.ndarray:
         out = self._H @ d + self._D @ road + self._out_rest
+        if geometry is not None:
+            out += self._geometry.d @ geometry
         np.maximum(out[:4], 0.0, out=out[:4])
         return out
 
@@ -184,11 +206,21 @@ class ExactStepper:
         return g
 
     # ----- stepping -------------------------------------------------------------------------------
-    def step(self, time_s: float, step_s: float, left: float, right: float) -> None:
-        """Advance from time_s to time_s + step_s with the front heights held at (left, right).
+    def step(
+        self,
+        time_s: float,
+        step_s: float,
+        left: float,
+        right: float,
+        crossfall_change: float = 0.0,
+        curvature: float = 0.0,
+    ) -> None:
+        """Advance from time_s to time_s + step_s with the front heights held at (left, right)
+        and the front geometry at (crossfall_change, curvature).
 
-        The usual case costs one matrix-vector product; the matrix is looked up only when the
-        step size or the position of the delayed input's switch within the step changes.
+        The usual case costs one matrix-vector product (two on a road with geometry); the
+        matrix is looked up only when the step size or the position of the delayed input's
+        switch within the step changes.
         """
         if step_s > MAX_STEP_S:
             raise StepError(
@@ -196,6 +228,8 @@ class ExactStepper:
                 " takes at once; take shorter steps"
             )
         pieces = self._delay.advance(time_s, step_s, left, right)
+        front_geometry = (crossfall_change, curvature)
+        geometry = self._geometry.advance(time_s, step_s, *front_geometry)
         if len(pieces) <= 2 and self._min_force > self._margin_n:
             if len(pieces) == 2:
                 (split_s, a_left, a_right), (_, b_left, b_right) = pieces
@@ -208,6 +242,15 @@ class ExactStepper:
             current, spare = self._current, self._spare
             current[2][:] = (left, right, a_left, a_right, b_left, b_right)
             np.dot(self._g, current[1], out=spare[0])
+            added = (
+                None
+                if geometry is None
+                else self._geometry.step_contribution(step_s, front_geometry, geometry)
+            )
+            if added is not None:
+                n = self.n_states
+                spare[0][:n] += added[:n]
+                spare[3][:] += added[n:]
             values = spare[3].tolist()
             lowest = min(values[0], values[1], values[2], values[3])
             highest = max(  # the TYRE_FORCE_SLOTS
@@ -217,13 +260,14 @@ class ExactStepper:
                 lowest > self._margin_n
                 and highest <= MAX_TYRE_FORCE_N
                 and math.isfinite(sum(values))
+                and (geometry is None or added is not None)
             ):
                 self._current, self._spare = spare, current
                 values.append(self.liftoff_time_s)
                 self.outputs = values
                 self._min_force = lowest
                 return
-        self._step_with_liftoff(time_s, step_s, left, right, pieces)
+        self._step_with_liftoff(time_s, step_s, left, right, pieces, front_geometry, geometry)
 
     def _step_with_liftoff(
         self,
@@ -232,17 +276,32 @@ class ExactStepper:
         left: float,
         right: float,
         pieces: list[tuple[float, float, float]],
+        front_geometry: tuple[float, float] = (0.0, 0.0),
+        geometry_pieces: list[list[tuple[float, float, float]]] | None = None,
     ) -> None:
         """RK4 over each constant-input piece, with unilateral tyre contact."""
         eq = self.eq
         a, b, e_tyre = eq.A, eq.B, eq.tyre_force_input
         cz, dz, fz_rest = eq.Cz, eq.Dz, self._fz_rest
+        b_geo, dz_geo = eq.B_geo, eq.Dz_geo
+        w = None if geometry_pieces is None else np.zeros(b_geo.shape[1])
 
         def rate(d: np.ndarray, road: np.ndarray) -> np.ndarray:
             fz = cz @ d + dz @ road + fz_rest
+            if w is not None:
+                fz += dz_geo @ w
+                pull = np.minimum(fz, 0.0)
+                return a @ d + b @ road + b_geo @ w - e_tyre @ pull
             pull = np.minimum(fz, 0.0)  # the part of the linear force a real tyre cannot give
             return a @ d + b @ road - e_tyre @ pull
 
+        def tyre_forces(d: np.ndarray, road: np.ndarray) -> np.ndarray:
+            fz = cz @ d + dz @ road + fz_rest
+            return fz if w is None else fz + dz_geo @ w
+
+        if geometry_pieces is not None:  # split the pieces at the geometry's switches too
+            ends = sorted({end for end, _, _ in pieces} | {e for e, _, _ in geometry_pieces[0]})
+            pieces = [(end, *next(p for p in pieces if p[0] >= end)[1:]) for end in ends]
         d = self._z[: self.n_states].copy()
         begin = 0.0
         road = np.zeros(4)
@@ -250,11 +309,13 @@ class ExactStepper:
         with np.errstate(all="ignore"):  # a diverging step is reported below, not as a warning
             for end, rear_left, rear_right in pieces:
                 road[:] = (left, right, rear_left, rear_right)
+                if w is not None:
+                    self._geometry.values_at(front_geometry, geometry_pieces, end, w)
                 duration = end - begin
                 n = max(1, math.ceil(duration / LIFTOFF_SUBSTEP_S - 1e-9))
                 h = duration / n
                 for _ in range(n):
-                    if np.min(cz @ d + dz @ road + fz_rest) < 0.0:
+                    if np.min(tyre_forces(d, road)) < 0.0:
                         airborne_s += h
                     k1 = rate(d, road)
                     k2 = rate(d + 0.5 * h * k1, road)
@@ -262,7 +323,7 @@ class ExactStepper:
                     k4 = rate(d + h * k3, road)
                     d = d + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 begin = end
-            outputs = self._outputs(d, road)
+            outputs = self._outputs(d, road, w)
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(outputs))):
             raise StepError(
                 f"the state is not finite after the step to t = {time_s + step_s} s (road"

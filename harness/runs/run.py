@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..road.generator import RoadSpec, generate
+from ..road.geometry import RoadGeometry
 from ..vehicles.contract import speed_problem
 from ..vehicles.fmu_runner import FmuRunner, communication_step
 from .code_version import code_version
@@ -228,16 +229,22 @@ def drive_section(
     setup: tuple[float, float, tuple],
     section_m: tuple[float, float],
     outputs=(),
+    geometry: RoadGeometry | None = None,
 ):
     """Drive the FMU over a sampled road; (tyre forces on the test section, the raw run).
 
     setup is (speed [m/s], crossfall [1], overrides). One road sample per communication step.
     Output k+1 is read after the step that began with the first axle on station k, so it
-    belongs to station x_k + spacing.
+    belongs to station x_k + spacing. geometry (crossfall on top of setup's, curvature) is
+    taken at x_k during step k, as the heights are; the raw run's notes say what an FMU
+    without geometry inputs left out.
     """
     speed_m_s, crossfall, overrides = setup
     step = communication_step(spacing_m, speed_m_s)
-    result = runner.drive(left_m, right_m, step, speed_m_s, crossfall, dict(overrides), outputs)
+    sampled = None if geometry is None else geometry.at(x_m)
+    result = runner.drive(
+        left_m, right_m, step, speed_m_s, crossfall, dict(overrides), outputs, sampled
+    )
     forces = {label: trace[1:] for label, trace in result.forces.items()}
     positions = axle_positions_of(runner, *setup)
     section = align_to_stations(

@@ -100,6 +100,8 @@ class RunResult:
     outputs: dict[str, np.ndarray]
     log: list[str] = field(default_factory=list)
     forces: dict[str, np.ndarray] = field(default_factory=dict)
+    #: What the run left out of what it was given (road geometry an FMU has no inputs for).
+    notes: list[str] = field(default_factory=list)
 
 
 class FmuRunner:
@@ -201,20 +203,41 @@ class FmuRunner:
         crossfall: float,
         overrides: Mapping[str, float] | None = None,
         outputs: Sequence[str] = (),
+        geometry: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> RunResult:
         """Drive the vehicle over the road under its first axle (one sample per step, spacing =
         speed x step) at a speed [m/s] and crossfall [1], whatever its layout: the result's
-        forces are per wheel label in N. overrides are FMU parameters in its own names."""
+        forces are per wheel label in N. overrides are FMU parameters in its own names.
+
+        geometry: the road's crossfall [1] (added to `crossfall`) and path curvature [1/m]
+        under the first axle, one value per road sample; an FMU without geometry inputs runs
+        without them, and the result's notes say so."""
         layout = self.layout
         parameters = layout.fmu_parameters(speed_m_s, crossfall, overrides or {})
         self.check_parameters(parameters)
         values = {**self.defaults(), **parameters}
         road = layout.road_matrix(road_left_m, road_right_m, speed_m_s * step_s, crossfall, values)
+        inputs = layout.road_inputs
+        notes = []
+        if geometry is not None:
+            columns = _geometry_columns(geometry, road.shape[0])
+            if layout.geometry_inputs is not None:
+                road = np.column_stack([road, *columns])
+                inputs = (*inputs, *layout.geometry_inputs)
+            elif note := layout.ignored_geometry(*columns):
+                notes.append(note)
         wanted = [*layout.force_outputs, *(n for n in outputs if n not in layout.force_outputs)]
         result = self.run_inputs(
-            layout.road_inputs, road, step_s, parameters, wanted, road_to_si=layout.road_to_si
+            inputs,
+            road,
+            step_s,
+            parameters,
+            wanted,
+            road_to_si=layout.road_to_si,
+            heights=len(layout.road_inputs),
         )
         result.forces = layout.wheel_forces(result.outputs)
+        result.notes = notes
         return result
 
     def run_inputs(
@@ -225,8 +248,12 @@ class FmuRunner:
         parameters: Mapping[str, float] | None = None,
         outputs: Sequence[str] | None = None,
         road_to_si: float = 1.0,
+        heights: int | None = None,
     ) -> RunResult:
         """Feed road[k] (one column per input, FMU units; road_to_si converts to m) over step k.
+
+        heights: how many leading columns are road heights (checked as such; default all);
+        the rest (road geometry) go to the FMU as they are.
 
         The outputs are read at every communication point, so each array has len(road) + 1
         values. Any FMI call that does not return OK (or warning) fails the run with the FMU's
@@ -238,7 +265,7 @@ class FmuRunner:
             raise RunInputError(
                 f"the road must be one column per input ({len(inputs)}), got shape {road.shape}"
             )
-        for column, name in enumerate(inputs):
+        for column, name in enumerate(inputs[:heights]):
             track = road[:, column]
             bad = ~(np.abs(track * road_to_si) <= MAX_ROAD_HEIGHT_M)
             if bad.any():
@@ -410,6 +437,22 @@ class FmuRunner:
             status = get_real(component, out_vr, n_out, byref(samples_c, row * (k + 1)))
             if status > fmi2Warning:
                 raise failed("getReal", status, k + 1)
+
+
+def _geometry_columns(geometry, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """(crossfall, curvature) as float arrays of one value per road sample, or RunInputError."""
+    columns = tuple(np.ascontiguousarray(c, dtype=float) for c in geometry)
+    if len(columns) != 2 or any(c.shape != (samples,) for c in columns):
+        shapes = ", ".join(str(c.shape) for c in columns)
+        raise RunInputError(
+            f"road geometry must be two arrays (crossfall, curvature) of {samples} samples, one"
+            f" per road sample; got {shapes}"
+        )
+    for name, values in zip(("crossfall", "curvature"), columns):
+        if not np.all(np.isfinite(values)):
+            index = int(np.argmax(~np.isfinite(values)))
+            raise RunInputError(f"road {name} sample {index} is {values[index]}: not a number")
+    return columns
 
 
 def communication_step(spacing_m: float, speed_m_s: float) -> float:

@@ -114,6 +114,9 @@ class VehicleLayout:
     road_to_si: float = 1.0  # FMU unit -> m
     liftoff: str | None = None
     diagnostics: tuple[str, ...] = ()
+    #: The FMU's road geometry inputs under the first axle (crossfall [1], curvature [1/m]),
+    #: or None: then the harness runs it at its crossfall parameter and says what it ignores.
+    geometry_inputs: tuple[str, str] | None = None
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -254,7 +257,31 @@ class VehicleLayout:
             if self.gravity_tilt
             else ("crossfall in the road heights only: the vehicle sees no gravity tilt")
         )
-        return f"{len(self.axles)} axles, road {self.mode.value}, {tilt} ({self.source})"
+        geometry = (
+            ""
+            if self.geometry_inputs
+            else ", no road geometry inputs (crossfall and curvature along the road are ignored)"
+        )
+        return f"{len(self.axles)} axles, road {self.mode.value}, {tilt}{geometry} ({self.source})"
+
+    def ignored_geometry(self, crossfall: np.ndarray, curvature: np.ndarray) -> str | None:
+        """What a run over this road geometry leaves out for this vehicle, in words, or None."""
+        if self.geometry_inputs is not None:
+            return None
+        left_out = [
+            what
+            for what, values in (
+                ("the crossfall along the road", crossfall),
+                ("its curvature", curvature),
+            )
+            if np.any(values != 0.0)
+        ]
+        if not left_out:
+            return None
+        return (
+            f"{self.source} has no road_crossfall/road_curvature inputs: {' and '.join(left_out)}"
+            " are ignored; it runs at its crossfall parameter on a straight road"
+        )
 
 
 def delayed(track: np.ndarray, samples: float) -> np.ndarray:
@@ -317,6 +344,7 @@ def layout_from_model(md: ModelDescription, source: str) -> VehicleLayout:
         mode=RoadMode.FIRST_AXLE,
         liftoff=liftoff,
         diagnostics=diagnostics,
+        geometry_inputs=geometry_inputs_of(md),
     )
 
 
@@ -356,4 +384,15 @@ def _n_axle_layout(md, source, numbers, outputs, parameters, diagnostics, liftof
         mode=RoadMode.FIRST_AXLE,
         liftoff=liftoff,
         diagnostics=diagnostics,
+        geometry_inputs=geometry_inputs_of(md),
     )
+
+
+#: The project's road geometry inputs (every vehicle FMU of the project has them).
+GEOMETRY_INPUTS = ("road_crossfall", "road_curvature")
+
+
+def geometry_inputs_of(md: ModelDescription) -> tuple[str, str] | None:
+    """The project's geometry inputs, where the FMU declares both as Real inputs."""
+    inputs = {v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"}
+    return GEOMETRY_INPUTS if set(GEOMETRY_INPUTS) <= inputs else None

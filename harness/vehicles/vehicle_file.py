@@ -43,7 +43,9 @@ else:  # pragma: no cover - Python 3.10
 
 TOP_KEYS = {"vehicle", "axle"}
 VEHICLE_KEYS = {"speed", "crossfall", "force_sign", "liftoff", "road_left", "road_right"}
-VEHICLE_KEYS |= {"unused_inputs", "crossfall_sign"}
+VEHICLE_KEYS |= {"unused_inputs", "crossfall_sign", "road_crossfall", "road_curvature"}
+#: The units a road geometry input may have (the harness does not convert them).
+GEOMETRY_UNITS = {"road_crossfall": ("", "1"), "road_curvature": ("", "1/m")}
 AXLE_KEYS = {"x", "track", "left", "right"}
 WHEEL_KEYS = {"road", "force"}
 #: Largest file the harness reads as a vehicle file: a few axles take a few hundred bytes.
@@ -154,6 +156,7 @@ class _Checker:
             else ()
         )
         parsed = tuple(self._axle(axle, i, mode) for i, axle in enumerate(axles, start=1))
+        geometry = self._geometry_inputs(vehicle, mode)
         self._all_inputs_given(vehicle.get("unused_inputs", []))
         road_inputs = first_inputs or tuple(self.used_inputs)
         road_units = {
@@ -178,7 +181,37 @@ class _Checker:
             force_to_si=sign * force_units.pop(),
             road_to_si=road_units.pop(),
             liftoff=liftoff,
+            geometry_inputs=geometry,
         )
+
+    def _geometry_inputs(self, vehicle: dict, mode: RoadMode) -> tuple[str, str] | None:
+        """The FMU's road geometry inputs under the first axle, named by road_crossfall and
+        road_curvature (both or neither; unit 1 and 1/m, which the harness does not convert)."""
+        given = [k for k in GEOMETRY_UNITS if k in vehicle]
+        if not given:
+            return None
+        if len(given) == 1:
+            raise self.fail(
+                f"[vehicle] {given[0]}", "give road_crossfall and road_curvature together"
+            )
+        if mode is not RoadMode.FIRST_AXLE:
+            raise self.fail(
+                f"[vehicle] {given[0]}",
+                "geometry inputs are taken under the first axle: the FMU must delay them itself,"
+                " with road_left/road_right in [vehicle]",
+            )
+        names = []
+        for key, units in GEOMETRY_UNITS.items():
+            name = self._claim_input(vehicle[key], f"[vehicle] {key}")
+            variable = self.variables[name]
+            unit = variable.unit or getattr(variable.declaredType, "unit", None) or ""
+            if unit not in units:
+                raise self.fail(
+                    f"[vehicle] {key}",
+                    f"'{name}' has unit '{unit}'; the harness gives {units[1]} (unconverted)",
+                )
+            names.append(name)
+        return names[0], names[1]
 
     def _all_inputs_given(self, unused) -> None:
         """Every input of the FMU gets a road, or is named in unused_inputs: an input left at

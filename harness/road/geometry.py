@@ -1,0 +1,155 @@
+"""Road geometry along the path: crossfall and plan-view curvature per station.
+
+The vehicle FMUs take both as inputs under the first axle (`road_crossfall` [1], + = left side
+lower, added to the parameter `crossfall`; `road_curvature` [1/m], + = curving left) and delay
+them to every axle, as they do the road heights. A `RoadGeometry` is what every source of road
+geometry (a geometry CSV, an OpenCRG surface, an OpenDRIVE road) is turned into, so that the
+runs, the road FMU and the studies take one thing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..atomic_file import write_atomically
+
+#: The small-angle vehicle models' crossfall range (the FMUs refuse more): 15 %.
+MAX_ABS_CROSSFALL = 0.15
+#: Sharpest path the models are meant for: a 10 m radius (a hairpin); beyond it the vehicle's
+#: own length and steering geometry, which the models do not have, decide the loads.
+MAX_ABS_CURVATURE_1_M = 0.1
+COLUMNS = ("x", "crossfall", "curvature")
+
+
+class GeometryError(ValueError):
+    """Road geometry that cannot be used; the message names the source and the problem."""
+
+
+@dataclass(frozen=True)
+class RoadGeometry:
+    """Crossfall [1] (+ = left side lower) and path curvature [1/m] (+ = curving left) at
+    strictly increasing stations x [m], linear between stations."""
+
+    x_m: np.ndarray
+    crossfall: np.ndarray
+    curvature_1_m: np.ndarray
+    source: str = "geometry"
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("x_m", "crossfall", "curvature_1_m"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+        check_geometry(self)
+
+    @classmethod
+    def constant(
+        cls, crossfall: float = 0.0, curvature_1_m: float = 0.0, source: str = "constant"
+    ) -> RoadGeometry:
+        """A road with one crossfall and one curvature everywhere."""
+        x = np.array([-math.inf, math.inf])
+        return cls(x, np.full(2, crossfall), np.full(2, curvature_1_m), source)
+
+    def at(self, x_m) -> tuple[np.ndarray, np.ndarray]:
+        """(crossfall, curvature) at stations x_m, linear between the geometry's stations.
+
+        Stations outside the geometry are refused: a road shorter than the run would otherwise
+        be continued silently with its end values."""
+        x = np.asarray(x_m, dtype=float)
+        if np.isfinite(self.x_m[0]) and x.size:
+            low, high = float(np.min(x)), float(np.max(x))
+            tolerance = 1e-9 * max(1.0, abs(low), abs(high))
+            if low < self.x_m[0] - tolerance or high > self.x_m[-1] + tolerance:
+                raise GeometryError(
+                    f"{self.source}: the geometry covers x = {self.x_m[0]:g} to"
+                    f" {self.x_m[-1]:g} m, the run needs {low:g} to {high:g} m"
+                )
+        if not np.isfinite(self.x_m[0]):  # constant
+            return np.full(x.shape, self.crossfall[0]), np.full(x.shape, self.curvature_1_m[0])
+        return (
+            np.interp(x, self.x_m, self.crossfall),
+            np.interp(x, self.x_m, self.curvature_1_m),
+        )
+
+    @property
+    def is_straight_and_constant(self) -> bool:
+        """True where every run over it equals one with the crossfall parameter alone."""
+        return bool(np.all(self.crossfall == self.crossfall[0]) and np.all(self.curvature_1_m == 0))
+
+
+def check_geometry(geometry: RoadGeometry) -> None:
+    """Refuse geometry the vehicle models cannot take, naming the first bad station."""
+    x, crossfall, curvature = geometry.x_m, geometry.crossfall, geometry.curvature_1_m
+    where = geometry.source
+    if not (x.ndim == crossfall.ndim == curvature.ndim == 1):
+        raise GeometryError(f"{where}: x, crossfall and curvature must be 1-D")
+    if not (x.size == crossfall.size == curvature.size) or x.size < 2:
+        raise GeometryError(
+            f"{where}: needs at least two stations with one crossfall and one curvature each,"
+            f" got {x.size}, {crossfall.size} and {curvature.size} values"
+        )
+    for name, values in (("x", x), ("crossfall", crossfall), ("curvature", curvature)):
+        bad = np.isnan(values) | (np.isinf(values) if name != "x" else np.zeros(values.size, bool))
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise GeometryError(f"{where}: {name} is {values[k]} at station {k} (not a number)")
+    steps = np.diff(x)
+    if np.any(~(steps > 0)):
+        k = int(np.argmax(~(steps > 0)))
+        raise GeometryError(
+            f"{where}: x must increase strictly; x = {x[k + 1]:g} m follows {x[k]:g} m"
+        )
+    limits = (
+        ("crossfall", crossfall, MAX_ABS_CROSSFALL, "15 %, the models' small-angle range"),
+        ("curvature", curvature, MAX_ABS_CURVATURE_1_M, "1/10 m, a 10 m radius"),
+    )
+    for name, values, limit, meaning in limits:
+        over = np.abs(values) > limit
+        if over.any():
+            k = int(np.argmax(over))
+            raise GeometryError(
+                f"{where}: {name} {values[k]:g} at x = {x[k]:g} m is beyond +-{limit:g} ({meaning})"
+            )
+
+
+def read_geometry_csv(path: str | Path) -> RoadGeometry:
+    """A plain CSV with the columns x [m], crossfall [1], curvature [1/m]."""
+    path = Path(path)
+    if not path.is_file():
+        raise GeometryError(f"{path}: no such file")
+    try:
+        table = pd.read_csv(path, comment="#", skip_blank_lines=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+        raise GeometryError(f"{path}: not a readable CSV ({error})") from error
+    table.columns = [str(c).strip().lower() for c in table.columns]
+    missing = [c for c in COLUMNS if c not in table.columns]
+    if missing:
+        raise GeometryError(
+            f"{path}: a geometry CSV needs the columns x,crossfall,curvature; missing"
+            f" {', '.join(missing)}"
+        )
+    columns = {}
+    for name in COLUMNS:
+        values = pd.to_numeric(table[name], errors="coerce")
+        if values.isna().any():
+            row = int(np.argmax(values.isna().to_numpy()))
+            raise GeometryError(
+                f"{path}: missing or non-numeric value {table[name].iloc[row]!r} in column"
+                f" '{name}' at data row {row + 1}"
+            )
+        columns[name] = values.to_numpy(dtype=float)
+    return RoadGeometry(columns["x"], columns["crossfall"], columns["curvature"], str(path))
+
+
+def write_geometry_csv(geometry: RoadGeometry, path: str | Path) -> Path:
+    """Write x,crossfall,curvature as plain CSV (atomically)."""
+    path = Path(path)
+    table = pd.DataFrame(
+        {"x": geometry.x_m, "crossfall": geometry.crossfall, "curvature": geometry.curvature_1_m}
+    )
+    write_atomically(path, table.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
+    return path
