@@ -62,7 +62,7 @@ class PartsForces:
         self.g_normal = parts.g * functions.cos(psi)
         self.g_lateral = parts.g * functions.sin(psi)
         # Specific forces per unit road geometry at a station (crossfall change, curvature),
-        # linearised about psi as Truck9DoF's (docs/model.md, section 12).
+        # linearised about psi as Truck9DoF's (docs/model.md, section 11).
         cos_psi, sin_psi, v2 = functions.cos(psi), functions.sin(psi), parts.speed**2
         self.lateral_per_geometry = (parts.g * cos_psi**3, -v2 * cos_psi)
         self.normal_per_geometry = (-parts.g * sin_psi * cos_psi**2, v2 * sin_psi)

@@ -82,7 +82,7 @@ class TruckForces:
         self.g_normal = g * functions.cos(psi)  # gravity along -z [m/s2]
         self.g_lateral = g * functions.sin(psi)  # gravity along +y (toward the low, left side)
         # Specific forces per unit road geometry at a station, linearised about psi
-        # (docs/model.md, section 12): d(g sin psi)/dc = g cos^3 psi, d(g cos psi)/dc =
+        # (docs/model.md, section 11): d(g sin psi)/dc = g cos^3 psi, d(g cos psi)/dc =
         # -g sin psi cos^2 psi for a crossfall change dc; a path curvature kappa adds the
         # d'Alembert force of the centripetal acceleration V^2 kappa (horizontal, toward the
         # centre): -V^2 kappa cos psi along y and -V^2 kappa sin psi along z.

@@ -36,7 +36,7 @@ def static_tyre_response(values: Mapping[str, float]) -> tuple[np.ndarray, np.nd
     """static_tyre_loads, and their change per unit road geometry at the axles (4 x 4, per
     equations.GEOMETRY_INPUTS) [N per 1, N per 1/m]. QuarterCar and PitchPlane stand on these:
     on a road whose crossfall or curvature changes, each corner's load follows the truck's
-    static load for the local geometry (docs/model.md, section 12)."""
+    static load for the local geometry (docs/model.md, section 11)."""
     equations = truck_equations(values)
     loads = equations.Cz @ equations.static_state(np.zeros(4)) + equations.fz0
     per_geometry = equations.Cz @ np.linalg.solve(equations.A, -equations.B_geo)

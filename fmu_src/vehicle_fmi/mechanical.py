@@ -96,7 +96,8 @@ def mechanical_model(
         Dy=np.zeros((8, 4)),
         y0=np.zeros(8),
         tyre_force_input=tyre_force_input,
-        B_geo=tyre_force_input @ np.asarray(geometry_loads_n, float),
+        # the load change presses on the tyre's coordinate: down, against the tyre's push
+        B_geo=-tyre_force_input @ np.asarray(geometry_loads_n, float),
         Dz_geo=np.zeros((4, 4)),
         Dy_geo=np.zeros((8, 4)),
     )

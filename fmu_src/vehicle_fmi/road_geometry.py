@@ -7,7 +7,7 @@ operating point is the crossfall at the start), so a step is the heights' step p
 superposition, the geometry's own exact contribution: the integral of exp(A s) B_geo over each
 constant piece of the delayed geometry. A road whose geometry has been zero from the start
 adds nothing and costs nothing: the arithmetic then is that of a vehicle without these inputs,
-bit for bit (docs/model.md, section 12).
+bit for bit (docs/model.md, section 11).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from scipy.linalg import expm
 
 from .road_delay import DelayLine
 
-#: Largest path curvature the inputs take [1/m]: a 10 m radius (docs/model.md, section 12).
+#: Largest path curvature the inputs take [1/m]: a 10 m radius (docs/model.md, section 11).
 MAX_ABS_CURVATURE_1_M = 0.1
 #: Largest crossfall, parameter and input together [1]: the small-angle models' 15 %.
 MAX_ABS_CROSSFALL = 0.15

@@ -276,7 +276,9 @@ class VehicleSlave(Fmi2Slave):
 
 def geometry_problem(parameter: float, crossfall: float, curvature: float) -> str | None:
     """Why the road geometry inputs cannot be taken (None if they can)."""
-    if not (math.isfinite(crossfall) and abs(parameter + crossfall) <= MAX_ABS_CROSSFALL):
+    if crossfall != 0.0 and not (  # the parameter alone: the model's check names it
+        math.isfinite(crossfall) and abs(parameter + crossfall) <= MAX_ABS_CROSSFALL
+    ):
         return (
             f"road_crossfall = {crossfall} with the parameter crossfall = {parameter} is not a"
             f" crossfall the model takes (finite, their sum within +-{MAX_ABS_CROSSFALL})"
