@@ -17,6 +17,7 @@ from .reference import make_reference, validate
 from .reference.traces import TraceError
 from .road import commands as road_commands
 from .road.generator import RoadSpecError
+from .road.geometry import GeometryError
 from .road.profile_io import ProfileFileError
 from .runs import drive, interrupts
 from .runs.run import CriteriaError
@@ -37,6 +38,7 @@ BAD_INPUT = (
     FileNotFoundError,
     ProfileFileError,
     RoadSpecError,
+    GeometryError,
     ContractError,
     VehicleFileError,
     TraceError,

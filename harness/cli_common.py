@@ -173,3 +173,54 @@ def existing_fmu(path: Path) -> Path:
         hint = " (build it with 'python build.py')" if path.parent == BUILD else ""
         raise UsageError(f"no FMU at {path}{hint}")
     return path
+
+
+def add_geometry_arguments(parser: argparse.ArgumentParser) -> None:
+    """--geometry and how to read a lane out of it (OpenCRG, OpenDRIVE)."""
+    parser.add_argument(
+        "--geometry",
+        type=Path,
+        help="road geometry along the road: a geometry CSV (x,crossfall,curvature), an OpenCRG"
+        " .crg or an OpenDRIVE .xodr; its crossfall is added to --crossfall",
+    )
+    parser.add_argument(
+        "--lane-offset",
+        type=float,
+        default=0.0,
+        help="m, + = left: the vehicle's centre from a CRG file's reference line (default 0)",
+    )
+    parser.add_argument("--road-id", help="the OpenDRIVE road (default: the file's only road)")
+    parser.add_argument(
+        "--lane", type=int, default=-1, help="the OpenDRIVE lane id (default -1: first right lane)"
+    )
+    parser.add_argument(
+        "--track",
+        type=float,
+        default=2.0,
+        help="m, the wheel paths' spacing read from a CRG surface (default 2.0, the generator's)",
+    )
+
+
+def geometry_options(args: argparse.Namespace) -> dict:
+    """The read_geometry keywords the geometry options give, checked."""
+    if not (math.isfinite(args.lane_offset) and abs(args.lane_offset) <= 100.0):
+        raise UsageError(
+            f"--lane-offset must be a number of metres within +-100, got {args.lane_offset}"
+        )
+    if not (math.isfinite(args.track) and 0.5 <= args.track <= 4.0):
+        raise UsageError(f"--track must be 0.5-4 m (a vehicle's track), got {args.track}")
+    return {
+        "track_m": args.track,
+        "lane_offset_m": args.lane_offset,
+        "road_id": args.road_id,
+        "lane_id": args.lane,
+    }
+
+
+def geometry_from_args(args: argparse.Namespace):
+    """The RoadGeometry of --geometry, or None."""
+    if args.geometry is None:
+        return None
+    from .road.geometry_sources import read_geometry
+
+    return read_geometry(args.geometry, **geometry_options(args))

@@ -32,6 +32,7 @@ from .stepper import (
     MAX_TYRE_FORCE_N,
     StepError,
     growing_mode_problem,
+    initial_road_words,
 )
 
 
@@ -126,7 +127,9 @@ class MultiAxleStepper:
         unclipped = self._H[:w] @ self._d + self._D[:w] @ road + self._out_rest[:w]
         if geometry is not None:
             unclipped += self._geometry.d[:w] @ geometry
-        check_wheels_stand(unclipped, self.eq, f"the initial road ({left}, {right}) m")
+        check_wheels_stand(
+            unclipped, self.eq, initial_road_words(left, right, curvature, self.eq.speed)
+        )
         self._set_outputs(self._outputs(self._d, road, geometry))
 
     def _set_outputs(self, outputs: np.ndarray) -> None:

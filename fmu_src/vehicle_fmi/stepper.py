@@ -133,7 +133,9 @@ class ExactStepper:
         unclipped = self._H @ self._z[:n] + self._D @ road + self._out_rest
         if geometry is not None:
             unclipped += self._geometry.d @ geometry
-        _check_stands(unclipped[:4], self.eq.values, f"the initial road ({left}, {right}) m")
+        _check_stands(
+            unclipped[:4], self.eq.values, initial_road_words(left, right, curvature, self.eq.speed)
+        )
         self._set_outputs(self._outputs(self._z[:n], road, geometry))
 
     def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -339,6 +341,18 @@ class ExactStepper:
         self._z[: self.n_states] = d
         self.liftoff_time_s += airborne_s
         self._set_outputs(outputs)
+
+
+def initial_road_words(left: float, right: float, curvature: float, speed_m_s: float) -> str:
+    """The initial road in words for a refusal: its heights, and its curve if it has one."""
+    words = f"the initial road ({left}, {right}) m"
+    if curvature:
+        lateral = speed_m_s**2 * curvature
+        words += (
+            f" in a curve of curvature {curvature:g} 1/m (a lateral acceleration of"
+            f" {lateral:.3g} m/s2 at {speed_m_s:.3g} m/s: slower, or a wider curve)"
+        )
+    return words
 
 
 def growing_mode_problem(a: np.ndarray) -> str | None:

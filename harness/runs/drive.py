@@ -1,6 +1,8 @@
 """`python -m harness drive --road FILE`: a vehicle FMU over a measured (or saved) profile.
 
-The profile (CSV x,left,right or ERD) is fed at its own spacing. The test section runs from
+The profile (CSV x,left,right, ERD, or an OpenCRG surface, which brings its geometry) is fed at
+its own spacing; --geometry adds crossfall and curvature along the road (geometry CSV, CRG or
+OpenDRIVE) and replaces a CRG road's own. The test section runs from
 x = 0 (or the first station, if the file has no lead-in) to the vehicle's length (first to
 last axle) before the end, so that the last axle crosses all of it. Prints the criteria and
 writes them as one CSV row; the aggregates are normalised by the vehicle's own static ones.
@@ -19,14 +21,17 @@ from ..atomic_file import write_atomically
 from ..cli_common import (
     UsageError,
     add_fmu_argument,
+    add_geometry_arguments,
     add_override_argument,
     add_vehicle_argument,
     existing_fmu,
+    geometry_from_args,
+    geometry_options,
     output_file,
     parse_overrides,
 )
 from ..road.generator import RoadProfile
-from ..road.profile_io import read_profile
+from ..road.geometry_sources import read_road
 from ..vehicles.contract import speed_problem
 from ..vehicles.fmu_runner import FmuRunner
 from .criteria import axle_groups, group_criteria, static_aggregates
@@ -43,12 +48,15 @@ GRID_OPTIONS = {"speed": "--speed", "crossfall": "--crossfall"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--road", type=Path, required=True, help="profile file (.csv or .erd)")
+    parser.add_argument(
+        "--road", type=Path, required=True, help="profile file (.csv, .erd, or OpenCRG .crg)"
+    )
     add_fmu_argument(parser)
     add_vehicle_argument(parser)
     parser.add_argument("--speed", type=float, default=80.0, help="km/h (0-250, default 80)")
     parser.add_argument("--crossfall", type=float, default=0.0, help="%%, + = left side lower")
     add_override_argument(parser)
+    add_geometry_arguments(parser)
     parser.add_argument("--out", type=Path, help="CSV file for the criteria row")
     parser.set_defaults(handler=run)
 
@@ -69,14 +77,28 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--crossfall must be a finite number, got {args.crossfall}")
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     out = output_file(args.out) if args.out else None
-    profile = read_profile(args.road)
+    options = geometry_options(args)
+    profile, geometry = read_road(args.road, options["track_m"], options["lane_offset_m"])
+    if args.geometry is not None:
+        if geometry is not None:
+            print(f"note: the geometry of {args.geometry} replaces the one of {args.road}")
+        geometry = geometry_from_args(args)
     runner = FmuRunner(existing_fmu(args.fmu), args.vehicle)
     setup = (args.speed / 3.6, args.crossfall / 100.0, tuple(sorted(overrides.items())))
     runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], overrides))
     start, end = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), str(args.road))
     static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))  # refuses first
-    section, _ = drive_section(
-        runner, profile.x, profile.left, profile.right, profile.spacing_m, setup, (start, end)
+    if geometry is not None:
+        geometry.at(profile.x)  # a geometry that does not cover the road is refused first
+    section, result = drive_section(
+        runner,
+        profile.x,
+        profile.left,
+        profile.right,
+        profile.spacing_m,
+        setup,
+        (start, end),
+        geometry=geometry,
     )
     groups = axle_groups(axle_positions_of(runner, *setup))
     row = {
@@ -86,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
         "overrides": json.dumps(overrides, sort_keys=True),
         "section_start_m": start,
         "section_end_m": end,
+        "geometry": "" if geometry is None else geometry.source,
         **finite_criteria(section, static),
         **group_criteria(section, groups),
         "normalisation": "vehicle",
@@ -98,6 +121,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{key:10s} {row[key]:.6g}")
     if not runner.layout.gravity_tilt:
         print(f"note: {runner.layout.describe()}")
+    for note in result.notes:
+        print(f"note: {note}")
     if out:
         write_atomically(out, pd.DataFrame([row]).to_csv(index=False))
         print(f"wrote {out}")

@@ -12,11 +12,12 @@ import math
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
 from ..road.generator import RoadSpec, generate
-from ..road.geometry import RoadGeometry
+from ..road.geometry import MAX_ABS_CURVATURE_1_M, GeometryError, RoadGeometry, read_geometry_csv
 from ..vehicles.contract import speed_problem
 from ..vehicles.fmu_runner import FmuRunner, communication_step
 from .code_version import code_version
@@ -49,7 +50,7 @@ RESULT_COLUMNS = (
 ABSOLUTE_COLUMNS = [f"A{p}_{s}_{k}_{POWER_UNIT[p]}" for p in POWERS for s in SIDES for k in KEYS]
 ABSOLUTE_COLUMNS += ["static_A1_N", "static_A4_N4", "normalisation"]
 PROVENANCE_COLUMNS = ["dafc_L", "dafc_R", "axles", "axle_groups", "vehicle", "relation"]
-PROVENANCE_COLUMNS += ["road_sha256"]
+PROVENANCE_COLUMNS += ["curvature_1_m", "geometry", "ignored", "road_sha256"]
 PROVENANCE_COLUMNS += ["harness_code", "key"]
 #: What every row has, whatever the vehicle's axle count.
 COMMON_COLUMNS = [
@@ -78,10 +79,16 @@ class RunSpec:
     #: Aggregates divided by the vehicle's own static aggregate, or by the dissertation's base
     #: model's (reproduce: Tables E.1-E.49 compare as published).
     normalisation: str = "vehicle"
+    #: A steady curve [1/m, + = curving left] from the start (0: straight).
+    curvature_1_m: float = 0.0
+    #: A geometry CSV (x,crossfall,curvature) along the road, and its sha256 (the key's): its
+    #: crossfall adds to crossfall_pct, its curvature to curvature_1_m; "" for none.
+    geometry_file: str = ""
+    geometry_sha256: str = ""
 
     def __post_init__(self) -> None:
         # Numbers as floats, so that 80 and 80.0 give one key (the key hashes their JSON).
-        for name in ("speed_kmh", "iri", "crossfall_pct", "length_m", "spacing_m"):
+        for name in ("speed_kmh", "iri", "crossfall_pct", "length_m", "spacing_m", "curvature_1_m"):
             object.__setattr__(self, name, float(getattr(self, name)))
         object.__setattr__(self, "overrides", tuple((k, float(v)) for k, v in self.overrides))
         if problem := speed_problem(self.speed_kmh):
@@ -92,6 +99,13 @@ class RunSpec:
                 raise ValueError(f"{name} must be > 0, got {value}")
         if not math.isfinite(self.crossfall_pct):
             raise ValueError(f"crossfall_pct must be finite, got {self.crossfall_pct}")
+        if not abs(self.curvature_1_m) <= MAX_ABS_CURVATURE_1_M:
+            raise ValueError(
+                f"curvature must be within +-{MAX_ABS_CURVATURE_1_M} 1/m (a 10 m radius),"
+                f" got {self.curvature_1_m}"
+            )
+        if bool(self.geometry_file) != bool(self.geometry_sha256):
+            raise ValueError("a geometry file needs its sha256 (and the sha256 its file)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if self.normalisation not in NORMALISATIONS:
@@ -136,8 +150,26 @@ class RunSpec:
         ]
         if self.study not in ("base", "sweep"):
             words.append(f"study {self.study} ({self.variant})")
+        if self.curvature_1_m:
+            words.append(f"curve radius {1 / abs(self.curvature_1_m):g} m")
+            words[-1] += " (left)" if self.curvature_1_m > 0 else " (right)"
+        if self.geometry_file:
+            words.append(f"geometry {self.geometry_file}")
         words += [f"{name} = {value:g}" for name, value in self.overrides]
         return ", ".join(words)
+
+    def geometry(self, x_m: np.ndarray) -> RoadGeometry | None:
+        """The run's road geometry over the road's stations x_m, or None on a straight road of
+        the one crossfall. The geometry file's first values hold over the road's lead-in."""
+        if not (self.curvature_1_m or self.geometry_file):
+            return None
+        if not self.geometry_file:
+            return RoadGeometry.constant(0.0, self.curvature_1_m, "steady curve")
+        geometry = _geometry_file(self.geometry_file, self.geometry_sha256)
+        crossfall, curvature = geometry.at(np.maximum(x_m, geometry.x_m[0]))
+        return RoadGeometry(
+            x_m, crossfall, curvature + self.curvature_1_m, geometry.source, geometry.metadata
+        )
 
     def key(self, vehicle_identity: str) -> str:
         """Content hash of everything that determines the stored row: the FMU and its vehicle
@@ -155,6 +187,8 @@ class RunSpec:
                 "relation": self.relation,
                 "length_m": self.length_m,
                 "spacing_m": self.spacing_m,
+                "curvature_1_m": self.curvature_1_m,
+                "geometry_sha256": self.geometry_sha256,
             },
         }
         text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
@@ -193,6 +227,15 @@ def _runner(fmu_path: str, vehicle_file: str | None = None, identity: str | None
 @lru_cache(maxsize=16)
 def _road(spec: RoadSpec):
     return generate(spec)
+
+
+@lru_cache(maxsize=4)
+def _geometry_file(path: str, sha256: str) -> RoadGeometry:
+    """A run's geometry CSV, refused if it is not the file the run was keyed by."""
+    found = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    if found != sha256:
+        raise GeometryError(f"{path} changed since the sweep was set up (sha256 {found[:12]})")
+    return read_geometry_csv(path)
 
 
 def axle_positions_of(
@@ -309,6 +352,7 @@ def run_one(
         setup,
         (0.0, spec.length_m),
         (liftoff,) if liftoff else (),
+        spec.geometry(road.x),
     )
     values = finite_criteria(section, static_normaliser(runner, spec))
     groups = axle_groups(axle_positions_of(runner, *setup))
@@ -327,6 +371,9 @@ def run_one(
         "fmu_sha256": runner.sha256,
         **vehicle_columns(runner, groups),
         "relation": spec.relation,
+        "curvature_1_m": spec.curvature_1_m,
+        "geometry": spec.geometry_file,
+        "ignored": "; ".join(result.notes),
         "road_sha256": hashlib.sha256(road.left.tobytes() + road.right.tobytes()).hexdigest()[:16],
         "harness_code": code_version(),
         "key": spec.key(runner.identity),
