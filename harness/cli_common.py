@@ -224,3 +224,17 @@ def geometry_from_args(args: argparse.Namespace):
     from .road.geometry_sources import read_geometry
 
     return read_geometry(args.geometry, **geometry_options(args))
+
+
+def stored_geometry(args: argparse.Namespace, folder: Path) -> tuple[str, str]:
+    """--geometry read once and kept in the output folder as geometry.csv, so that every run
+    (on any worker) reads the same numbers: (its path, its sha256), or ("", "") without one."""
+    geometry = geometry_from_args(args)
+    if geometry is None:
+        return "", ""
+    import hashlib
+
+    from .road.geometry import write_geometry_csv
+
+    path = write_geometry_csv(geometry, Path(folder) / "geometry.csv")
+    return str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest()

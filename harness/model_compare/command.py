@@ -18,6 +18,7 @@ import pandas as pd
 
 from ..cli_common import (
     UsageError,
+    add_geometry_arguments,
     add_override_argument,
     existing_fmu,
     number_list,
@@ -25,6 +26,7 @@ from ..cli_common import (
     parse_overrides,
     positive_int,
     speed_list,
+    stored_geometry,
 )
 from ..runs.sweep import ResultStore
 from ..study.commands import GRID_OPTIONS, check_setups, run_specs
@@ -63,6 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             + ")",
         )
     add_override_argument(parser)
+    add_geometry_arguments(parser)
     parser.add_argument("--relation", choices=("source", "calibrated"), default="source")
     parser.add_argument("--length", type=float, default=1000.0, help="test section [m] (> 0)")
     parser.add_argument(
@@ -156,6 +159,9 @@ def run(args: argparse.Namespace) -> int:
     labels = model_labels(runners)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     grid, speed_slice = _grid(args)
+    out = output_folder(args.out)
+    check_folder(out)
+    geometry = stored_geometry(args, out)
     try:
         specs = compare_specs(
             grid["speeds"],
@@ -166,14 +172,13 @@ def run(args: argparse.Namespace) -> int:
             args.relation,
             args.length,
             speed_slice,
+            geometry,
         )
     except ValueError as error:
         raise UsageError(str(error)) from error
     for runner in runners:
         runner.check_parameters(overrides)
         check_setups(runner, specs)
-    out = output_folder(args.out)
-    check_folder(out)
     if len(grid["seeds"]) < 2:
         print(f"warning: {ONE_SEED}", file=sys.stderr)
     store = ResultStore(out)

@@ -34,8 +34,10 @@ def compare_specs(
     relation: str,
     length_m: float,
     speed_slice: bool,
+    geometry: tuple[str, str] = ("", ""),
 ) -> list[RunSpec]:
-    """Every run of one vehicle: the cartesian grid, plus the speed slice if asked for."""
+    """Every run of one vehicle: the cartesian grid, plus the speed slice if asked for;
+    geometry is a geometry CSV every run takes, and its sha256 (cli_common.stored_geometry)."""
     cells = {(v, i, c) for v in speeds for i in iris for c in crossfalls}
     if speed_slice:
         others = [v for v in SPEEDS_KMH if v not in speeds]
@@ -52,6 +54,8 @@ def compare_specs(
             overrides=tuple(sorted(overrides.items())),
             relation=relation,
             length_m=length_m,
+            geometry_file=geometry[0],
+            geometry_sha256=geometry[1],
         )
         for v, i, c in sorted(cells)
         for s in seeds

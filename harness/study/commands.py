@@ -11,6 +11,7 @@ from ..atomic_file import write_atomically
 from ..cli_common import (
     UsageError,
     add_fmu_argument,
+    add_geometry_arguments,
     add_override_argument,
     add_vehicle_argument,
     existing_fmu,
@@ -20,6 +21,7 @@ from ..cli_common import (
     parse_overrides,
     positive_int,
     speed_list,
+    stored_geometry,
 )
 from ..markdown import markdown_table
 from ..runs.run import RunSpec, axle_positions_of
@@ -151,7 +153,13 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iris", default="2", help="m/km, comma separated")
     parser.add_argument("--crossfalls", default="0", help="%%, comma separated")
     parser.add_argument("--seeds", default="0", help="road seeds, comma separated")
+    parser.add_argument(
+        "--curvatures",
+        default="0",
+        help="steady path curvatures [1/m, + = curving left], comma separated (0: straight)",
+    )
     add_override_argument(parser)
+    add_geometry_arguments(parser)
     parser.add_argument("--relation", choices=("source", "calibrated"), default="calibrated")
     parser.add_argument("--length", type=float, default=1000.0, help="test section [m] (> 0)")
     parser.set_defaults(handler=run_sweep)
@@ -164,7 +172,9 @@ def run_sweep(args: argparse.Namespace) -> int:
         "iris": number_list(args.iris, "--iris"),
         "crossfalls": number_list(args.crossfalls, "--crossfalls"),
         "seeds": number_list(args.seeds, "--seeds", integers=True),
+        "curvatures": number_list(args.curvatures, "--curvatures"),
     }
+    geometry_file, geometry_sha256 = stored_geometry(args, output_folder(args.out))
     try:
         specs = [
             RunSpec(
@@ -177,10 +187,14 @@ def run_sweep(args: argparse.Namespace) -> int:
                 overrides=tuple(sorted(overrides.items())),
                 relation=args.relation,
                 length_m=args.length,
+                curvature_1_m=k,
+                geometry_file=geometry_file,
+                geometry_sha256=geometry_sha256,
             )
             for v in grid["speeds"]
             for i in grid["iris"]
             for c in grid["crossfalls"]
+            for k in grid["curvatures"]
             for s in grid["seeds"]
         ]
     except ValueError as error:
