@@ -162,3 +162,49 @@ def test_a_foreign_fmu_without_geometry_inputs_is_run_with_a_statement(tmp_path)
     plain = runner.drive(np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.02)
     assert all(np.array_equal(plain.forces[k], result.forces[k]) for k in plain.forces)
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+TRUCK_FILE = """
+[vehicle]
+speed = "speed"
+crossfall = "crossfall"
+road_left = "road_left"
+road_right = "road_right"
+{geometry}
+[[axle]]
+x = 0.0
+left = {{ force = "Fz_fl" }}
+right = {{ force = "Fz_fr" }}
+[[axle]]
+x = 3.5
+left = {{ force = "Fz_rl" }}
+right = {{ force = "Fz_rr" }}
+"""
+
+
+@pytest.mark.parametrize(
+    "geometry, message",
+    [
+        ('road_crossfall = "road_crossfall"\nroad_curvature = "road_curvature"', None),
+        ('road_crossfall = "road_crossfall"', "give road_crossfall and road_curvature together"),
+        ('road_crossfall = "speed"\nroad_curvature = "road_curvature"', "not an input"),
+        ("", "the FMU's inputs road_crossfall, road_curvature get no road"),
+    ],
+)
+def test_a_vehicle_file_maps_the_geometry_inputs(truck_fmu, tmp_path, geometry, message):
+    from harness.vehicles.layout import VehicleFileError
+
+    path = tmp_path / "truck.toml"
+    path.write_text(TRUCK_FILE.format(geometry=geometry))
+    if message is not None:
+        with pytest.raises(VehicleFileError, match=message):
+            FmuRunner(truck_fmu, path)
+        return
+    runner = FmuRunner(truck_fmu, path)
+    assert runner.layout.geometry_inputs == ("road_crossfall", "road_curvature")
+    n = 200
+    curve = (np.zeros(n), np.full(n, 1 / 200.0))
+    mapped = runner.drive(np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.0, geometry=curve)
+    direct = FmuRunner(truck_fmu).drive(np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.0, geometry=curve)
+    assert np.array_equal(mapped.forces["fr"], direct.forces["fr"])
+    assert mapped.forces["fr"][-1] > mapped.forces["fl"][-1]
