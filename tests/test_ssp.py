@@ -13,7 +13,12 @@ from conftest import ROOT
 from helpers import run_harness
 
 from harness.toolchain import ssp_check
-from harness.toolchain.ssp import FMPY_PARAMETERS, PARAMETERS, read_system
+from harness.toolchain.ssp import (
+    FMPY_PARAMETERS,
+    PARAMETERS,
+    read_system,
+    vehicle_geometry_inputs,
+)
 
 #: A host must reproduce drive to rounding; a vehicle fed one step late misses by far more
 #: (test_a_one_step_delay_would_be_seen), so the tolerance can tell the two apart.
@@ -41,14 +46,17 @@ def python_system(tmp_path_factory, road_fmu, truck_fmu):
     return write_system(tmp_path_factory.mktemp("ssp"), road_fmu, truck_fmu, "python")
 
 
-def test_the_package_is_valid_ssp_and_binds_speed_and_crossfall(native_system):
+def test_the_package_is_valid_ssp_and_binds_speed_and_crossfall(native_system, native_fmu):
+    from fmpy import read_model_description
     from fmpy.ssp.ssd import read_ssd, read_ssv
 
     ssd = read_ssd(str(native_system), validate=True)  # against the SSP 1.0 schemas
     assert sorted(c.name for c in ssd.system.elements) == ["road", "truck"]
+    geometry = vehicle_geometry_inputs(read_model_description(str(native_fmu)))
     assert {(c.startElement, c.endConnector) for c in ssd.system.connections} == {
         ("road", "road_left"),
         ("road", "road_right"),
+        *(("road", name) for name in geometry),  # what the truck declares (test_ssp_geometry)
     }
     plain = read_ssv(str(native_system), resource=PARAMETERS)
     prefixed = read_ssv(str(native_system), resource=FMPY_PARAMETERS)

@@ -2,14 +2,19 @@
  * RoadProfile: a dual-track road profile played back at the front axle of a vehicle moving at
  * `speed`, as an FMI 2.0 co-simulation FMU without Python. Outputs road_left and road_right
  * [m] (heights in the crossfall plane, as every vehicle FMU of the project takes them) and
- * x_front [m], the station of the front axle: x_front = first station + speed * t. Between
- * stations the heights are interpolated linearly; at a master step of spacing / speed they
- * are the samples themselves, as `harness drive` feeds them.
+ * x_front [m], the station of the front axle: x_front = first station + speed * t, and the
+ * road's geometry there: road_crossfall [1] (+ = left side lower) and road_curvature [1/m]
+ * (+ = curving left), 0 and 0 on a road without geometry. Between stations every output is
+ * interpolated linearly; at a master step of spacing / speed they are the samples themselves,
+ * as `harness drive` feeds them.
  *
  * The profile is the one in the FMU's resources (resources/profile.csv, written by
  * `python -m harness road-fmu`, generated or converted with the harness's own code), or the
  * CSV (x,left,right in m, as `harness profile` writes) or ERD file named by the String
- * parameter `profile`. The file is read with the rules of harness/road/profile_io.py
+ * parameter `profile`. A CSV may carry the geometry in two more columns, crossfall and
+ * curvature (both or neither; harness/toolchain/road_fmu.py writes them from --geometry), checked
+ * against the limits of harness/road/geometry.py. The file is read with the rules of
+ * harness/road/profile_io.py
  * (tests/test_road_fmu.py holds the two readers to the same values and words): refused from its
  * file system entry when it is no regular file or too big, then read a line at a time and refused
  * at a NUL byte or a line too long for a text profile. Past the profile's end the step returns
@@ -32,13 +37,18 @@ typedef struct {
     char *resources;   /* the FMU's resources folder */
     char *description; /* resources/road.txt: what the shipped road is */
     double *x, *left, *right;
+    double *crossfall_track, *curvature; /* per sample; NULL: a road without geometry */
     size_t *line; /* CSV: the file line of each sample, for messages; 0 for ERD */
     size_t n;
     int loaded;
-    double outputs[3];
+    double outputs[5]; /* road_left, road_right, x_front, road_crossfall, road_curvature */
 } Road;
 
 #define MAX_ROAD_HEIGHT 1.0e4
+/* harness/road/geometry.py: the models' small-angle crossfall (15 %) and the sharpest path they
+ * are meant for (a 10 m radius). */
+#define MAX_ABS_CROSSFALL 0.15
+#define MAX_ABS_CURVATURE 0.1
 
 /* ----- reading a profile (harness/road/profile_io.py) ---------------------------------------- */
 
@@ -210,24 +220,35 @@ static int next_filled_line(Lines *lines)
     return status;
 }
 
-static int append(Road *r, size_t *capacity, double x, double left, double right, size_t line)
+/* Grows *track to hold `grown` samples: 0, or -1 out of memory (the old block kept). */
+static int grow(double **track, size_t grown)
+{
+    double *more = realloc(*track, grown * sizeof(double));
+    if (more == NULL) return -1;
+    *track = more;
+    return 0;
+}
+
+/* Appends a sample: value = {x, left, right[, crossfall, curvature]}, the geometry only when the
+ * road has it (geometry != 0); the geometry tracks cost memory only then. */
+static int append(Road *r, size_t *capacity, const double *value, int geometry, size_t line)
 {
     if (r->n == *capacity) {
         size_t grown = *capacity ? 2 * *capacity : 4096;
-        double *nx = realloc(r->x, grown * sizeof(double));
-        if (nx) r->x = nx;
-        double *nl = realloc(r->left, grown * sizeof(double));
-        if (nl) r->left = nl;
-        double *nr = realloc(r->right, grown * sizeof(double));
-        if (nr) r->right = nr;
+        int failed = grow(&r->x, grown) | grow(&r->left, grown) | grow(&r->right, grown);
+        if (geometry) failed |= grow(&r->crossfall_track, grown) | grow(&r->curvature, grown);
         size_t *nline = realloc(r->line, grown * sizeof(size_t));
         if (nline) r->line = nline;
-        if (!nx || !nl || !nr || !nline) return -1;
+        if (failed || !nline) return -1;
         *capacity = grown;
     }
-    r->x[r->n] = x;
-    r->left[r->n] = left;
-    r->right[r->n] = right;
+    r->x[r->n] = value[0];
+    r->left[r->n] = value[1];
+    r->right[r->n] = value[2];
+    if (geometry) {
+        r->crossfall_track[r->n] = value[3];
+        r->curvature[r->n] = value[4];
+    }
     r->line[r->n] = line;
     r->n++;
     return 0;
@@ -253,13 +274,46 @@ static char *unquote(char *field)
     return s;
 }
 
-/* Plain CSV with a header naming x, left and right (any order), or the older form whose first
- * line is "# {json}". As pandas reads it: a UTF-8 byte-order mark, blank lines and quotes around
- * fields are skipped, and line numbers count every line of the file. */
+/* The CSV columns read: the profile's, then the optional geometry (both or neither). */
+#define CSV_COLUMNS 5
+static const char *const CSV_NAMES[CSV_COLUMNS] = {"x", "left", "right", "crossfall", "curvature"};
+
+/* Finds the columns in the header line: the number of columns to read (3, or 5 with geometry),
+ * or -1 with the error written. */
+static int csv_header(char **fields, int n, int *column, const char *path, char *error, size_t size)
+{
+    for (int i = 0; i < n; i++) {
+        char *name = unquote(fields[i]);
+        for (char *c = name; *c; c++) *c = (char)tolower((unsigned char)*c);
+        for (int k = 0; k < CSV_COLUMNS; k++)
+            if (!strcmp(name, CSV_NAMES[k])) column[k] = i;
+    }
+    char missing[64] = "";
+    for (int k = 0; k < 3; k++)
+        if (column[k] < 0) {
+            if (*missing) strcat(missing, ", ");
+            strcat(missing, CSV_NAMES[k]);
+        }
+    if (*missing) {
+        snprintf(error, size, "%s: needs columns x,left,right; missing %s", path, missing);
+        return -1;
+    }
+    if ((column[3] < 0) != (column[4] < 0)) {
+        snprintf(error, size, "%s: a road's geometry needs both columns crossfall and curvature; missing %s",
+            path, CSV_NAMES[column[3] < 0 ? 3 : 4]);
+        return -1;
+    }
+    return column[3] < 0 ? 3 : CSV_COLUMNS;
+}
+
+/* Plain CSV with a header naming x, left and right (any order), and optionally crossfall and
+ * curvature, or the older form whose first line is "# {json}". As pandas reads it: a UTF-8
+ * byte-order mark, blank lines and quotes around fields are skipped, and line numbers count every
+ * line of the file. */
 static int read_csv(Road *r, const char *path, Lines *lines, char *error, size_t size)
 {
     size_t capacity = 0, line_number = 0;
-    int column[3] = {-1, -1, -1}, header = 0, status;
+    int column[CSV_COLUMNS] = {-1, -1, -1, -1, -1}, wanted = 0, status;
     while ((status = next_line(lines)) == 1) {
         char *line = lines->text;
         line_number++;
@@ -276,46 +330,27 @@ static int read_csv(Road *r, const char *path, Lines *lines, char *error, size_t
             *comma = '\0';
             p = comma + 1;
         }
-        if (!header) {
-            for (int i = 0; i < n; i++) {
-                char *name = unquote(fields[i]);
-                for (char *c = name; *c; c++) *c = (char)tolower((unsigned char)*c);
-                if (!strcmp(name, "x")) column[0] = i;
-                if (!strcmp(name, "left")) column[1] = i;
-                if (!strcmp(name, "right")) column[2] = i;
-            }
-            if (column[0] < 0 || column[1] < 0 || column[2] < 0) {
-                static const char *const WANTED[3] = {"x", "left", "right"};
-                char missing[32] = "";
-                for (int k = 0; k < 3; k++)
-                    if (column[k] < 0) {
-                        if (*missing) strcat(missing, ", ");
-                        strcat(missing, WANTED[k]);
-                    }
-                snprintf(error, size, "%s: needs columns x,left,right; missing %s", path, missing);
-                return -1;
-            }
-            header = 1;
+        if (!wanted) {
+            if ((wanted = csv_header(fields, n, column, path, error, size)) < 0) return -1;
             continue;
         }
-        double value[3];
-        static const char *const NAMES[3] = {"x", "left", "right"};
-        for (int k = 0; k < 3; k++) {
+        double value[CSV_COLUMNS];
+        for (int k = 0; k < wanted; k++) {
             char *field = column[k] < n ? unquote(fields[column[k]]) : (char *)"";
             char *end;
             if (!*field) {
                 snprintf(error, size, "%s: missing value in column '%s' at data row %zu (line %zu)",
-                    path, NAMES[k], r->n + 1, line_number);
+                    path, CSV_NAMES[k], r->n + 1, line_number);
                 return -1;
             }
             value[k] = strtod(field, &end);
             if (*trim(end)) {
                 snprintf(error, size, "%s: non-numeric value '%s' in column '%s' at data row %zu (line %zu)",
-                    path, field, NAMES[k], r->n + 1, line_number);
+                    path, field, CSV_NAMES[k], r->n + 1, line_number);
                 return -1;
             }
         }
-        if (append(r, &capacity, value[0], value[1], value[2], line_number) != 0)
+        if (append(r, &capacity, value, wanted == CSV_COLUMNS, line_number) != 0)
             return out_of_memory(path, error, size);
     }
     return status < 0 ? -1 : 0;
@@ -435,8 +470,9 @@ static int read_erd(Road *r, const char *path, Lines *lines, char *error, size_t
             p = end;
             if (in_row < 64) row[in_row] = value;
             if (++in_row == channels) {
-                double x = (x0 + dx * (double)taken) * x_scale;
-                if (append(r, &capacity, x, row[left] * scale[left], row[right] * scale[right], 0) != 0)
+                double sample[3] = {(x0 + dx * (double)taken) * x_scale, row[left] * scale[left],
+                    row[right] * scale[right]};
+                if (append(r, &capacity, sample, 0, 0) != 0)
                     return out_of_memory(path, error, size);
                 in_row = 0;
                 taken++;
@@ -520,6 +556,32 @@ static int check_profile(const Road *r, const char *path, int csv, char *error, 
     return 0;
 }
 
+/* The geometry's checks, in the words of harness/road/geometry.py (check_geometry): finite, and
+ * within the models' crossfall and curvature. */
+static int check_geometry(const Road *r, const char *path, char *error, size_t size)
+{
+    if (r->crossfall_track == NULL) return 0;
+    char a[64], at[96];
+    const double *const tracks[2] = {r->crossfall_track, r->curvature};
+    static const char *const NAMES[2] = {"crossfall", "curvature"};
+    static const double LIMITS[2] = {MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE};
+    static const char *const MEANINGS[2] = {"15 %, the models' small-angle range", "1/10 m, a 10 m radius"};
+    for (int k = 0; k < 2; k++)
+        for (size_t i = 0; i < r->n; i++) {
+            if (!isfinite(tracks[k][i])) {
+                snprintf(error, size, "%s: non-finite %s %s %s", path, NAMES[k],
+                    repr(a, sizeof a, tracks[k][i]), where(at, sizeof at, r, i, 1));
+                return -1;
+            }
+            if (fabs(tracks[k][i]) > LIMITS[k]) {
+                snprintf(error, size, "%s: %s %g at x = %g m is beyond +-%g (%s)", path, NAMES[k],
+                    tracks[k][i], r->x[i], LIMITS[k], MEANINGS[k]);
+                return -1;
+            }
+        }
+    return 0;
+}
+
 static int load(Road *r, char *error, size_t size)
 {
     char path[4096];
@@ -536,6 +598,9 @@ static int load(Road *r, char *error, size_t size)
         return out_of_memory(path, error, size);
     }
     r->n = 0;
+    free(r->crossfall_track);
+    free(r->curvature);
+    r->crossfall_track = r->curvature = NULL;
     size_t n = strlen(path);
     int erd = n > 4 && !strcasecmp(path + n - 4, ".erd");
     int status = erd ? read_erd(r, path, &lines, error, size) : read_csv(r, path, &lines, error, size);
@@ -543,10 +608,12 @@ static int load(Road *r, char *error, size_t size)
     free(lines.block);
     free(lines.text);
     if (status == 0) status = check_profile(r, path, !erd, error, size);
+    if (status == 0) status = check_geometry(r, path, error, size);
     return status;
 }
 
-/* The heights at time_s; -1 when the front axle is past the end of the profile. */
+/* The heights and the geometry at time_s; -1 when the front axle is past the end of the
+ * profile. */
 static int heights_at(Road *r, double time_s)
 {
     double x = r->x[0] + r->speed * (time_s - r->base.start_time);
@@ -561,6 +628,11 @@ static int heights_at(Road *r, double time_s)
     r->outputs[0] = (1 - w) * r->left[i] + w * r->left[i + 1];
     r->outputs[1] = (1 - w) * r->right[i] + w * r->right[i + 1];
     r->outputs[2] = x;
+    r->outputs[3] = r->outputs[4] = 0.0; /* a road without geometry: 0 and 0, exactly */
+    if (r->crossfall_track != NULL) {
+        r->outputs[3] = (1 - w) * r->crossfall_track[i] + w * r->crossfall_track[i + 1];
+        r->outputs[4] = (1 - w) * r->curvature[i] + w * r->curvature[i + 1];
+    }
     return 0;
 }
 
@@ -628,6 +700,8 @@ void fmi2FreeInstance(fmi2Component c)
     free(r->line);
     free(r->left);
     free(r->right);
+    free(r->crossfall_track);
+    free(r->curvature);
     free(r->profile);
     free(r->resources);
     free(r->description);
@@ -664,17 +738,28 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return fmi2OK;
 }
 
+/* The place of an output in Road.outputs, or -1 for a value reference that is no output. */
+static int output_index(fmi2ValueReference vr)
+{
+    static const fmi2ValueReference OUTPUTS[5] = {
+        VR_road_left, VR_road_right, VR_x_front, VR_road_crossfall, VR_road_curvature};
+    for (int k = 0; k < 5; k++)
+        if (vr == OUTPUTS[k]) return k;
+    return -1;
+}
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     ROAD(c);
     for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] == VR_road_left || vr[i] == VR_road_right || vr[i] == VR_x_front) {
+        int output = output_index(vr[i]);
+        if (output >= 0) {
             char error[2048];
             if (model_prepare(r, error, sizeof error) != 0) {
                 fmu_log(&r->base, fmi2Error, "fmi2GetReal: %s", error);
                 return fmi2Error;
             }
-            value[i] = r->outputs[vr[i] == VR_road_left ? 0 : vr[i] == VR_road_right ? 1 : 2];
+            value[i] = r->outputs[output];
         } else if (vr[i] == VR_speed) {
             value[i] = r->speed;
         } else if (vr[i] == VR_crossfall) {

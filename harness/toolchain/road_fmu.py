@@ -2,25 +2,42 @@
 
 This module holds the FMU's variables (one table for the C header and modelDescription.xml),
 and `python -m harness road-fmu`, which ships a road in the FMU's resources: a measured profile
-(CSV or ERD, read with harness.road.profile_io) or one the harness's generator makes from
---iri, --seed and --length, with the same numbers as `harness profile`. The generator is
-Python: the FMU plays back the road it was made with, so that it runs in any host.
+(CSV or ERD, or an OpenCRG surface with its geometry: harness.road.geometry_sources.read_road)
+or one the harness's generator makes from --iri, --seed and --length, with the same numbers as
+`harness profile`, and the road's geometry (--geometry, as `harness drive` reads it: crossfall
+and curvature, sampled at the profile's stations). The generator and the readers are Python:
+the FMU plays back the road it was made with, so that it runs in any host.
+
+The resource, resources/profile.csv, is the plain CSV of a profile (x,left,right in m), with two
+more columns when the road has geometry: crossfall [1] and curvature [1/m], one value per
+station. profile_io reads the profile of either form; the FMU gives 0 and 0 for the form without
+them.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
-from xml.etree.ElementTree import Element, SubElement, tostring
+from xml.etree.ElementTree import Element, SubElement, fromstring, tostring
 
 import numpy as np
+import pandas as pd
 
 from ..atomic_file import write_atomically
-from ..cli_common import UsageError, non_negative_int, output_file
+from ..cli_common import (
+    UsageError,
+    add_geometry_arguments,
+    geometry_from_args,
+    geometry_options,
+    non_negative_int,
+    output_file,
+)
 from ..road.generator import RELATIONS, RoadProfile, RoadSpec, generate
-from ..road.profile_io import read_profile
+from ..road.geometry import RoadGeometry
+from ..road.geometry_sources import read_road
 from ..vehicles.archive import check_archive
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
 from ..vehicles.fmu_archive import fixed_zip
@@ -52,8 +69,27 @@ VARIABLES = (
         "CSV (x,left,right in m) or ERD profile to play instead of the shipped one (empty)",
     ),
     ("road", "local", "constant", "String", "", "what the shipped road is"),
+    (
+        "road_crossfall",
+        "output",
+        "continuous",
+        "Real",
+        "1",
+        "road crossfall at the front axle, + = left side lower (to add to a vehicle's crossfall"
+        " parameter); 0 on a road without geometry",
+    ),
+    (
+        "road_curvature",
+        "output",
+        "continuous",
+        "Real",
+        "1/m",
+        "path curvature at the front axle, + = curving left; 0 on a road without geometry",
+    ),
 )
-UNITS = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "1": {}}
+UNITS = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "1": {}, "1/m": {"m": -1}}
+#: The geometry outputs, named as the vehicle FMUs' inputs they feed (harness ssp connects them).
+GEOMETRY_OUTPUTS = ("road_crossfall", "road_curvature")
 
 
 def vr(name: str) -> int:
@@ -122,37 +158,59 @@ def model_description(guid: str, road: str) -> bytes:
     return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
 
 
-def profile_csv(profile: RoadProfile) -> bytes:
-    """The plain CSV the FMU reads (x,left,right in m), full precision."""
-    rows = ["x,left,right"]
-    rows += [
-        f"{x!r},{a!r},{b!r}"
-        for x, a, b in zip(profile.x.tolist(), profile.left.tolist(), profile.right.tolist())
-    ]
+def profile_csv(profile: RoadProfile, geometry: RoadGeometry | None = None) -> bytes:
+    """The plain CSV the FMU reads, full precision: x,left,right in m, and crossfall [1] and
+    curvature [1/m] when there is geometry (at the profile's stations: station_geometry)."""
+    columns = [profile.x, profile.left, profile.right]
+    header = "x,left,right"
+    if geometry is not None:
+        _check_stations(geometry, profile)
+        columns += [geometry.crossfall, geometry.curvature_1_m]
+        header += ",crossfall,curvature"
+    rows = [header] + [",".join(map(repr, row)) for row in zip(*(c.tolist() for c in columns))]
     return ("\n".join(rows) + "\n").encode()
 
 
-def describe(profile: RoadProfile) -> str:
+def shipped_geometry(csv: bytes, source: str = "profile.csv") -> RoadGeometry:
+    """The geometry of a profile.csv per station as the FMU plays it, 0 and 0 on a road
+    without the columns: what a host's run is checked against."""
+    table = pd.read_csv(io.BytesIO(csv))
+    x = table["x"].to_numpy(float)
+    if not {"crossfall", "curvature"} <= set(table.columns):
+        return RoadGeometry(x, np.zeros(x.size), np.zeros(x.size), source)
+    crossfall, curvature = (table[c].to_numpy(float) for c in ("crossfall", "curvature"))
+    return RoadGeometry(x, crossfall, curvature, source)
+
+
+def describe(profile: RoadProfile, geometry: RoadGeometry | None = None) -> str:
     meta = profile.metadata
     if meta.get("source") == "generated":
-        return (
+        text = (
             f"generated by harness: IRI {meta['iri_design']:g} m/km, seed {meta['seed']},"
             f" {meta['length_m']:g} m after a {meta['lead_in_m']:g} m lead-in,"
             f" {meta['run_out_m']:g} m run-out, relation {meta['relation']}"
         )
-    return f"from {Path(str(meta.get('source', 'a file'))).name}"
+    else:  # a reader's name as source (opencrg) keeps the path under file
+        text = f"from {Path(str(meta.get('file') or meta.get('source', 'a file'))).name}"
+    if geometry is not None:
+        where = Path(geometry.source).name
+        text += f"; crossfall and curvature from {'it' if text.endswith(where) else where}"
+    return text
 
 
-def road_resources(profile: RoadProfile) -> dict[str, bytes]:
-    """The FMU's resources for a road: the profile and what it is."""
+def road_resources(profile: RoadProfile, geometry: RoadGeometry | None = None) -> dict[str, bytes]:
+    """The FMU's resources for a road: the profile (with its geometry) and what it is."""
     return {
-        "resources/profile.csv": profile_csv(profile),
-        "resources/road.txt": (describe(profile) + "\n").encode(),
+        "resources/profile.csv": profile_csv(profile, geometry),
+        "resources/road.txt": (describe(profile, geometry) + "\n").encode(),
     }
 
 
-def road_fmu_bytes(base_fmu: Path, profile: RoadProfile) -> bytes:
-    """The RoadProfile FMU base_fmu with `profile` in its resources (its binary unchanged)."""
+def road_fmu_bytes(
+    base_fmu: Path, profile: RoadProfile, geometry: RoadGeometry | None = None
+) -> bytes:
+    """The RoadProfile FMU base_fmu with `profile` (and its geometry, at the profile's
+    stations) in its resources, its binary unchanged."""
     checked = check_archive(base_fmu, "--road-fmu")
     try:
         with zipfile.ZipFile(base_fmu) as base:
@@ -164,15 +222,33 @@ def road_fmu_bytes(base_fmu: Path, profile: RoadProfile) -> bytes:
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py") from error
     if f"binaries/linux64/{MODEL_IDENTIFIER}.so" not in entries:
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py")
-    entries["modelDescription.xml"] = model_description(guid, describe(profile))
-    entries.update(road_resources(profile))
+    _check_outputs(base_fmu, entries["modelDescription.xml"])
+    entries["modelDescription.xml"] = model_description(guid, describe(profile, geometry))
+    entries.update(road_resources(profile, geometry))
     return fixed_zip(entries)
+
+
+def _check_outputs(base_fmu: Path, xml: bytes) -> None:
+    """Refuse a base built before the table had every output: its binary would refuse them,
+    under the modelDescription.xml written from the table."""
+    variables = fromstring(xml).iter("ScalarVariable")
+    declared = {v.get("name") for v in variables if v.get("causality") == "output"}
+    wanted = [name for name, causality, *_ in VARIABLES if causality == "output"]
+    missing = [name for name in wanted if name not in declared]
+    if missing:
+        raise UsageError(
+            f"{base_fmu} is an older RoadProfile FMU without the outputs {', '.join(missing)}:"
+            " rebuild it with 'python build.py RoadProfile'"
+        )
 
 
 # ----- python -m harness road-fmu -----------------------------------------------------------------
 def add_road_arguments(parser: argparse.ArgumentParser) -> None:
-    """--road FILE, or --iri with --seed, --length and --relation: the road to ship."""
-    parser.add_argument("--road", type=Path, help="profile file (.csv or .erd)")
+    """--road FILE, or --iri with --seed, --length and --relation: the road to ship; --geometry
+    and the options that read a lane out of it, as `harness drive` takes them."""
+    parser.add_argument(
+        "--road", type=Path, help="profile file (.csv, .erd, or OpenCRG .crg with its geometry)"
+    )
     parser.add_argument("--iri", type=float, help="or a generated road of this IRI [m/km]")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="its seed (default 0)")
     parser.add_argument(
@@ -190,14 +266,28 @@ def add_road_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_BASE,
         help="the RoadProfile FMU built by build.py (default: %(default)s)",
     )
+    add_geometry_arguments(parser)
 
 
-def road_of(args: argparse.Namespace) -> RoadProfile:
-    """The road the options name, generated as `harness profile` generates it."""
+def road_and_geometry(args: argparse.Namespace) -> tuple[RoadProfile, RoadGeometry | None]:
+    """The road the options name and its geometry at the profile's stations (None: a straight
+    road), as `harness drive` takes them: --geometry's, else that of an OpenCRG --road."""
     if (args.road is None) == (args.iri is None):
         raise UsageError("give either --road FILE or --iri (with --seed, --length)")
+    options = geometry_options(args)
     if args.road is not None:
-        return read_profile(args.road)
+        profile, geometry = read_road(args.road, options["track_m"], options["lane_offset_m"])
+    else:
+        profile, geometry = _generated(args), None
+    if args.geometry is not None:
+        if geometry is not None:
+            print(f"note: the geometry of {args.geometry} replaces the one of {args.road}")
+        geometry = geometry_from_args(args)
+    return profile, None if geometry is None else station_geometry(geometry, profile)
+
+
+def _generated(args: argparse.Namespace) -> RoadProfile:
+    """The road of --iri, generated as `harness profile` generates it."""
     profile = generate(
         RoadSpec(iri=args.iri, seed=args.seed, length_m=args.length, relation=args.relation)
     )
@@ -210,6 +300,19 @@ def road_of(args: argparse.Namespace) -> RoadProfile:
     return profile
 
 
+def station_geometry(geometry: RoadGeometry, profile: RoadProfile) -> RoadGeometry:
+    """The geometry at the profile's stations, as the FMU plays it (linear between the
+    geometry's own stations); GeometryError when it does not cover the profile."""
+    crossfall, curvature = geometry.at(profile.x)
+    return RoadGeometry(profile.x, crossfall, curvature, geometry.source, geometry.metadata)
+
+
+def _check_stations(geometry: RoadGeometry, profile: RoadProfile) -> None:
+    """Geometry for the resource must be at the profile's stations (station_geometry)."""
+    if geometry.x_m.shape != profile.x.shape or not np.array_equal(geometry.x_m, profile.x):
+        raise ValueError("the geometry is not at the profile's stations: use station_geometry")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_road_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, help="the .fmu to write")
@@ -219,12 +322,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.road_fmu == DEFAULT_BASE and not DEFAULT_BASE.is_file():
         raise UsageError(f"no {DEFAULT_BASE}: build it with 'python build.py RoadProfile'")
-    profile = road_of(args)
+    profile, geometry = road_and_geometry(args)
     out = output_file(args.out)
     if out.suffix.lower() != ".fmu":
         raise UsageError(f"--out {out}: an FMU's file name ends in .fmu")
-    write_atomically(out, road_fmu_bytes(args.road_fmu, profile))
-    print(f"wrote {out}: {describe(profile)}, {profile.x.size} stations")
+    write_atomically(out, road_fmu_bytes(args.road_fmu, profile, geometry))
+    print(f"wrote {out}: {describe(profile, geometry)}, {profile.x.size} stations")
     return 0
 
 

@@ -2,7 +2,11 @@
 
 The package holds SystemStructure.ssd (two components, `road` and `truck`, the road's heights
 connected to the vehicle's inputs, the default experiment), the RoadProfile FMU with the road
-in its resources, the vehicle FMU and two parameter sets with the speed and the crossfall:
+in its resources, the vehicle FMU and two parameter sets with the speed and the crossfall. The
+road's geometry outputs (`road_crossfall`, `road_curvature`) are connected to the vehicle's
+inputs of those names where its modelDescription.xml declares both, and left out where it does
+not (a vehicle from before the road geometry, or one with only one of them, which drive does not
+feed either).
 
 - resources/parameters.ssv ('road-damage'), bound to both components. Its names are the FMU's
   own (`speed`), as libcosim and ecos look them up; both FMUs have both parameters.
@@ -27,6 +31,10 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
+import numpy as np
+from fmpy import read_model_description
+from fmpy.model_description import ModelDescription
+
 from ..cli_common import (
     NATIVE_FMU,
     UsageError,
@@ -36,6 +44,7 @@ from ..cli_common import (
     output_file,
 )
 from ..road.generator import RoadProfile
+from ..road.geometry import MAX_ABS_CROSSFALL, RoadGeometry
 from ..runs.criteria import TYRES
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of
@@ -43,7 +52,15 @@ from ..vehicles.archive import check_archive, checked_bytes
 from ..vehicles.contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from ..vehicles.fmu_archive import write_fixed_zip
 from ..vehicles.fmu_runner import FmuRunner
-from .road_fmu import MODEL_IDENTIFIER, add_road_arguments, road_fmu_bytes, road_of
+from ..vehicles.layout import geometry_inputs_of
+from .road_fmu import (
+    GEOMETRY_OUTPUTS,
+    MODEL_IDENTIFIER,
+    add_road_arguments,
+    road_and_geometry,
+    road_fmu_bytes,
+    shipped_geometry,
+)
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -56,7 +73,30 @@ PARAMETER_SET = "road-damage"
 PARAMETERS = "resources/parameters.ssv"
 FMPY_PARAMETERS = "resources/fmpy-parameters.ssv"
 ROAD_OUTPUTS = ("road_left", "road_right")
+#: The connections of every package: the heights.
 _CONNECTIONS = tuple((ROAD, o, VEHICLE, i) for o, i in zip(ROAD_OUTPUTS, ROAD_INPUTS))
+#: The units of the road's geometry outputs, and of the vehicle inputs of the same names.
+GEOMETRY_UNITS = dict(zip(GEOMETRY_OUTPUTS, ("1", "1/m")))
+
+
+def vehicle_geometry_inputs(md: ModelDescription) -> tuple[str, ...]:
+    """The geometry inputs a package connects: the vehicle's road_crossfall and road_curvature
+    where it declares both (the harness's rule, layout.geometry_inputs_of: drive feeds both or
+    neither, and the hosts must see what drive does), else none."""
+    return geometry_inputs_of(md) or ()
+
+
+def _model_description(fmu: bytes) -> ModelDescription:
+    try:
+        return read_model_description(io.BytesIO(fmu), validate=False)
+    except Exception as error:  # fmpy raises bare Exceptions for broken archives
+        raise UsageError(f"the vehicle FMU is not a readable FMU: {error}") from error
+
+
+def connections(geometry_inputs: tuple[str, ...]) -> tuple[tuple[str, str, str, str], ...]:
+    """(start element, output, end element, input) of a package whose vehicle takes
+    geometry_inputs: the heights, then each geometry input from the road's output."""
+    return _CONNECTIONS + tuple((ROAD, name, VEHICLE, name) for name in geometry_inputs)
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -69,9 +109,14 @@ def _connector(parent: Element, name: str, kind: str, unit: str | None = None) -
 
 
 def system_structure(
-    vehicle_source: str, stop_time_s: float, step_s: float, force_outputs: tuple[str, ...]
+    vehicle_source: str,
+    stop_time_s: float,
+    step_s: float,
+    force_outputs: tuple[str, ...],
+    geometry_inputs: tuple[str, ...] = (),
 ) -> bytes:
-    """SystemStructure.ssd of the road driving the vehicle (its tyre forces: force_outputs)."""
+    """SystemStructure.ssd of the road driving the vehicle (its tyre forces: force_outputs;
+    the geometry inputs it declares: geometry_inputs)."""
     root = Element(
         _q("ssd", "SystemStructureDescription"),
         {f"xmlns:{k}": NS[k] for k in ("ssd", "ssc", "osp")},
@@ -81,12 +126,19 @@ def system_structure(
     )
     system = SubElement(root, _q("ssd", "System"), name="system")
     elements = SubElement(system, _q("ssd", "Elements"))
+    geometry = [(n, GEOMETRY_UNITS[n]) for n in geometry_inputs]
     components = (
-        (ROAD, f"resources/{MODEL_IDENTIFIER}.fmu", [(n, "output", "m") for n in ROAD_OUTPUTS]),
+        (
+            ROAD,
+            f"resources/{MODEL_IDENTIFIER}.fmu",
+            [(n, "output", "m") for n in ROAD_OUTPUTS] + [(n, "output", u) for n, u in geometry],
+        ),
         (
             VEHICLE,
             vehicle_source,
-            [(n, "input", "m") for n in ROAD_INPUTS] + [(n, "output", "N") for n in force_outputs],
+            [(n, "input", "m") for n in ROAD_INPUTS]
+            + [(n, "input", u) for n, u in geometry]
+            + [(n, "output", "N") for n in force_outputs],
         ),
     )
     for name, source, connectors in components:
@@ -104,10 +156,10 @@ def system_structure(
         _connector(box, "crossfall", "parameter", "1")
         bindings = SubElement(component, _q("ssd", "ParameterBindings"))
         SubElement(bindings, _q("ssd", "ParameterBinding"), source=PARAMETERS)
-    connections = SubElement(system, _q("ssd", "Connections"))
-    for start, output, end, input_ in _CONNECTIONS:
+    wires = SubElement(system, _q("ssd", "Connections"))
+    for start, output, end, input_ in connections(geometry_inputs):
         SubElement(
-            connections,
+            wires,
             _q("ssd", "Connection"),
             startElement=start,
             startConnector=output,
@@ -168,8 +220,11 @@ def write_ssp(
     crossfall: float,
     out: Path,
     force_outputs: tuple[str, ...] = TYRE_FORCES,
+    geometry: RoadGeometry | None = None,
 ) -> Path:
-    """The .ssp of `vehicle_fmu` (a checked copy) on `profile` (in a copy of road_base_fmu)."""
+    """The .ssp of `vehicle_fmu` (a checked copy) on `profile` (in a copy of road_base_fmu,
+    with the geometry at the profile's stations); the geometry inputs the vehicle declares are
+    connected, whether the road has geometry or not (then 0 and 0)."""
     vehicle_source = f"resources/{vehicle_fmu.name}"
     if vehicle_source == f"resources/{MODEL_IDENTIFIER}.fmu":
         raise UsageError(
@@ -177,14 +232,16 @@ def write_ssp(
             " in the package; rename it"
         )
     step = communication_step(profile, speed_m_s)
+    vehicle = checked_bytes(vehicle_fmu, "--fmu")
+    inputs = vehicle_geometry_inputs(_model_description(vehicle))
     entries = {
         "SystemStructure.ssd": system_structure(
-            vehicle_source, stop_time(profile, speed_m_s), step, force_outputs
+            vehicle_source, stop_time(profile, speed_m_s), step, force_outputs, inputs
         ),
         PARAMETERS: parameter_values(speed_m_s, crossfall, ("",)),
         FMPY_PARAMETERS: parameter_values(speed_m_s, crossfall, (f"{ROAD}.", f"{VEHICLE}.")),
-        f"resources/{MODEL_IDENTIFIER}.fmu": road_fmu_bytes(road_base_fmu, profile),
-        vehicle_source: checked_bytes(vehicle_fmu, "--fmu"),
+        f"resources/{MODEL_IDENTIFIER}.fmu": road_fmu_bytes(road_base_fmu, profile, geometry),
+        vehicle_source: vehicle,
     }
     return write_fixed_zip(out, entries)
 
@@ -203,6 +260,15 @@ class SystemPackage:
     #: The vehicle's tyre-force outputs and their wheel labels (its layout), once it is read.
     force_outputs: tuple[str, ...] = TYRE_FORCES
     labels: tuple[str, ...] = TYRES
+    #: The vehicle's geometry inputs the road's outputs are connected to (vehicle_geometry_inputs).
+    geometry_inputs: tuple[str, ...] = ()
+
+    def geometry(self) -> RoadGeometry | None:
+        """The road's geometry per station as the vehicle is fed it (0 and 0 on a road without
+        geometry), or None when nothing is connected."""
+        if not self.geometry_inputs:
+            return None
+        return shipped_geometry(self.profile_csv, f"{self.path.name}: {MODEL_IDENTIFIER}")
 
     def extract_vehicle(self, folder: Path) -> Path:
         """The vehicle FMU, copied out of the package into folder."""
@@ -230,17 +296,6 @@ def read_system(path: Path) -> SystemPackage:
         components = {c.get("name"): c.get("source") for c in ssd.iter(f"{{{NS['ssd']}}}Component")}
         with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
             profile = road_fmu.read("resources/profile.csv")
-        connections = {
-            tuple(
-                c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector")
-            )
-            for c in ssd.iter(f"{{{NS['ssd']}}}Connection")
-        }
-        if connections != set(_CONNECTIONS):
-            written = ", ".join(f"{a}.{b} -> {c}.{d}" for a, b, c, d in _CONNECTIONS)
-            raise UsageError(
-                f"{path}: its connections are not the ones 'harness ssp' writes ({written})"
-            )
         road_source = f"resources/{MODEL_IDENTIFIER}.fmu"
         if set(components) != {ROAD, VEHICLE} or components[ROAD] != road_source:
             raise UsageError(
@@ -252,6 +307,10 @@ def read_system(path: Path) -> SystemPackage:
                 f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not an"
                 " FMU in the package"
             )
+        with zipfile.ZipFile(path) as package:
+            vehicle = _model_description(package.read(components[VEHICLE]))
+        geometry_inputs = vehicle_geometry_inputs(vehicle)
+        _check_connections(path, ssd, geometry_inputs)
         return SystemPackage(
             path=path,
             step_s=float(step),
@@ -260,6 +319,7 @@ def read_system(path: Path) -> SystemPackage:
             crossfall=values["crossfall"],
             vehicle_entry=components[VEHICLE],
             profile_csv=profile,
+            geometry_inputs=geometry_inputs,
         )
     except UsageError:
         raise
@@ -275,6 +335,21 @@ def read_system(path: Path) -> SystemPackage:
         raise UsageError(
             f"{path}: not an SSP package written by 'harness ssp' ({error})"
         ) from error
+
+
+def _check_connections(path: Path, ssd: Element, geometry_inputs: tuple[str, ...]) -> None:
+    """Refuse connections other than the ones `harness ssp` writes for this vehicle: the
+    heights, and the geometry to each geometry input it declares."""
+    found = {
+        tuple(c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector"))
+        for c in ssd.iter(f"{{{NS['ssd']}}}Connection")
+    }
+    if found != set(connections(geometry_inputs)):
+        written = ", ".join(f"{a}.{b} -> {c}.{d}" for a, b, c, d in connections(geometry_inputs))
+        raise UsageError(
+            f"{path}: its connections are not the ones 'harness ssp' writes for its vehicle"
+            f" ({written})"
+        )
 
 
 # ----- the command -------------------------------------------------------------------------------
@@ -303,39 +378,87 @@ def run(args: argparse.Namespace) -> int:
             f" forces in N out), not one mapped by a vehicle file ({runner.layout.describe()})"
         )
     road_base = existing_fmu(args.road_fmu)
-    profile = road_of(args)
     setup = (args.speed / 3.6, args.crossfall / 100.0, ())
     runner.check_parameters(runner.layout.fmu_parameters(*setup))
+    profile, geometry = road_and_geometry(args)
+    inputs = vehicle_geometry_inputs(runner.md)
+    _check_total_crossfall(geometry, inputs, setup[1])
     section = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), "the road")
     out = output_file(args.out)
     if out.suffix.lower() != ".ssp":
         raise UsageError(f"--out {out}: an SSP package's file name ends in .ssp (hosts go by it)")
     speed = args.speed / 3.6
     path = write_ssp(
-        profile, vehicle, road_base, speed, args.crossfall / 100.0, out, runner.layout.force_outputs
+        profile,
+        vehicle,
+        road_base,
+        speed,
+        args.crossfall / 100.0,
+        out,
+        runner.layout.force_outputs,
+        geometry,
     )
+    connected = f", geometry to {', '.join(inputs)}" if inputs else ""
     print(
-        f"wrote {path}: {vehicle.name} on {MODEL_IDENTIFIER} ({profile.x.size} stations),"
+        f"wrote {path}: {vehicle.name} on {MODEL_IDENTIFIER}"
+        f" ({profile.x.size} stations{connected}),"
         f" speed {speed:.6g} m/s, crossfall {args.crossfall:g} %, step"
         f" {communication_step(profile, speed):.6g} s, stop time {stop_time(profile, speed):.6g} s,"
         f" parameter set '{PARAMETER_SET}'; drive's test section {section[0]:g} to"
         f" {section[1]:.6g} m"
     )
+    if geometry is not None and (note := runner.layout.ignored_geometry(*_tracks(geometry))):
+        print(f"note: {note}")  # as drive says it; the package leaves them out as drive does
+    for warning in _warnings(profile, geometry, inputs, speed):
+        print(f"warning: {warning}", file=sys.stderr)
+    return 0
+
+
+def _tracks(geometry: RoadGeometry) -> tuple[np.ndarray, np.ndarray]:
+    return geometry.crossfall, geometry.curvature_1_m
+
+
+def _check_total_crossfall(
+    geometry: RoadGeometry | None, inputs: tuple[str, ...], crossfall: float
+) -> None:
+    """The vehicle adds road_crossfall to its crossfall parameter: refuse a sum beyond the
+    models' range here, in one line, rather than at the vehicle's initialisation or later."""
+    if geometry is None or "road_crossfall" not in inputs:
+        return
+    total = crossfall + geometry.crossfall
+    k = int(np.argmax(np.abs(total)))
+    if abs(total[k]) > MAX_ABS_CROSSFALL:
+        raise UsageError(
+            f"--crossfall {crossfall * 100:g} % and the road's crossfall {geometry.crossfall[k]:g}"
+            f" at x = {geometry.x_m[k]:g} m add up to {total[k] * 100:.4g} %, beyond"
+            f" +-{MAX_ABS_CROSSFALL * 100:g} %"
+        )
+
+
+def _warnings(
+    profile: RoadProfile, geometry: RoadGeometry | None, inputs: tuple[str, ...], speed: float
+) -> list[str]:
+    """What the hosts will do differently from drive, and why."""
+    found = []
     start = max(abs(profile.left[0]), abs(profile.right[0]))
     if start > 0:
-        print(
-            f"warning: the road starts {start * 1e3:.3g} mm off zero: fmpy's simulate_ssp starts"
+        found.append(
+            f"the road starts {start * 1e3:.3g} mm off zero: fmpy's simulate_ssp starts"
             " every input at 0 and gives the truck that step at t = 0 (libcosim and ecos pass the"
-            " first height in initialisation; docs/toolchains.md)",
-            file=sys.stderr,
+            " first height in initialisation; docs/toolchains.md)"
+        )
+    tracks = dict(zip(GEOMETRY_OUTPUTS, _tracks(geometry))) if geometry is not None else {}
+    for name in (n for n in inputs if n in tracks and tracks[n][0] != 0):
+        found.append(
+            f"the road's {name} is {tracks[name][0]:g} at its start: fmpy's simulate_ssp starts"
+            " it at 0 and gives the truck that step at t = 0 (docs/toolchains.md)"
         )
     step = communication_step(profile, speed)
     drift = abs(step - profile.spacing_m / speed) * speed * (profile.x.size - 1)
     if drift > 1e-6 * profile.spacing_m:
-        print(
-            f"warning: spacing / speed is not a whole number of nanoseconds; hosts step"
+        found.append(
+            f"spacing / speed is not a whole number of nanoseconds; hosts step"
             f" {step:.9f} s, so the front axle ends {drift * 1e3:.2g} mm off the road's last"
-            " station and the road FMU interpolates between samples (docs/toolchains.md)",
-            file=sys.stderr,
+            " station and the road FMU interpolates between samples (docs/toolchains.md)"
         )
-    return 0
+    return found

@@ -6,6 +6,10 @@ from the ecospy wheel). Each run gives the four tyre forces at every communicati
 front axle is then at x0 + speed t, so the traces are aligned to road stations and cut to the
 test section exactly as `harness drive` does (harness/runs/drive.py: test_section). The host's
 coupling (what the vehicle sees of the road in each step) is what the comparison measures.
+
+A package whose vehicle takes the road's geometry (road_crossfall, road_curvature: connected by
+`harness ssp` where the vehicle declares them) is driven by drive with the same geometry, per
+station as the road FMU plays it.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import pandas as pd
 from ..atomic_file import write_atomically
 from ..cli_common import output_file
 from ..road.generator import RoadProfile
+from ..road.geometry import RoadGeometry
 from ..road.profile_io import read_profile
 from ..runs import interrupts
 from ..runs.criteria import align_to_stations
@@ -241,14 +246,21 @@ def drive_reference(
     positions = tuple(float(x) for x in axle_positions_of(runner, *setup))
     start, end = test_section(profile, positions[-1], package.path.name)
     section_m = (start, min(end, last_front_station_m - positions[-1]))
+    geometry = package.geometry()
 
-    def drive(left: np.ndarray, right: np.ndarray):
-        return drive_section(runner, profile.x, left, right, profile.spacing_m, setup, section_m)
+    def drive(shift):
+        fed = None
+        if geometry is not None:
+            tracks = (shift(geometry.crossfall), shift(geometry.curvature_1_m))
+            fed = RoadGeometry(geometry.x_m, *tracks, geometry.source)
+        left, right = shift(profile.left), shift(profile.right)
+        x, spacing = profile.x, profile.spacing_m
+        return drive_section(runner, x, left, right, spacing, setup, section_m, geometry=fed)
 
     started = time.perf_counter()
-    section, result = drive(profile.left, profile.right)
+    section, result = drive(lambda track: track)
     seconds = time.perf_counter() - started
-    late, _ = drive(*(np.concatenate([t[:1], t[:-1]]) for t in (profile.left, profile.right)))
+    late, _ = drive(lambda track: np.concatenate([track[:1], track[:-1]]))
     return Reference(
         criteria=finite_criteria(section),
         one_step_late=finite_criteria(late),
