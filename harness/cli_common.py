@@ -181,7 +181,7 @@ def add_geometry_arguments(parser: argparse.ArgumentParser) -> None:
         "--geometry",
         type=Path,
         help="road geometry along the road: a geometry CSV (x,crossfall,curvature), an OpenCRG"
-        " .crg or an OpenDRIVE .xodr; its crossfall is added to --crossfall",
+        " .crg or an OpenDRIVE .xodr; its crossfall adds to the set-up's",
     )
     parser.add_argument(
         "--lane-offset",

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from helpers import SPEED_80
 
-from harness.vehicles.fmu_runner import FmuRunError, FmuRunner, FmuSetupError
+from harness.vehicles.fmu_runner import FmuRunError, FmuRunner, FmuSetupError, RunInputError
 
 G = 9.81
 SPACING_M = 0.25
@@ -185,23 +185,39 @@ def test_curvature_changes_no_weight_on_a_level_road(runners):
 
 
 def test_bad_geometry_discards_the_step_naming_the_input(runners):
+    """The FMU itself: a NaN, a crossfall beyond 15 % with the parameter's, a curvature beyond
+    1/10 m mid-run are fmi2Discard with a message naming the input."""
+    runner = runners["Truck9DoF"]
+    inputs = ("road_left", "road_right", "road_crossfall", "road_curvature")
+    n = 100
+
+    def late(value: float) -> np.ndarray:
+        return np.r_[np.zeros(50), np.full(50, value)]
+
+    for crossfall, curvature, name in (
+        (late(np.nan), late(0.0), "road_crossfall = nan"),
+        (late(0.12), late(0.0), "road_crossfall = 0.12 with the parameter crossfall = 0.05"),
+        (late(0.0), late(0.2), "road_curvature = 0.2 1/m"),
+    ):
+        road = np.column_stack([np.zeros(n), np.zeros(n), crossfall, curvature])
+        with pytest.raises(FmuRunError, match=f"doStep at t = .* returned discard.*{name}"):
+            runner.run_inputs(inputs, road, STEP_S, {"crossfall": 0.05}, heights=2)
+
+
+def test_the_harness_refuses_bad_geometry_before_the_fmu(runners):
     runner = runners["Truck9DoF"]
     n = 100
-    for values, name in (
-        ((np.r_[np.zeros(50), np.full(50, np.nan)], np.zeros(n)), None),
-        ((np.r_[np.zeros(50), np.full(50, 0.2)], np.zeros(n)), "road_crossfall"),
-        ((np.zeros(n), np.r_[np.zeros(50), np.full(50, 0.2)]), "road_curvature"),
-    ):
-        if name is None:  # the harness refuses a NaN before the FMU sees it
-            with pytest.raises(ValueError, match="crossfall sample 50 is nan"):
-                runner.drive(np.zeros(n), np.zeros(n), STEP_S, SPEED_80, 0.0, geometry=values)
-            continue
-        with pytest.raises(FmuRunError, match=f"doStep at t = .* returned discard.*{name}"):
-            runner.drive(np.zeros(n), np.zeros(n), STEP_S, SPEED_80, 0.0, geometry=values)
+    with pytest.raises(RunInputError, match="road crossfall sample 50 is nan"):
+        geometry = (np.r_[np.zeros(50), np.full(50, np.nan)], np.zeros(n))
+        runner.drive(np.zeros(n), np.zeros(n), STEP_S, SPEED_80, 0.0, geometry=geometry)
+    with pytest.raises(RunInputError, match="at sample 50 with the set-up's 0.05 is 0.17"):
+        geometry = (np.r_[np.zeros(50), np.full(50, 0.12)], np.zeros(n))
+        runner.drive(np.zeros(n), np.zeros(n), STEP_S, SPEED_80, 0.05, geometry=geometry)
 
 
 def test_an_initial_crossfall_beyond_the_range_is_refused_at_set_up(runners):
     runner = runners["Truck9DoF"]
-    geometry = (np.full(10, 0.12), np.zeros(10))
+    inputs = ("road_left", "road_right", "road_crossfall", "road_curvature")
+    road = np.column_stack([np.zeros(10), np.zeros(10), np.full(10, 0.12), np.zeros(10)])
     with pytest.raises(FmuSetupError, match="road_crossfall = 0.12 with the parameter crossfall"):
-        runner.drive(np.zeros(10), np.zeros(10), STEP_S, SPEED_80, 0.05, geometry=geometry)
+        runner.run_inputs(inputs, road, STEP_S, {"crossfall": 0.05}, heights=2)

@@ -34,6 +34,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
+from ..road.geometry import MAX_ABS_CROSSFALL
 from ..runs import interrupts
 from .archive import extract_checked
 from .contract import MAX_ROAD_HEIGHT_M
@@ -220,7 +221,7 @@ class FmuRunner:
         inputs = layout.road_inputs
         notes = []
         if geometry is not None:
-            columns = _geometry_columns(geometry, road.shape[0])
+            columns = _geometry_columns(geometry, road.shape[0], crossfall)
             if layout.geometry_inputs is not None:
                 road = np.column_stack([road, *columns])
                 inputs = (*inputs, *layout.geometry_inputs)
@@ -439,8 +440,9 @@ class FmuRunner:
                 raise failed("getReal", status, k + 1)
 
 
-def _geometry_columns(geometry, samples: int) -> tuple[np.ndarray, np.ndarray]:
-    """(crossfall, curvature) as float arrays of one value per road sample, or RunInputError."""
+def _geometry_columns(geometry, samples: int, crossfall: float) -> tuple[np.ndarray, np.ndarray]:
+    """(crossfall, curvature) as float arrays of one value per road sample, or RunInputError
+    (also where the road's crossfall with the set-up's passes the models' 15 %)."""
     columns = tuple(np.ascontiguousarray(c, dtype=float) for c in geometry)
     if len(columns) != 2 or any(c.shape != (samples,) for c in columns):
         shapes = ", ".join(str(c.shape) for c in columns)
@@ -452,6 +454,13 @@ def _geometry_columns(geometry, samples: int) -> tuple[np.ndarray, np.ndarray]:
         if not np.all(np.isfinite(values)):
             index = int(np.argmax(~np.isfinite(values)))
             raise RunInputError(f"road {name} sample {index} is {values[index]}: not a number")
+    total = crossfall + columns[0]
+    if np.any(np.abs(total) > MAX_ABS_CROSSFALL):
+        index = int(np.argmax(np.abs(total) > MAX_ABS_CROSSFALL))
+        raise RunInputError(
+            f"the road's crossfall {columns[0][index]:g} at sample {index} with the set-up's"
+            f" {crossfall:g} is {total[index]:g}, beyond the models' +-{MAX_ABS_CROSSFALL:g}"
+        )
     return columns
 
 
