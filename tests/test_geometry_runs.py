@@ -158,7 +158,7 @@ def test_a_foreign_fmu_without_geometry_inputs_is_run_with_a_statement(tmp_path)
     result = runner.drive(
         np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.02, geometry=(np.zeros(n), np.full(n, 0.005))
     )
-    assert result.notes and "its curvature are ignored" in result.notes[0]
+    assert result.notes and "the road's curvature is ignored" in result.notes[0]
     plain = runner.drive(np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.02)
     assert all(np.array_equal(plain.forces[k], result.forces[k]) for k in plain.forces)
     shutil.rmtree(tmp_path, ignore_errors=True)

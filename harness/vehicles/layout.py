@@ -278,9 +278,10 @@ class VehicleLayout:
         ]
         if not left_out:
             return None
+        verb = "are" if len(left_out) > 1 else "is"
         return (
             f"{self.source} has no road_crossfall/road_curvature inputs: {' and '.join(left_out)}"
-            " are ignored; it runs at its crossfall parameter on a straight road"
+            f" {verb} ignored; it runs at its crossfall parameter on a straight road"
         )
 
 
