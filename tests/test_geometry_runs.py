@@ -208,3 +208,45 @@ def test_a_vehicle_file_maps_the_geometry_inputs(truck_fmu, tmp_path, geometry, 
     direct = FmuRunner(truck_fmu).drive(np.zeros(n), np.zeros(n), 1e-3, 20.0, 0.0, geometry=curve)
     assert np.array_equal(mapped.forces["fr"], direct.forces["fr"])
     assert mapped.forces["fr"][-1] > mapped.forces["fl"][-1]
+
+
+@pytest.mark.slow
+def test_compare_runs_every_model_on_the_geometry(capsys, vehicle_fmus, tmp_path):
+    """compare --geometry: both models follow the curve (their rows name geometry.csv), and
+    the report says so next to its answer."""
+    curve = write_geometry_csv(
+        RoadGeometry(np.array([-60.0, 200.0]), np.zeros(2), np.full(2, 1 / 250.0)),
+        tmp_path / "curve.csv",
+    )
+    out = tmp_path / "compare"
+    code, _, err = run_cli(
+        capsys,
+        "compare",
+        "--fmu",
+        vehicle_fmus["QuarterCar"],
+        "--fmu",
+        vehicle_fmus["Truck9DoF"],
+        "--out",
+        out,
+        "--speeds",
+        60,
+        "--iris",
+        2,
+        "--crossfalls",
+        0,
+        "--seeds",
+        "0,1",
+        "--length",
+        60,
+        "--no-validation",
+        "--no-progress",
+        "--workers",
+        1,
+        "--geometry",
+        curve,
+    )
+    assert code == 0, err
+    results = pd.read_csv(out / "results.csv")
+    assert set(results["geometry"]) == {str((out / "geometry.csv").resolve())}
+    assert (results["pd_A4_p95"] < -50).all()  # the curve loads the right (outer) path
+    assert f"Every run follows the road geometry of {curve}" in (out / "report.md").read_text()

@@ -206,9 +206,20 @@ def run(args: argparse.Namespace) -> int:
     texts = {
         "results.csv": results.to_csv(index=False),
         "comparison.csv": table.to_csv(index=False),
-        **report_files(table, baseline, fmus, validations, out),
+        **report_files(table, baseline, fmus, validations, out, _geometry_note(args, geometry)),
     }
     write_files(out, texts)
     print(future_work_5(table, baseline))
     print(f"wrote {out / 'report.md'}, {out / 'report.html'} and {out / 'comparison.csv'}")
     return 0
+
+
+def _geometry_note(args: argparse.Namespace, geometry: tuple[str, str]) -> str:
+    """The report's sentence on the road geometry every run followed, or ""."""
+    if not geometry[0]:
+        return ""
+    return (
+        f"Every run follows the road geometry of {args.geometry} (kept as geometry.csv, sha256"
+        f" {geometry[1][:12]}): its crossfall adds to each cell's, its curvature is the path's;"
+        " a model without geometry inputs ignores it (the results' `ignored` column)."
+    )

@@ -372,9 +372,11 @@ def report_files(
     fmus: dict[str, dict],
     validations: dict[str, ModelValidation],
     out: Path,
+    geometry_note: str = "",
 ) -> dict[str, str]:
     """Writes figures/ in out and returns the texts of report.md and report.html, which the
-    command writes with its other files (folder.write_files)."""
+    command writes with its other files (folder.write_files). geometry_note says what road
+    geometry every run followed ("" on straight roads of the grid's crossfall)."""
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     head = headline(table)
@@ -393,6 +395,7 @@ def report_files(
         "",
         future_work_5(table, baseline),
         "",
+        *([geometry_note, ""] if geometry_note else []),
         "## How far each model is from the multibody reference (`harness validate`)",
         "",
         markdown_table(_validation_table(validations))
