@@ -43,12 +43,14 @@ run: build
 	$(PY) -m harness validate --out $(OUT)/validation
 	$(PY) -m harness validate --fmu build/TractorSemitrailerNative.fmu --out $(OUT)/validation_semitrailer
 	$(PY) -m harness trailer-study --out $(OUT)/trailer_study
+	$(PY) -m harness curve-study --quick --out $(OUT)/curve_study
+	$(PY) -m harness real-road --out $(OUT)/real_road
 	$(PY) -m harness compare --fmu build/QuarterCar.fmu --fmu build/PitchPlane.fmu \
 	    --fmu build/Truck9DoF.fmu --out $(OUT)/compare
 	$(PY) -m harness ssp --iri 2 --seed 0 --length 1000 --speed 80 --crossfall 2 \
 	    --out $(OUT)/toolchain/system.ssp
 	$(PY) -m harness ssp-check $(OUT)/toolchain/system.ssp --out $(OUT)/toolchain/check.csv
-	@echo "main job done: $(OUT)/reproduce/README.md, $(OUT)/validation/report.html, $(OUT)/validation_semitrailer/report.html, $(OUT)/trailer_study/report.html, $(OUT)/compare/report.html and $(OUT)/toolchain/check.csv"
+	@echo "main job done: $(OUT)/reproduce/README.md, $(OUT)/validation/report.html, $(OUT)/validation_semitrailer/report.html, $(OUT)/trailer_study/report.html, $(OUT)/curve_study/report.html, $(OUT)/real_road/report.md, $(OUT)/compare/report.html and $(OUT)/toolchain/check.csv"
 
 test: build
 	$(PY) -m pytest -q

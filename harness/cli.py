@@ -12,7 +12,9 @@ import os
 import sys
 
 from .cli_common import OneLineParser, UsageError, help_text
+from .curve_study import command as curve_command
 from .model_compare import command as compare_command
+from .real_road import command as real_road_command
 from .reference import make_reference, validate
 from .reference.traces import TraceError
 from .road import commands as road_commands
@@ -97,6 +99,16 @@ def build_parser() -> OneLineParser:
         "trailer-study",
         "Future Work 3: an N-axle vehicle beside the 4x2 truck, per axle group",
         trailer_command.add_arguments,
+    )
+    command(
+        "curve-study",
+        "Future Work 4: curves and superelevation against crossfall, the balance speed",
+        curve_command.add_arguments,
+    )
+    command(
+        "real-road",
+        "a vehicle FMU over a real road from an OpenCRG file (heights, crossfall, curvature)",
+        real_road_command.add_arguments,
     )
     command("validate", "check a vehicle FMU against the reference traces", validate.add_arguments)
     command(

@@ -1,0 +1,1 @@
+"""`harness curve-study`: Future Work 4, centripetal forces in curves against road crossfall."""
