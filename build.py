@@ -91,6 +91,12 @@ def _fmi_headers() -> Path:
 
 #: The MinGW cross compiler that, when installed, adds a win64 binary to the native FMUs.
 WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+#: Code placement for the native vehicles: the usual step is a dot-product loop of under 32
+#: bytes, and where the linker happens to put it decided whether it crossed a 32-byte boundary
+#: (the CPU's decoded-instruction cache works in such windows): Tractor4x2SemitrailerNative took
+#: 3.5 or 2.8 us a step in fmpy with the same arithmetic. Aligning loops makes it the fast case
+#: whatever else changes in the file; the results are the same, bit for bit.
+NATIVE_TUNING = ("-falign-loops=32",)
 
 
 def compile_shared(
@@ -99,9 +105,11 @@ def compile_shared(
     includes: list[Path],
     defines: dict[str, str] | None = None,
     windows: bool = False,
+    tuning: tuple[str, ...] = (),
 ) -> Path:
     """Compile one C file into a shared library: with the system C compiler ($CC or cc), or
-    with the MinGW cross compiler into a Windows DLL (deterministic: no PE timestamp)."""
+    with the MinGW cross compiler into a Windows DLL (deterministic: no PE timestamp); tuning:
+    further code-generation flags."""
     compiler = shutil.which(WINDOWS_COMPILER if windows else os.environ.get("CC", "cc"))
     if compiler is None:
         raise BuildError(
@@ -109,6 +117,7 @@ def compile_shared(
             " Install one, e.g. 'apt-get install gcc', or set CC"
         )
     command = [compiler, "-std=gnu11", "-O2", "-g0", "-Wall", "-Wextra", "-Werror", "-shared"]
+    command += list(tuning)
     command += [f"-ffile-prefix-map={ROOT}=."]
     command += [f"-I{folder}" for folder in includes]
     command += [f"-D{name}={value}" for name, value in (defines or {}).items()]
@@ -224,7 +233,12 @@ def build_example(name: str, dest: Path) -> Path:
 
 
 def _native_archive(
-    name: str, source: Path, headers: dict[str, bytes], describe, shared=NATIVE_HEADERS
+    name: str,
+    source: Path,
+    headers: dict[str, bytes],
+    describe,
+    shared=NATIVE_HEADERS,
+    tuning: tuple[str, ...] = (),
 ) -> dict:
     """The entries of a native FMU: its binaries (linux64, and win64 when the MinGW cross
     compiler is installed: `apt-get install gcc-mingw-w64-x86-64`), its C sources under
@@ -245,12 +259,14 @@ def _native_archive(
         entries = {
             "modelDescription.xml": describe(guid),
             f"binaries/{PLATFORM}/{name}.so": compile_shared(
-                source, scratch / f"{name}.so", *flags
+                source, scratch / f"{name}.so", *flags, tuning=tuning
             ).read_bytes(),
             **{f"sources/{file}": data for file, data in sources.items()},
         }
         if shutil.which(WINDOWS_COMPILER):
-            dll = compile_shared(source, scratch / f"{name}.dll", *flags, windows=True)
+            dll = compile_shared(
+                source, scratch / f"{name}.dll", *flags, windows=True, tuning=tuning
+            )
             entries[f"binaries/win64/{name}.dll"] = dll.read_bytes()
     return entries
 
@@ -286,6 +302,7 @@ def build_native(name: str, dest: Path) -> Path:
         generated,
         lambda guid: _native_model_description(model, name, guid),
         shared=NATIVE_HEADERS + VEHICLE_HEADERS,
+        tuning=NATIVE_TUNING,
     )
     return write_fixed_zip(dest / f"{name}.fmu", entries)
 

@@ -5,7 +5,13 @@ the parameters, the states, the road heights and the extra tyre forces. Since th
 affine in the last three, the Jacobians read off that evaluation are exact, and each of their
 entries is an expression in the parameters alone. They are written out as C (common
 subexpressions shared), together with the parameter table, the value references and the
-constants of the model, into one header, truck9dof_model.h.
+constants of the model, into one header, truck9dof_model.h. The road geometry inputs
+(`GEOMETRY_INPUTS`: crossfall change and curvature at each axle, w) are symbols of a second
+evaluation; the model is affine in them too, and their Jacobians (what w adds to the generalised
+forces, the tyre forces and the diagnostics) are a function of their own, model_geometry, so
+that model_blocks stays the text it was without them (zero geometry is bit for bit the model
+without it). `check_truck_against_python` evaluates both as the C does and compares the affine
+system, the geometry's included, with TruckEquations', so a divergence stops the build.
 
 **The N-axle vehicles** (an FMU script whose class is a `MultiAxleSlave` of `multiaxle_lib`,
 e.g. TractorSemitrailer): `multiaxle_lib.equations.PartsForces` is evaluated on the parts of
@@ -24,9 +30,13 @@ linalg.h, in four generated stages:
 model_blocks fills the truck's block layout (position rates K x; M v' = Fx x + Fu u + Fe e +
 f0; relaxation rates Rx x + r0; tyre forces Cz x + Dz u + fz0; diagnostics Cy x + Dy u + y0),
 which `VehicleEquations` composes from the element matrices; so both native FMUs assemble and
-step one linear model the same way (linear_vehicle.h). `multiaxle_blocks` writes that
-composition after VehicleEquations, and every generation checks the generated stages, evaluated
-at the defaults and at a disturbed set-up, against VehicleEquations itself
+step one linear model the same way (linear_vehicle.h). Two more stages serve the road geometry
+inputs: model_stations (the geometry stations behind the first axle: the axles, then each
+body's CoG, clamped at the first axle as VehicleEquations.station_offsets_m) and model_geometry
+(PartsForces' Gq and the lateral reaction rows in VehicleEquations' Dy_geo layout).
+`multiaxle_blocks` and `multiaxle_geometry` write that composition after VehicleEquations, and
+every generation checks the generated stages, evaluated at the defaults, at a disturbed set-up
+and at one with a CoG ahead of the first axle, against VehicleEquations itself
 (`check_against_python`): a change of the Python composition that this file does not follow
 stops the build instead of making a native FMU that differs.
 
@@ -58,6 +68,9 @@ sys.path.insert(0, str(HERE.parent))
 from truck9dof_lib import equations  # noqa: E402
 from truck9dof_lib.parameters import MAX_ABS_CROSSFALL, NON_NEGATIVE, PARAMETERS  # noqa: E402
 from vehicle_fmi.road_delay import SWITCH_SNAP  # noqa: E402
+from vehicle_fmi.road_geometry import MAX_ABS_CROSSFALL as GEOMETRY_MAX_ABS_CROSSFALL  # noqa: E402
+from vehicle_fmi.road_geometry import MAX_ABS_CURVATURE_1_M  # noqa: E402
+from vehicle_fmi.slave import GEOMETRY_INPUTS as GEOMETRY_VARIABLES  # noqa: E402
 from vehicle_fmi.stepper import (  # noqa: E402
     LIFTOFF_MARGIN,
     LIFTOFF_SUBSTEP_S,
@@ -85,6 +98,13 @@ BLOCKS = {
     "y0": (len(equations.DIAGNOSTICS), 1),
     "roll": (2, 1),  # roll stiffness, overturning stiffness [N m/rad]
 }
+#: What the road geometry w (GEOMETRY_INPUTS) adds, per unit: name -> (rows, columns).
+N_GEO = len(equations.GEOMETRY_INPUTS)
+GEOMETRY_BLOCKS = {
+    "Fw": (equations.N_VEL, N_GEO),  # to the generalised forces
+    "Dzw": (4, N_GEO),  # to the tyre forces
+    "Dyw": (len(equations.DIAGNOSTICS), N_GEO),  # to the diagnostics
+}
 
 
 def _affine(expressions, variables) -> tuple[sympy.Matrix, sympy.Matrix]:
@@ -95,8 +115,17 @@ def _affine(expressions, variables) -> tuple[sympy.Matrix, sympy.Matrix]:
     return jacobian, constant
 
 
-def symbolic_blocks() -> tuple[list[sympy.Symbol], dict[str, sympy.Matrix]]:
-    """The parameter symbols (PARAMETERS order) and every block of BLOCKS as sympy matrices."""
+def _geometry_jacobian(expressions, w, others) -> sympy.Matrix:
+    """d(expressions)/dw, which must not depend on the states or inputs (affine in w)."""
+    jacobian = sympy.Matrix(list(expressions)).jacobian(list(w))
+    if jacobian.free_symbols & set(others):
+        raise ValueError("the model is not affine in the road geometry: the C layout assumes it")
+    return jacobian
+
+
+def symbolic_blocks() -> tuple[list[sympy.Symbol], dict[str, sympy.Matrix], dict]:
+    """The parameter symbols (PARAMETERS order), every block of BLOCKS and every block of
+    GEOMETRY_BLOCKS as sympy matrices."""
     p = [sympy.Symbol(f"p[{k}]", real=True) for k in range(len(PARAMETERS))]
     values = {spec.name: symbol for spec, symbol in zip(PARAMETERS, p)}
     forces = equations.TruckForces(values, functions=sympy)
@@ -131,7 +160,15 @@ def symbolic_blocks() -> tuple[list[sympy.Symbol], dict[str, sympy.Matrix]]:
         "roll": sympy.Matrix(list(forces.roll_stability_margin())),
     }
     _check_shapes(blocks, BLOCKS)
-    return p, blocks
+    # A second evaluation with symbols for w: blocks above are those of the model without it.
+    w = np.array(sympy.symbols(f"w0:{N_GEO}", real=True), dtype=object)
+    geometry = {
+        "Fw": _geometry_jacobian(forces.generalised_forces(x, u, e, w), w, everything),
+        "Dzw": _geometry_jacobian(forces.tyre_forces(x, u), w, everything),
+        "Dyw": _geometry_jacobian(forces.diagnostics(x, u, w), w, everything),
+    }
+    _check_shapes(geometry, GEOMETRY_BLOCKS)
+    return p, blocks, geometry
 
 
 def _check_shapes(blocks: dict[str, sympy.Matrix], shapes: dict[str, tuple[int, int]]) -> None:
@@ -185,12 +222,14 @@ def block_entries(blocks: dict[str, sympy.Matrix]) -> list[tuple[str, sympy.Expr
     return entries
 
 
-def model_function(blocks: dict[str, sympy.Matrix]) -> str:
-    """C: void model_blocks(const double *p, ModelBlocks *out) filling the non-zero entries."""
+def model_function(blocks: dict[str, sympy.Matrix], name: str, struct: str, reduced) -> str:
+    """C: void NAME(const double *p, STRUCT *out) filling the non-zero entries of the blocks
+    (reduced: the _cse of their block_entries)."""
     return c_function(
-        "static void model_blocks(const double *p, ModelBlocks *out)",
+        f"static void {name}(const double *p, {struct} *out)",
         block_entries(blocks),
         ["memset(out, 0, sizeof *out);"],
+        reduced,
     )
 
 
@@ -238,10 +277,12 @@ static const ParameterRange PARAMETER_RANGE[N_PARAMETERS] = {{
 
 
 def stepping_constants(max_abs_crossfall: float, tyre_force_slots: list[int]) -> str:
-    """The stepper's constants (vehicle_fmi/stepper.py, road_delay.py) and the outputs bounded
-    by MAX_TYRE_FORCE_N, in the order the stepper checks them."""
+    """The stepper's constants (vehicle_fmi/stepper.py, road_delay.py, road_geometry.py) and the
+    outputs bounded by MAX_TYRE_FORCE_N, in the order the stepper checks them."""
     slots = ", ".join(str(slot) for slot in tyre_force_slots)
     return f"""static const double MAX_ABS_CROSSFALL = {_c_double(max_abs_crossfall)};
+static const double GEOMETRY_MAX_ABS_CROSSFALL = {_c_double(GEOMETRY_MAX_ABS_CROSSFALL)};
+static const double MAX_ABS_CURVATURE_1_M = {_c_double(MAX_ABS_CURVATURE_1_M)};
 static const double MAX_ROAD_HEIGHT_M = {_c_double(MAX_ROAD_HEIGHT_M)};
 static const double LIFTOFF_MARGIN = {_c_double(LIFTOFF_MARGIN)};
 static const double LIFTOFF_SUBSTEP_S = {_c_double(LIFTOFF_SUBSTEP_S)};
@@ -265,6 +306,21 @@ def value_references(model: str) -> dict[str, int]:
     return {variable.name: vr for vr, variable in slave.vars.items()}
 
 
+def geometry_references(refs: dict[str, int], outputs: list[str]) -> tuple[int, int]:
+    """The value references of the road geometry inputs (vehicle_fmi/slave.py, GEOMETRY_INPUTS),
+    checking that they come after every other variable (the face tells inputs, parameters and
+    outputs apart by their ranges)."""
+    names = [name for name, _, _ in GEOMETRY_VARIABLES]
+    missing = [name for name in names if name not in refs]
+    if missing:
+        raise ValueError(f"the Python FMU has no input {', '.join(missing)}")
+    others = [vr for name, vr in refs.items() if name not in names]
+    crossfall, curvature = (refs[name] for name in names)
+    if min(crossfall, curvature) <= max(others) or refs[outputs[-1]] != max(others):
+        raise ValueError("the road geometry inputs are not the last variables, after the outputs")
+    return crossfall, curvature
+
+
 def first_references(refs: dict[str, int], names: list[str], outputs: list[str]) -> tuple:
     """The value references of the first parameter and the first output, checking that the
     parameters and the outputs are each numbered consecutively."""
@@ -277,13 +333,92 @@ def first_references(refs: dict[str, int], names: list[str], outputs: list[str])
 
 
 # ----- Truck9DoF ----------------------------------------------------------------------------------
+def _truck_disturbed() -> dict:
+    """Table C.1 disturbed: crossfall, a load offset, anti-roll bars, another speed."""
+    values = {spec.name: spec.default for spec in PARAMETERS}
+    values.update(crossfall=0.04, eccentricity=0.1, k_arb_f=2e5, k_arb_r=1e5, speed=15.0)
+    return values
+
+
+def _compare(ours: dict, eq, what: str, where: str) -> None:
+    """Each of ours within 1e-9 of the largest entry (at least 1) of eq's attribute."""
+    for name, value in ours.items():
+        theirs = np.asarray(getattr(eq, name), dtype=float)
+        value = np.asarray(value, dtype=float)
+        scale = max(float(np.max(np.abs(theirs), initial=0.0)), 1.0)
+        if value.shape != theirs.shape or not np.max(np.abs(value - theirs)) <= 1e-9 * scale:
+            raise ValueError(
+                f"the generated {name} of {what} differs from {type(eq).__name__}.{name}"
+                f" ({where}): fmu_src/native/generate.py no longer follows the Python model"
+            )
+
+
+def _assembled(blocks: dict, geometry: dict) -> dict:
+    """The first-order model as linear_vehicle.h assembles it from the blocks (numpy's solves
+    in place of linalg.h's), named as the Python models' attributes."""
+    n_p, n_a, w = blocks["K"].shape[0], blocks["Rx"].shape[0], blocks["Fu"].shape[1]
+    n_geo = geometry["Fw"].shape[1]
+    inverse = np.linalg.inv(blocks["M"])
+
+    def stacked(top, middle, bottom):
+        return np.vstack([top, inverse @ middle, bottom])
+
+    return {
+        "A": stacked(blocks["K"], blocks["Fx"], blocks["Rx"]),
+        "B": stacked(np.zeros((n_p, w)), blocks["Fu"], np.zeros((n_a, w))),
+        "c": stacked(np.zeros((n_p, 1)), blocks["f0"], blocks["r0"])[:, 0],
+        "tyre_force_input": stacked(np.zeros((n_p, w)), blocks["Fe"], np.zeros((n_a, w))),
+        "Cz": blocks["Cz"],
+        "Dz": blocks["Dz"],
+        "fz0": blocks["fz0"][:, 0],
+        "Cy": blocks["Cy"],
+        "Dy": blocks["Dy"],
+        "y0": blocks["y0"][:, 0],
+        "B_geo": stacked(np.zeros((n_p, n_geo)), geometry["Fw"], np.zeros((n_a, n_geo))),
+        "Dz_geo": geometry["Dzw"],
+        "Dy_geo": geometry["Dyw"],
+    }
+
+
+def _evaluate(entries, reduced, shapes: dict, arguments: str, *values) -> dict:
+    """The row-major blocks a generated function fills, evaluated in Python."""
+    flat = {name: np.zeros(math.prod(shape)) for name, shape in shapes.items()}
+    for (target, _), value in zip(entries, _evaluator(arguments, reduced)(*values)):
+        name, k = re.fullmatch(r"(?:out->)?(\w+)\[(\d+)\]", target).groups()
+        flat[name][int(k)] = value
+    return {name: flat[name].reshape(shape) for name, shape in shapes.items()}
+
+
+def check_truck_against_python(generated: dict, values: dict) -> None:
+    """Evaluate model_blocks and model_geometry as the C does and compare the affine system,
+    the road geometry's included, with TruckEquations' for the same values, to 1e-9 of each
+    matrix (generated: function name -> (blocks, reduced))."""
+    from truck9dof_lib.equations import TruckEquations
+
+    p = np.array([values[spec.name] for spec in PARAMETERS])
+    blocks, geometry = (
+        _evaluate(block_entries(b), reduced, {k: m.shape for k, m in b.items()}, "p", p)
+        for b, reduced in (generated["model_blocks"], generated["model_geometry"])
+    )
+    ours = _assembled(blocks, geometry)
+    _compare(ours, TruckEquations(values), "Truck9DoF", "truck9dof_lib/equations.py")
+
+
 def header() -> str:
     """truck9dof_model.h."""
-    p, blocks = symbolic_blocks()
+    p, blocks, geometry = symbolic_blocks()
+    generated = {
+        "model_blocks": (blocks, _cse(e for _, e in block_entries(blocks))),
+        "model_geometry": (geometry, _cse(e for _, e in block_entries(geometry))),
+    }
+    defaults = {spec.name: spec.default for spec in PARAMETERS}
+    for values in (defaults, _truck_disturbed()):
+        check_truck_against_python(generated, values)
     refs = value_references("Truck9DoF")
     names = [spec.name for spec in PARAMETERS]
     outputs = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr", *equations.DIAGNOSTICS, "liftoff_time"]
     first_parameter, first_output = first_references(refs, names, outputs)
+    vr_crossfall, vr_curvature = geometry_references(refs, outputs)
     return f"""/* Generated by fmu_src/native/generate.py from truck9dof_lib: do not edit. */
 #ifndef TRUCK9DOF_MODEL_H
 #define TRUCK9DOF_MODEL_H
@@ -302,6 +437,10 @@ def header() -> str:
 #define VR_ROAD_RIGHT {refs["road_right"]}
 #define VR_FIRST_PARAMETER {first_parameter}
 #define VR_FIRST_OUTPUT {first_output}
+#define VR_ROAD_CROSSFALL {vr_crossfall}
+#define VR_ROAD_CURVATURE {vr_curvature}
+#define N_STATIONS {N_GEO // 2} /* road geometry stations: the axles */
+#define N_GEO {N_GEO}
 #define CROSSFALL {names.index("crossfall")}
 #define SPEED {names.index("speed")}
 #define WHEELBASE_A {names.index("a")}
@@ -323,7 +462,15 @@ typedef struct {{
 {block_struct(BLOCKS)}
 }} ModelBlocks;
 
-{model_function(blocks)}
+{model_function(blocks, "model_blocks", "ModelBlocks", generated["model_blocks"][1])}
+
+/* What the road geometry w (crossfall change, curvature of the front, then of the rear axle)
+ * adds per unit, row-major (generate.py, GEOMETRY_BLOCKS). */
+typedef struct {{
+{block_struct(GEOMETRY_BLOCKS)}
+}} GeometryBlocks;
+
+{model_function(geometry, "model_geometry", "GeometryBlocks", generated["model_geometry"][1])}
 
 #endif
 """
@@ -397,7 +544,10 @@ class SymbolicParts:
         if forces.coupling_load is not None:
             forces.coupling_load = load(forces.coupling_load)
         self.forces = forces
-        self.blocks = multiaxle_blocks(forces)
+        mats = forces.matrices()
+        self.blocks = multiaxle_blocks(forces, mats)
+        self.geometry = multiaxle_geometry(forces, mats)
+        self.stations = station_offsets(forces)
         k_design, f_design = self.design
         self.n_design = f_design.shape[0]
         #: stage -> [(C target, expression)], and the stage's _cse
@@ -407,18 +557,19 @@ class SymbolicParts:
             + [(f"f[{k}]", e) for k, e in enumerate(f_design) if e != 0],
             "loads": [(str(s), e) for s, e in zip(self.L, self.load_values)],
             "blocks": block_entries(self.blocks),
+            "stations": [(f"offsets[{k}]", e) for k, e in enumerate(self.stations)],
+            "geometry": block_entries(self.geometry),
         }
         self.reduced = {
             stage: _cse(e for _, e in entries) for stage, entries in self.entries.items()
         }
 
 
-def multiaxle_blocks(forces) -> dict[str, sympy.Matrix]:
+def multiaxle_blocks(forces, mats: dict) -> dict[str, sympy.Matrix]:
     """VehicleEquations' first-order form (multiaxle_lib/equations.py: __init__ and
     _diagnostics) as the blocks of the truck's layout, the mass matrix not inverted:
     x = [positions (q without y), velocities (q'), dynamic lateral tyre forces], u = road
-    heights under the wheels, e = extra tyre forces (lift-off)."""
-    mats = forces.matrices()
+    heights under the wheels, e = extra tyre forces (lift-off); mats: forces.matrices()."""
     parts, rows = forces.parts, forces.rows
     idx = list(forces.position_index)
     n_p, n_q, n_a = len(idx), forces.n_q, forces.n_axles
@@ -480,6 +631,32 @@ def multiaxle_blocks(forces) -> dict[str, sympy.Matrix]:
     }
 
 
+def multiaxle_geometry(forces, mats: dict) -> dict[str, sympy.Matrix]:
+    """What the road geometry w (crossfall change, curvature at each station) adds, as
+    VehicleEquations composes it (__init__: B_geo = M^-1 Gq on the velocities; _diagnostics:
+    Dz_geo, and Dy_geo's lateral reaction rows at the Fy outputs), in the layout of the
+    truck's GEOMETRY_BLOCKS; mats: forces.matrices()."""
+    parts, n_a = forces.parts, forces.n_axles
+    n_geo = 2 * forces.n_stations
+    n_diagnostics = 2 * len(parts.bodies) + n_a + (parts.coupling is not None)  # _diagnostics
+    first_fy = 2 * len(parts.bodies)  # the Fy rows follow each body's roll and pitch
+    dy = sympy.zeros(n_diagnostics, n_geo)
+    dy[first_fy : first_fy + n_a, :] = sympy.Matrix(forces.lateral_reaction_rows().tolist())
+    return {
+        "Fw": sympy.Matrix(mats["Gq"].tolist()),
+        "Dzw": sympy.zeros(2 * n_a, n_geo),
+        "Dyw": dy,
+    }
+
+
+def station_offsets(forces) -> list:
+    """VehicleEquations.station_offsets_m on symbols: the axles behind the first, then each
+    body's CoG, a CoG ahead of the first axle clamped to it (the FMU cannot look ahead)."""
+    first = forces.parts.axles[0].x
+    axles = [axle.x - first for axle in forces.parts.axles]
+    return axles + [sympy.Max(0, body.x - first) for body in forces.parts.bodies]
+
+
 def _evaluator(arguments: str, reduced):
     """A float function of the argument vectors (named as the symbols' vectors, e.g. "p, b")
     evaluating a _cse result: the generated stage in Python, for check_against_python."""
@@ -496,57 +673,33 @@ def _evaluator(arguments: str, reduced):
 
 def check_against_python(stages: SymbolicParts, vehicle, values: dict) -> None:
     """Evaluate the generated stages as the C does (numpy's solves in place of linalg.h's) and
-    compare the affine system with VehicleEquations' for the same values, to 1e-9 of each
-    matrix."""
+    compare the affine system, the road geometry's and its stations included, with
+    VehicleEquations' for the same values, to 1e-9 of each matrix."""
     from multiaxle_lib.equations import VehicleEquations
 
     eq = VehicleEquations(vehicle.parts(values), values)
 
-    def scatter(stage: str, arrays: dict, *arguments) -> None:
-        results = _evaluator("p, b, qd, L", stages.reduced[stage])(*arguments)
-        for (target, _), value in zip(stages.entries[stage], results):
-            name, k = re.fullmatch(r"(?:out->)?(\w+)\[(\d+)\]", target).groups()
-            arrays[name][int(k)] = value
+    def evaluate(stage: str, shapes: dict, *arguments) -> dict:
+        return _evaluate(
+            stages.entries[stage], stages.reduced[stage], shapes, "p, b, qd, L", *arguments
+        )
+
+    def shapes(blocks: dict) -> dict:
+        return {name: matrix.shape for name, matrix in blocks.items()}
 
     n_d = stages.n_design
-    shapes = {name: matrix.shape for name, matrix in stages.blocks.items()}
     p = np.array([values[s.name] for s in vehicle.parameters])
-    b, loads = {"b": np.zeros(len(stages.b))}, {"L": np.zeros(len(stages.L))}
-    design = {"K": np.zeros(n_d * n_d), "f": np.zeros(n_d)}
-    flat = {name: np.zeros(rows * columns) for name, (rows, columns) in shapes.items()}
-    scatter("bodies", b, p, None, None, None)
-    scatter("design", design, p, b["b"], None, None)
-    qd = np.linalg.solve(design["K"].reshape(n_d, n_d), design["f"])
-    scatter("loads", loads, p, b["b"], qd, None)
-    scatter("blocks", flat, p, b["b"], None, loads["L"])
-    blocks = {name: flat[name].reshape(shape) for name, shape in shapes.items()}
-    n_p, n_a, w = blocks["K"].shape[0], blocks["Rx"].shape[0], blocks["Fu"].shape[1]
-    inverse = np.linalg.inv(blocks["M"])
-
-    def stacked(top, middle, bottom):
-        return np.vstack([top, inverse @ middle, bottom])
-
-    ours = {
-        "A": stacked(blocks["K"], blocks["Fx"], blocks["Rx"]),
-        "B": stacked(np.zeros((n_p, w)), blocks["Fu"], np.zeros((n_a, w))),
-        "c": stacked(np.zeros((n_p, 1)), blocks["f0"], blocks["r0"])[:, 0],
-        "tyre_force_input": stacked(np.zeros((n_p, w)), blocks["Fe"], np.zeros((n_a, w))),
-        "Cz": blocks["Cz"],
-        "Dz": blocks["Dz"],
-        "fz0": blocks["fz0"][:, 0],
-        "Cy": blocks["Cy"],
-        "Dy": blocks["Dy"],
-        "y0": blocks["y0"][:, 0],
-    }
-    for name, value in ours.items():
-        theirs = np.asarray(getattr(eq, name), dtype=float)
-        scale = max(float(np.max(np.abs(theirs))), 1.0)
-        if value.shape != theirs.shape or not np.max(np.abs(value - theirs)) <= 1e-9 * scale:
-            raise ValueError(
-                f"the generated {name} of {vehicle.name} differs from VehicleEquations.{name}"
-                " (multiaxle_lib/equations.py): fmu_src/native/generate.py, multiaxle_blocks,"
-                " no longer follows the Python composition"
-            )
+    b = evaluate("bodies", {"b": (len(stages.b),)}, p, None, None, None)["b"]
+    design = evaluate("design", {"K": (n_d, n_d), "f": (n_d,)}, p, b, None, None)
+    qd = np.linalg.solve(design["K"], design["f"])
+    loads = evaluate("loads", {"L": (len(stages.L),)}, p, b, qd, None)["L"]
+    blocks = evaluate("blocks", shapes(stages.blocks), p, b, None, loads)
+    geometry = evaluate("geometry", shapes(stages.geometry), p, b, None, loads)
+    ours = _assembled(blocks, geometry)
+    offsets = evaluate("stations", {"offsets": (len(stages.stations),)}, p, b, None, None)
+    ours["station_offsets_m"] = offsets["offsets"]
+    where = "multiaxle_lib/equations.py, as generate.py's multiaxle_blocks composes it"
+    _compare(ours, eq, vehicle.name, where)
 
 
 def _disturbed(vehicle) -> dict:
@@ -567,6 +720,11 @@ def _disturbed(vehicle) -> dict:
     return values
 
 
+def _cog_ahead(vehicle) -> dict:
+    """Defaults with the first body's CoG ahead of the first axle (its station clamped)."""
+    return dict(vehicle.defaults, **{f"{vehicle.body_names[0]}_x": -0.5})
+
+
 def multiaxle_header(model: str) -> str:
     """multiaxle_model.h of the N-axle vehicle whose FMU script is fmu_src/<model>.py."""
     script = importlib.import_module(model)
@@ -576,7 +734,7 @@ def multiaxle_header(model: str) -> str:
     from multiaxle_lib.model import MAX_ABS_CROSSFALL as MULTI_MAX_ABS_CROSSFALL
 
     stages = SymbolicParts(vehicle)
-    for values in (dict(vehicle.defaults), _disturbed(vehicle)):
+    for values in (dict(vehicle.defaults), _disturbed(vehicle), _cog_ahead(vehicle)):
         check_against_python(stages, vehicle, values)
     eq = VehicleEquations(vehicle.parts(vehicle.defaults), vehicle.defaults)
     specs = vehicle.parameters
@@ -584,13 +742,16 @@ def multiaxle_header(model: str) -> str:
     diagnostics = [name for name, _, _ in eq.diagnostic_specs]
     outputs = [*eq.wheel_names, *diagnostics, "liftoff_time"]
     refs = value_references(model)
-    declared = [v for v in refs if refs[v] >= refs[outputs[0]]]
+    geometry_names = {name for name, _, _ in GEOMETRY_VARIABLES}
+    declared = [v for v in refs if refs[v] >= refs[outputs[0]] and v not in geometry_names]
     if declared != outputs:
         raise ValueError(f"{model}'s outputs are {declared}, the equations' {outputs}")
     first_parameter, first_output = first_references(refs, names, outputs)
+    vr_crossfall, vr_curvature = geometry_references(refs, outputs)
     n_axles = vehicle.n_axles
     n_design = stages.n_design
     shapes = {name: matrix.shape for name, matrix in stages.blocks.items()}
+    geometry_shapes = {name: matrix.shape for name, matrix in stages.geometry.items()}
     n_states = shapes["K"][1]
 
     def indices(pattern: str) -> str:
@@ -616,8 +777,17 @@ def multiaxle_header(model: str) -> str:
             " ModelBlocks *out)",
             ["(void)p, (void)b, (void)L;", "memset(out, 0, sizeof *out);"],
         ),
+        "stations": (
+            "static void model_stations(const double *p, const double *b, double *offsets)",
+            ["(void)p, (void)b;"],
+        ),
+        "geometry": (
+            "static void model_geometry(const double *p, const double *b, const double *L,"
+            " GeometryBlocks *out)",
+            ["(void)p, (void)b, (void)L;", "memset(out, 0, sizeof *out);"],
+        ),
     }
-    bodies, design, loads, blocks = (
+    bodies, design, loads, blocks, stations, geometry = (
         c_function(signature, stages.entries[stage], first, stages.reduced[stage])
         for stage, (signature, first) in functions.items()
     )
@@ -647,6 +817,11 @@ def multiaxle_header(model: str) -> str:
 #define VR_ROAD_RIGHT {refs["road_right"]}
 #define VR_FIRST_PARAMETER {first_parameter}
 #define VR_FIRST_OUTPUT {first_output}
+#define VR_ROAD_CROSSFALL {vr_crossfall}
+#define VR_ROAD_CURVATURE {vr_curvature}
+#define N_BODIES {len(vehicle.body_names)}
+#define N_STATIONS {stages.forces.n_stations} /* road geometry stations: the axles, then the CoGs */
+#define N_GEO {2 * stages.forces.n_stations}
 #define CROSSFALL {names.index("crossfall")}
 #define SPEED {names.index("speed")}
 
@@ -677,6 +852,17 @@ typedef struct {{
 {loads}
 
 {blocks}
+
+/* What the road geometry w (crossfall change, curvature at each station) adds per unit,
+ * row-major (generate.py, multiaxle_geometry). */
+typedef struct {{
+{block_struct(geometry_shapes)}
+}} GeometryBlocks;
+
+/* The stations' distances behind the first axle [m] (N_STATIONS). */
+{stations}
+
+{geometry}
 
 #endif
 """

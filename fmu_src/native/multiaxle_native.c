@@ -11,9 +11,11 @@
  * axles, each reading the first axle's road staircase through a delay line of its own; the usual
  * step one matrix-vector product with a matrix kept for its (step, split of every delayed axle);
  * RK4 sub-steps with unilateral tyres over the pieces between all the switch points near
- * lift-off; the same statuses for bad input (docs/fmi.md, docs/semitrailer.md). The delay line,
- * the linear model and the FMI face are the truck's (delay_line.h, linear_vehicle.h,
- * vehicle_face.h).
+ * lift-off; the same statuses for bad input (docs/fmi.md, docs/semitrailer.md). The road
+ * geometry inputs reach every axle and every body's CoG (its station clamped at the first axle)
+ * through delay lines of their own and add their own exact contribution, the lift-off steps cut
+ * at their switch points too (vehicle_fmi/road_geometry.py). The delay line, the linear model,
+ * the geometry and the FMI face are the truck's (delay_line.h, linear_vehicle.h, vehicle_face.h).
  */
 
 #include "fmi2_common.h"
@@ -46,15 +48,21 @@ typedef struct {
     double G[ROWS * OPERAND];
     double key[1 + N_DELAYED];
     GammaCache gammas;
+    /* the road geometry (after the rest: the usual step's data keep their places) */
+    double road_crossfall, road_curvature, initial_road_crossfall;
+    double model_p[N_PARAMETERS]; /* p with the initial road_crossfall in 'crossfall' */
+    double station_delays_s[N_STATIONS - 1]; /* the geometry's: delayed axles, then the CoGs */
+    GeometryDrive geometry;
 } Vehicle;
 
 #define VEHICLE Vehicle
-static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, double right, char *why,
-    size_t size);
+static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, double right,
+    double crossfall_change, double curvature, char *why, size_t size);
 
 static void vehicle_release(Vehicle *v)
 {
     for (int a = 0; a < N_DELAYED; a++) delay_free(&v->delay[a]);
+    geometry_release(&v->geometry);
     free(v->ends);
 }
 
@@ -65,7 +73,7 @@ static void vehicle_release(Vehicle *v)
 /* Every reason the parameter set is unusable, each naming the parameter at fault. */
 static int parameter_problems(const Vehicle *v, char *out, size_t size)
 {
-    const double *p = v->p;
+    const double *p = v->model_p;
     if (range_problems(p, out, size)) return 1;
     char problem[512], a[64], b[64];
     if (fabs(p[CROSSFALL]) > MAX_ABS_CROSSFALL) {
@@ -109,28 +117,31 @@ static int check_stands(const Vehicle *v, const double *forces, const char *what
         "ParameterError: %s cannot stand: its static equilibrium puts wheel %s at %.4g N (<= 0 N);"
         " check the load offsets (eccentricities), the 'crossfall' (= %s), the CoG heights and the"
         " tracks",
-        what, WHEEL_NAMES[lowest], forces[lowest], repr(cf, sizeof cf, v->p[CROSSFALL]));
+        what, WHEEL_NAMES[lowest], forces[lowest], repr(cf, sizeof cf, v->model_p[CROSSFALL]));
     return 1;
 }
 
-/* VehicleEquations (multiaxle_lib/equations.py) and MultiAxleStepper's model for the parameters:
- * the bodies, the design loads, the blocks, A, B, c, E, the output map and the rest state. An
- * error is "<Python exception type>: <message>", as the pythonfmu vehicle reports it. */
+/* VehicleEquations (multiaxle_lib/equations.py) and MultiAxleStepper's model for model_p: the
+ * bodies, the design loads, the blocks, A, B, c, E, the geometry's B_geo, D_geo and stations,
+ * the output map and the rest state. An error is "<Python exception type>: <message>", as the
+ * pythonfmu vehicle reports it. */
 static int build_model(Vehicle *v, char *error, size_t size)
 {
     static const char *const kind = "ParameterError: ";
     strcpy(error, kind);
     if (parameter_problems(v, error + strlen(kind), size - strlen(kind))) return -1;
-    double body[N_BODY_VALUES], qd[N_DESIGN], loads[N_LOADS];
+    const double *p = v->model_p;
+    double body[N_BODY_VALUES], qd[N_DESIGN], loads[N_LOADS], offsets[N_STATIONS];
     double *design = malloc(sizeof(double) * N_DESIGN * N_DESIGN);
     ModelBlocks *m = malloc(sizeof *m);
+    GeometryBlocks *geometry = malloc(sizeof *geometry);
     int status = -1;
-    if (design == NULL || m == NULL) {
+    if (design == NULL || m == NULL || geometry == NULL) {
         snprintf(error, size, "MemoryError: out of memory");
         goto done;
     }
-    model_bodies(v->p, body);
-    model_design(v->p, body, design, qd);
+    model_bodies(p, body);
+    model_design(p, body, design, qd);
     if (solve(N_DESIGN, design, qd, 1) != 0) {
         snprintf(error, size,
             "ParameterError: the set-up of %s has no static equilibrium (Singular matrix): check that"
@@ -138,9 +149,11 @@ static int build_model(Vehicle *v, char *error, size_t size)
             VEHICLE_NAME);
         goto done;
     }
-    model_loads(v->p, body, qd, loads);
-    model_blocks(v->p, body, loads, m);
-    if (linear_assemble(&v->model, m) != 0) { /* np.linalg.inv of the mass matrix */
+    model_loads(p, body, qd, loads);
+    model_blocks(p, body, loads, m);
+    model_geometry(p, body, loads, geometry);
+    if (linear_assemble(&v->model, m) != 0 || linear_assemble_geometry(&v->model, m, geometry) != 0) {
+        /* np.linalg.inv of the mass matrix */
         snprintf(error, size,
             "ParameterError: the set-up of %s has no static equilibrium (Singular matrix): check that"
             " every body stands on its axles and the coupling",
@@ -159,11 +172,14 @@ static int build_model(Vehicle *v, char *error, size_t size)
         goto done;
     }
     if (check_stands(v, v->model.out_rest, "the set-up", error, size)) goto done;
-    for (int a = 0; a < N_DELAYED; a++) v->delays_s[a] = (v->p[X_AXLE[a + 1]] - v->p[X_AXLE[0]]) / v->p[SPEED];
+    for (int a = 0; a < N_DELAYED; a++) v->delays_s[a] = (p[X_AXLE[a + 1]] - p[X_AXLE[0]]) / p[SPEED];
+    model_stations(p, body, offsets);
+    for (int s = 1; s < N_STATIONS; s++) v->station_delays_s[s - 1] = offsets[s] / p[SPEED];
     status = 0;
 done:
     free(design);
     free(m);
+    free(geometry);
     return status;
 }
 
@@ -174,15 +190,22 @@ static void publish(Vehicle *v, const double *values)
     v->min_force = lowest_wheel_force(values);
 }
 
-/* At rest on the initial road heights under every wheel (MultiAxleStepper.start). */
+/* At rest on the initial road heights under every wheel, and the initial curvature at every
+ * station (its crossfall is the model's: no change) (MultiAxleStepper.start). */
 static int start(Vehicle *v, char *error, size_t size)
 {
-    double road[N_WHEELS];
+    double road[N_WHEELS], w[N_GEO];
     for (int i = 0; i < N_AXLES; i++) {
         road[2 * i] = v->road_left;
         road[2 * i + 1] = v->road_right;
     }
-    linear_static_deviation(&v->model, road, v->d);
+    int geometry = geometry_start(&v->geometry, v->station_delays_s, 0.0, v->road_curvature, w);
+    if (geometry < 0) {
+        snprintf(error, size, "MemoryError: out of memory");
+        return -1;
+    }
+    const double *initial = geometry ? w : NULL;
+    linear_static_deviation(&v->model, road, initial, v->d);
     memset(v->operand, 0, sizeof v->operand);
     v->operand[OPERAND - 1] = 1.0;
     for (int a = 0; a < N_DELAYED; a++)
@@ -194,13 +217,12 @@ static int start(Vehicle *v, char *error, size_t size)
     v->gammas.count = v->gammas.next = 0;
     v->liftoff_s = 0.0;
     double unclipped[N_WHEELS];
-    linear_wheel_forces(&v->model, v->d, road, unclipped);
-    char what[160], l[64], r[64];
-    snprintf(what, sizeof what, "the initial road (%s, %s) m", repr(l, sizeof l, v->road_left),
-        repr(r, sizeof r, v->road_right));
+    linear_wheel_forces(&v->model, v->d, road, initial, unclipped);
+    char what[512];
+    initial_road_words(what, sizeof what, v->road_left, v->road_right, v->road_curvature, v->model_p[SPEED]);
     if (check_stands(v, unclipped, what, error, size)) return -1;
     double values[N_Y];
-    linear_outputs(&v->model, v->d, road, values);
+    linear_outputs(&v->model, v->d, road, initial, values);
     publish(v, values);
     return 0;
 }
@@ -211,6 +233,7 @@ static int model_prepare(fmi2Component c, char *error, size_t size)
     Vehicle *v = c;
     if (v->base.phase == STEPPING || v->prepared) return 0;
     if (initial_road_problem(v->road_left, v->road_right, error, size)) return -1;
+    if (initial_geometry(v, error, size)) return -1;
     if (build_model(v, error, size) != 0 || start(v, error, size) != 0) return -1;
     v->prepared = 1;
     return 0;
@@ -218,40 +241,22 @@ static int model_prepare(fmi2Component c, char *error, size_t size)
 
 /* ----- stepping (vehicle_fmi/multi_stepper.py) ------------------------------------------------ */
 
-static int ascending(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* RK4 over each piece between the switch points of all delayed axles, with unilateral tyre
- * contact. 0; -1 with why filled when the result is not finite or a tyre force is beyond any
- * tyre's; -2 out of memory. */
+/* RK4 over each piece between the switch points of all delayed axles (and geometry stations,
+ * when active), with unilateral tyre contact. 0; -1 with why filled when the result is not
+ * finite or a tyre force is beyond any tyre's; -2 out of memory. */
 static int step_with_liftoff(Vehicle *v, double time_s, double step_s, double left, double right,
-    const int *counts, char *why, size_t size)
+    const int *counts, int geometry, char *why, size_t size)
 {
-    size_t n_ends = 1;
-    for (int a = 0; a < N_DELAYED; a++) n_ends += (size_t)counts[a];
-    if (n_ends > v->ends_capacity) {
-        double *grown = realloc(v->ends, n_ends * sizeof(double));
-        if (grown == NULL) return -2;
-        v->ends = grown;
-        v->ends_capacity = n_ends;
-    }
-    size_t k = 0;
-    for (int a = 0; a < N_DELAYED; a++)
-        for (int i = 0; i < counts[a]; i++) v->ends[k++] = v->delay[a].pieces[i].end;
-    v->ends[k++] = step_s;
-    qsort(v->ends, k, sizeof(double), ascending);
-    size_t unique = 0;
-    for (size_t i = 0; i < k; i++)
-        if (unique == 0 || v->ends[i] != v->ends[unique - 1]) v->ends[unique++] = v->ends[i];
-    double d[N], road[N_WHEELS] = {0};
+    int unique = switch_points(v->delay, counts, N_DELAYED, geometry ? &v->geometry : NULL, step_s, &v->ends,
+        &v->ends_capacity);
+    if (unique < 0) return -2;
+    double d[N], road[N_WHEELS] = {0}, w[N_GEO];
+    const double *piece_w = geometry ? w : NULL;
     memcpy(d, v->d, sizeof d);
     road[0] = left;
     road[1] = right;
     double begin = 0.0, airborne = 0.0;
-    for (size_t e = 0; e < unique; e++) {
+    for (int e = 0; e < unique; e++) {
         double end = v->ends[e];
         for (int a = 0; a < N_DELAYED; a++) { /* the piece covering [begin, end] */
             const Piece *pieces = v->delay[a].pieces;
@@ -260,12 +265,13 @@ static int step_with_liftoff(Vehicle *v, double time_s, double step_s, double le
             road[2 * (a + 1)] = pieces[i].left;
             road[2 * (a + 1) + 1] = pieces[i].right;
         }
+        if (geometry) geometry_values_at(&v->geometry, end, w);
         double duration = end - begin;
-        if (duration > 0.0) linear_substeps(&v->model, d, road, duration, &airborne);
+        if (duration > 0.0) linear_substeps(&v->model, d, road, piece_w, duration, &airborne);
         begin = end;
     }
     double values[N_Y];
-    linear_outputs(&v->model, d, road, values);
+    linear_outputs(&v->model, d, road, piece_w, values);
     if (linear_result_problem(d, values, time_s + step_s, left, right, why, size) != 0) return -1;
     memcpy(v->d, d, sizeof d);
     v->liftoff_s += airborne;
@@ -273,11 +279,11 @@ static int step_with_liftoff(Vehicle *v, double time_s, double step_s, double le
     return 0;
 }
 
-/* Advance from time_s by step_s with the first axle's heights held at (left, right); the delayed
- * axles read their part of the stored staircase. 0; -1, the step discarded, with why filled; -2
- * out of memory. */
-static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, double right, char *why,
-    size_t size)
+/* Advance from time_s by step_s with the first axle's heights held at (left, right) and its
+ * geometry at (crossfall_change, curvature); the delayed axles and stations read their part of
+ * the stored staircases. 0; -1, the step discarded, with why filled; -2 out of memory. */
+static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, double right,
+    double crossfall_change, double curvature, char *why, size_t size)
 {
     if (step_too_long(step_s, why, size)) return -1;
     int counts[N_DELAYED], fast = v->min_force > v->model.margin_n;
@@ -286,6 +292,8 @@ static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, d
         if (counts[a] < 0) return -2;
         if (counts[a] > 2) fast = 0;
     }
+    int geometry = geometry_advance(&v->geometry, time_s, step_s, crossfall_change, curvature);
+    if (geometry < 0) return -2;
     if (fast) {
         double *operand = v->operand, key[1 + N_DELAYED];
         memcpy(operand, v->d, sizeof v->d);
@@ -322,9 +330,17 @@ static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, d
             for (int j = 0; j < OPERAND; j++) value += row[j] * operand[j];
             v->result[i] = value;
         }
+        int piecewise = 0; /* a station's geometry switches more than once in the step */
+        if (geometry) {
+            double added[ROWS];
+            piecewise = geometry_contribution(&v->model, &v->geometry, step_s, added);
+            if (piecewise < 0) return -2;
+            if (!piecewise)
+                for (int i = 0; i < ROWS; i++) v->result[i] += added[i];
+        }
         const double *values = v->result + N;
         double lowest;
-        if (linear_fast_accepted(&v->model, values, &lowest)) {
+        if (!piecewise && linear_fast_accepted(&v->model, values, &lowest)) {
             memcpy(v->d, v->result, sizeof v->d);
             memcpy(v->outputs, values, N_Y * sizeof(double));
             v->outputs[N_Y] = v->liftoff_s;
@@ -332,5 +348,5 @@ static int vehicle_step(Vehicle *v, double time_s, double step_s, double left, d
             return 0;
         }
     }
-    return step_with_liftoff(v, time_s, step_s, left, right, counts, why, size);
+    return step_with_liftoff(v, time_s, step_s, left, right, counts, geometry, why, size);
 }

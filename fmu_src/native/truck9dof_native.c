@@ -8,7 +8,9 @@
  * (fmu_src/vehicle_fmi/slave.py and stepper.py): parameter checks with the same messages,
  * static loads in initialisation mode, exact stepping by the matrix exponential with the
  * wheelbase delay cut into its constant pieces, RK4 sub-steps with unilateral tyres near
- * lift-off, and the same statuses for bad input (docs/fmi.md). What it shares with the N-axle
+ * lift-off, and the same statuses for bad input (docs/fmi.md). The road geometry inputs
+ * (road_crossfall, road_curvature) reach the rear axle through a delay line of their own and add
+ * their own exact contribution (vehicle_fmi/road_geometry.py). What it shares with the N-axle
  * vehicles (multiaxle_native.c) is in delay_line.h, linear_vehicle.h and vehicle_face.h.
  */
 
@@ -41,20 +43,34 @@ typedef struct {
     double G[LENGTH * OPERAND];
     double last_step, last_split;
     GammaCache gammas;
+    /* the road geometry (after the rest: the usual step's data keep their places) */
+    double road_crossfall, road_curvature, initial_road_crossfall;
+    double model_p[N_PARAMETERS]; /* p with the initial road_crossfall in 'crossfall' */
+    GeometryDrive geometry;
+    double *ends; /* the switch points of a lift-off step */
+    size_t ends_capacity;
 } Truck;
 
 #define VEHICLE Truck
-static int vehicle_step(Truck *t, double time_s, double step_s, double left, double right, char *why,
-    size_t size);
-static void vehicle_release(Truck *t) { delay_free(&t->delay); }
+static int vehicle_step(Truck *t, double time_s, double step_s, double left, double right,
+    double crossfall_change, double curvature, char *why, size_t size);
+
+static void vehicle_release(Truck *t)
+{
+    delay_free(&t->delay);
+    geometry_release(&t->geometry);
+    free(t->ends);
+}
+
 #include "vehicle_face.h"
 
 /* ----- the model (generated blocks -> first-order matrices) ---------------------------------- */
 
 static int parameter_problems(const Truck *t, char *out, size_t size)
 {
-    if (!range_problems(t->p, out, size) && fabs(t->p[CROSSFALL]) > MAX_ABS_CROSSFALL)
-        crossfall_problem(t->p[CROSSFALL], out, size);
+    const double *p = t->model_p;
+    if (!range_problems(p, out, size) && fabs(p[CROSSFALL]) > MAX_ABS_CROSSFALL)
+        crossfall_problem(p[CROSSFALL], out, size);
     return out[0] != '\0';
 }
 
@@ -67,25 +83,30 @@ static int check_stands(const Truck *t, const double *tyre_forces, const char *w
         if (tyre_forces[i] < tyre_forces[lowest]) lowest = i;
     if (tyre_forces[lowest] > 0.0) return 0;
     char e[64], cf[64];
-    double weight = (t->p[M_S] + t->p[M_UF] + t->p[M_UR]) * t->p[GRAVITY];
+    const double *p = t->model_p; /* the set-up the model is built for, as Python's values */
+    double weight = (p[M_S] + p[M_UF] + p[M_UR]) * p[GRAVITY];
     snprintf(out, size,
         "%s cannot stand: its static equilibrium puts the %s tyre at %.4g N (<= 0 N) against a"
         " weight of %.4g N; check 'eccentricity' (= %s m), 'crossfall' (= %s), 'h_s', 'track_f'"
         " and 'track_r'",
-        what, WHEELS[lowest], tyre_forces[lowest], weight, repr(e, sizeof e, t->p[ECCENTRICITY]),
-        repr(cf, sizeof cf, t->p[CROSSFALL]));
+        what, WHEELS[lowest], tyre_forces[lowest], weight, repr(e, sizeof e, p[ECCENTRICITY]),
+        repr(cf, sizeof cf, p[CROSSFALL]));
     return 1;
 }
 
-/* Build the model for the parameters: A, B, c, E, the output map and the rest state. */
+/* Build the model for model_p: A, B, c, E, the geometry's B_geo and D_geo, the output map and
+ * the rest state. */
 static int build_model(Truck *t, char *error, size_t size)
 {
     if (parameter_problems(t, error, size)) return -1;
+    const double *p = t->model_p;
     ModelBlocks blocks;
     ModelBlocks *m = &blocks;
-    model_blocks(t->p, m);
+    GeometryBlocks geometry;
+    model_blocks(p, m);
+    model_geometry(p, &geometry);
     double roll_stiffness = m->roll[0], overturning = m->roll[1];
-    if (linear_assemble(&t->model, m) != 0) {
+    if (linear_assemble(&t->model, m) != 0 || linear_assemble_geometry(&t->model, m, &geometry) != 0) {
         snprintf(error, size, "the mass matrix is singular: check the masses and inertias");
         return -1;
     }
@@ -104,7 +125,7 @@ static int build_model(Truck *t, char *error, size_t size)
         return -1;
     }
     if (check_stands(t, t->model.out_rest, "the set-up", error, size)) return -1;
-    t->delay_s = (t->p[WHEELBASE_A] + t->p[WHEELBASE_B]) / t->p[SPEED];
+    t->delay_s = (p[WHEELBASE_A] + p[WHEELBASE_B]) / p[SPEED];
     return 0;
 }
 
@@ -115,30 +136,32 @@ static void publish(Truck *t, const double *values)
     t->min_force = lowest_wheel_force(values);
 }
 
-/* At rest on the initial road heights under all four wheels. */
+/* At rest on the initial road heights under all four wheels, and the initial curvature at both
+ * axles (its crossfall is the model's: no change). */
 static int start(Truck *t, char *error, size_t size)
 {
-    double road[4] = {t->road_left, t->road_right, t->road_left, t->road_right};
-    memset(t->buffers, 0, sizeof t->buffers);
-    t->current = 0;
-    double *z = t->buffers[0];
-    linear_static_deviation(&t->model, road, z);
-    z[OPERAND - 1] = 1.0;
-    if (delay_start(&t->delay, t->delay_s, t->road_left, t->road_right) != 0) {
+    double road[4] = {t->road_left, t->road_right, t->road_left, t->road_right}, w[N_GEO];
+    int geometry = geometry_start(&t->geometry, &t->delay_s, 0.0, t->road_curvature, w);
+    if (geometry < 0 || delay_start(&t->delay, t->delay_s, t->road_left, t->road_right) != 0) {
         snprintf(error, size, "out of memory");
         return -1;
     }
+    const double *initial = geometry ? w : NULL;
+    memset(t->buffers, 0, sizeof t->buffers);
+    t->current = 0;
+    double *z = t->buffers[0];
+    linear_static_deviation(&t->model, road, initial, z);
+    z[OPERAND - 1] = 1.0;
     t->last_step = t->last_split = NAN;
     t->gammas.count = t->gammas.next = 0;
     t->liftoff_s = 0.0;
     double unclipped[N_WHEELS];
-    linear_wheel_forces(&t->model, z, road, unclipped);
-    char what[160], l[64], r[64];
-    snprintf(what, sizeof what, "the initial road (%s, %s) m", repr(l, sizeof l, t->road_left),
-        repr(r, sizeof r, t->road_right));
+    linear_wheel_forces(&t->model, z, road, initial, unclipped);
+    char what[512];
+    initial_road_words(what, sizeof what, t->road_left, t->road_right, t->road_curvature, t->model_p[SPEED]);
     if (check_stands(t, unclipped, what, error, size)) return -1;
     double values[N_Y];
-    linear_outputs(&t->model, z, road, values);
+    linear_outputs(&t->model, z, road, initial, values);
     publish(t, values);
     return 0;
 }
@@ -150,6 +173,7 @@ static int model_prepare(fmi2Component c, char *error, size_t size)
     Truck *t = c;
     if (t->base.phase == STEPPING || t->prepared) return 0;
     if (initial_road_problem(t->road_left, t->road_right, error, size)) return -1;
+    if (initial_geometry(t, error, size)) return -1;
     const char *kind = "ParameterError: ";
     strcpy(error, kind);
     size_t used = strlen(kind);
@@ -173,24 +197,33 @@ static int fast_matrix(Truck *t, double step_s, double split_s)
     return 0;
 }
 
-/* RK4 over each constant-input piece, with unilateral tyre contact. 0, or -1 with why filled
- * when the result is not finite or a tyre force is beyond any tyre's (vehicle_fmi/stepper.py). */
-static int step_with_liftoff(Truck *t, double end_s, double left, double right, const Piece *pieces,
-    int n_pieces, char *why, size_t size)
+/* RK4 over each constant-input piece, with unilateral tyre contact; with the geometry active, the
+ * pieces are cut at its switch points too. 0, or -1 with why filled when the result is not
+ * finite or a tyre force is beyond any tyre's (vehicle_fmi/stepper.py); -2 out of memory. */
+static int step_with_liftoff(Truck *t, double step_s, double end_s, double left, double right, const Piece *pieces,
+    int n_pieces, int geometry, char *why, size_t size)
 {
-    double d[N], road[4] = {0};
+    int n_ends = switch_points(&t->delay, &n_pieces, 1, geometry ? &t->geometry : NULL, step_s, &t->ends,
+        &t->ends_capacity);
+    if (n_ends < 0) return -2;
+    double d[N], road[4] = {0}, w[N_GEO];
+    const double *piece_w = geometry ? w : NULL;
     memcpy(d, t->buffers[t->current], sizeof d);
     double begin = 0.0, airborne = 0.0;
-    for (int p = 0; p < n_pieces; p++) {
+    for (int e = 0; e < n_ends; e++) {
+        double end = t->ends[e];
+        int p = 0;
+        while (pieces[p].end < end) p++; /* the piece covering [begin, end] */
         road[0] = left;
         road[1] = right;
         road[2] = pieces[p].left;
         road[3] = pieces[p].right;
-        linear_substeps(&t->model, d, road, pieces[p].end - begin, &airborne);
-        begin = pieces[p].end;
+        if (geometry) geometry_values_at(&t->geometry, end, w);
+        linear_substeps(&t->model, d, road, piece_w, end - begin, &airborne);
+        begin = end;
     }
     double values[N_Y];
-    linear_outputs(&t->model, d, road, values);
+    linear_outputs(&t->model, d, road, piece_w, values);
     if (linear_result_problem(d, values, end_s, left, right, why, size) != 0) return -1;
     memcpy(t->buffers[t->current], d, sizeof d);
     t->liftoff_s += airborne;
@@ -198,14 +231,16 @@ static int step_with_liftoff(Truck *t, double end_s, double left, double right, 
     return 0;
 }
 
-/* Advance from time_s by step_s with the front heights held. 0; -1, the step discarded, with
- * why filled; -2 out of memory. */
-static int vehicle_step(Truck *t, double time_s, double step_s, double left, double right, char *why,
-    size_t size)
+/* Advance from time_s by step_s with the front heights and geometry held. 0; -1, the step
+ * discarded, with why filled; -2 out of memory. */
+static int vehicle_step(Truck *t, double time_s, double step_s, double left, double right,
+    double crossfall_change, double curvature, char *why, size_t size)
 {
     if (step_too_long(step_s, why, size)) return -1;
     int n = delay_advance(&t->delay, time_s, step_s, left, right);
     if (n < 0) return -2;
+    int geometry = geometry_advance(&t->geometry, time_s, step_s, crossfall_change, curvature);
+    if (geometry < 0) return -2;
     const Piece *pieces = t->delay.pieces;
     if (n <= 2 && t->min_force > t->model.margin_n) {
         double split = 0.0, a_left = 0.0, a_right = 0.0, b_left, b_right;
@@ -231,9 +266,19 @@ static int vehicle_step(Truck *t, double time_s, double step_s, double left, dou
             for (int j = 0; j < OPERAND; j++) value += row[j] * z[j];
             next[i] = value;
         }
+        int piecewise = 0; /* the geometry switches more than once in the step */
+        if (geometry) {
+            double added[N + N_Y];
+            piecewise = geometry_contribution(&t->model, &t->geometry, step_s, added);
+            if (piecewise < 0) return -2;
+            if (!piecewise) {
+                for (int i = 0; i < N; i++) next[i] += added[i];
+                for (int i = 0; i < N_Y; i++) next[OPERAND + i] += added[N + i];
+            }
+        }
         const double *values = next + OPERAND;
         double lowest;
-        if (linear_fast_accepted(&t->model, values, &lowest)) {
+        if (!piecewise && linear_fast_accepted(&t->model, values, &lowest)) {
             t->current = 1 - t->current;
             memcpy(t->outputs, values, N_Y * sizeof(double));
             t->outputs[N_Y] = t->liftoff_s;
@@ -241,5 +286,5 @@ static int vehicle_step(Truck *t, double time_s, double step_s, double left, dou
             return 0;
         }
     }
-    return step_with_liftoff(t, time_s + step_s, left, right, pieces, n, why, size);
+    return step_with_liftoff(t, step_s, time_s + step_s, left, right, pieces, n, geometry, why, size);
 }

@@ -1,23 +1,28 @@
 /*
  * The FMI face of a native vehicle: vehicle_fmi/slave.py's VehicleSlave in C, with its statuses
  * and its words (docs/fmi.md), for truck9dof_native.c and multiaxle_native.c. Road heights under
- * the first axle in, fixed parameters, outputs computed at the end of a step (the static loads
- * before initialisation ends).
+ * the first axle in, and the road geometry there (road_crossfall, road_curvature), fixed
+ * parameters, outputs computed at the end of a step (the static loads before initialisation
+ * ends).
  *
  * The including file includes fmi2_common.h and its generated header (N_PARAMETERS,
  * PARAMETER_TABLE, PARAMETER_RANGE, N_OUTPUTS, OUTPUT_NAMES, VR_ROAD_LEFT, VR_ROAD_RIGHT,
- * VR_FIRST_PARAMETER, VR_FIRST_OUTPUT, MAX_ROAD_HEIGHT_M), defines VEHICLE, its instance type,
- * which begins with `FmuBase base` and has the members
+ * VR_ROAD_CROSSFALL, VR_ROAD_CURVATURE, VR_FIRST_PARAMETER, VR_FIRST_OUTPUT, CROSSFALL,
+ * MAX_ROAD_HEIGHT_M, GEOMETRY_MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M), defines VEHICLE, its
+ * instance type, which begins with `FmuBase base` and has the members
  *
- *     double p[N_PARAMETERS], road_left, road_right, outputs[N_OUTPUTS]; int prepared;
+ *     double p[N_PARAMETERS], road_left, road_right, road_crossfall, road_curvature,
+ *         outputs[N_OUTPUTS], model_p[N_PARAMETERS], initial_road_crossfall; int prepared;
  *
  * and before including this file declares
  *
  *     static int vehicle_step(VEHICLE *v, double time_s, double step_s, double left, double right,
- *         char *why, size_t size);   0; -1 the step discarded, why filled; -2 out of memory
+ *         double crossfall_change, double curvature, char *why, size_t size);
+ *         0; -1 the step discarded, why filled; -2 out of memory
  *     static void vehicle_release(VEHICLE *v);   frees what the instance holds besides itself
  *
- * and model_prepare (fmi2_common.h), which may use range_problems and initial_road_problem.
+ * and model_prepare (fmi2_common.h), which may use range_problems, initial_road_problem and
+ * initial_geometry (which fills model_p, the parameters the model is built for).
  */
 #ifndef NATIVE_VEHICLE_FACE_H
 #define NATIVE_VEHICLE_FACE_H
@@ -87,13 +92,57 @@ static int initial_road_problem(double left, double right, char *error, size_t s
     return 0;
 }
 
+/* Why the road geometry inputs cannot be taken (vehicle_fmi/slave.py, geometry_problem): 1 with
+ * the words in out, 0 if they can. */
+static int geometry_problem(double parameter, double crossfall, double curvature, int initial, char *out,
+    size_t size)
+{
+    char a[64], b[64], limit[64];
+    /* at initialisation a road_crossfall of 0 leaves the parameter alone to the model's own check,
+     * which names it; in a step the sum is checked whatever the input */
+    if (!(initial && crossfall == 0.0)
+        && !(isfinite(crossfall) && fabs(parameter + crossfall) <= GEOMETRY_MAX_ABS_CROSSFALL)) {
+        snprintf(out, size,
+            "road_crossfall = %s with the parameter crossfall = %s is not a crossfall the model takes"
+            " (finite, their sum within +-%s)",
+            repr(a, sizeof a, crossfall), repr(b, sizeof b, parameter),
+            repr(limit, sizeof limit, GEOMETRY_MAX_ABS_CROSSFALL));
+        return 1;
+    }
+    if (!(isfinite(curvature) && fabs(curvature) <= MAX_ABS_CURVATURE_1_M)) {
+        snprintf(out, size,
+            "road_curvature = %s 1/m is not a path curvature the model takes (finite, within +-%s"
+            " 1/m: radius 10 m or more)",
+            repr(a, sizeof a, curvature), repr(limit, sizeof limit, MAX_ABS_CURVATURE_1_M));
+        return 1;
+    }
+    return 0;
+}
+
+/* The initial road geometry checked (1 with "ValueError: initial ..." in error if refused), and
+ * the set-up the model is built for: the parameters with the initial road_crossfall added to
+ * 'crossfall', the operating point the model is exact at and linear about
+ * (VehicleSlave._ensure_prepared); steps then hand the model the crossfall beyond it. */
+static int initial_geometry(VEHICLE *v, char *error, size_t size)
+{
+    char problem[512];
+    if (geometry_problem(v->p[CROSSFALL], v->road_crossfall, v->road_curvature, 1, problem, sizeof problem)) {
+        snprintf(error, size, "ValueError: initial %s", problem);
+        return 1;
+    }
+    memcpy(v->model_p, v->p, sizeof v->model_p);
+    v->model_p[CROSSFALL] += v->road_crossfall;
+    v->initial_road_crossfall = v->road_crossfall;
+    return 0;
+}
+
 /* ----- FMI 2.0 ------------------------------------------------------------------------------ */
 
 static void model_defaults(fmi2Component c)
 {
     VEHICLE *v = c;
     for (int k = 0; k < N_PARAMETERS; k++) v->p[k] = PARAMETER_TABLE[k].start;
-    v->road_left = v->road_right = 0.0;
+    v->road_left = v->road_right = v->road_crossfall = v->road_curvature = 0.0;
     v->base.phase = INSTANTIATED;
     v->prepared = 0;
     memset(v->outputs, 0, sizeof v->outputs);
@@ -129,7 +178,10 @@ void fmi2FreeInstance(fmi2Component c)
 
 static int is_parameter(fmi2ValueReference vr) { return vr >= VR_FIRST_PARAMETER && vr < VR_FIRST_PARAMETER + N_PARAMETERS; }
 static int is_output(fmi2ValueReference vr) { return vr >= VR_FIRST_OUTPUT && vr < VR_FIRST_OUTPUT + N_OUTPUTS; }
-static int is_input(fmi2ValueReference vr) { return vr == VR_ROAD_LEFT || vr == VR_ROAD_RIGHT; }
+static int is_input(fmi2ValueReference vr)
+{
+    return vr == VR_ROAD_LEFT || vr == VR_ROAD_RIGHT || vr == VR_ROAD_CROSSFALL || vr == VR_ROAD_CURVATURE;
+}
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
@@ -155,6 +207,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_ROAD_LEFT) v->road_left = value[i];
         else if (vr[i] == VR_ROAD_RIGHT) v->road_right = value[i];
+        else if (vr[i] == VR_ROAD_CROSSFALL) v->road_crossfall = value[i];
+        else if (vr[i] == VR_ROAD_CURVATURE) v->road_curvature = value[i];
         else v->p[vr[i] - VR_FIRST_PARAMETER] = value[i];
     }
     if (v->base.phase != STEPPING) v->prepared = 0;
@@ -178,6 +232,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             value[i] = v->road_left;
         } else if (vr[i] == VR_ROAD_RIGHT) {
             value[i] = v->road_right;
+        } else if (vr[i] == VR_ROAD_CROSSFALL) {
+            value[i] = v->road_crossfall;
+        } else if (vr[i] == VR_ROAD_CURVATURE) {
+            value[i] = v->road_curvature;
         } else {
             fmu_log(&v->base, fmi2Error, "fmi2GetReal: KeyError: 'no variable with value reference %u'", vr[i]);
             return fmi2Error;
@@ -211,7 +269,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fmi2Discard;
     }
     char why[512];
-    int status = vehicle_step(v, time, h, v->road_left, v->road_right, why, sizeof why);
+    if (geometry_problem(v->p[CROSSFALL], v->road_crossfall, v->road_curvature, 0, why, sizeof why)) {
+        fmu_log(&v->base, fmi2Error, "at t = %s s: %s; step discarded, outputs hold their last values",
+            repr(s, sizeof s, time), why);
+        return fmi2Discard;
+    }
+    int status = vehicle_step(v, time, h, v->road_left, v->road_right, v->road_crossfall - v->initial_road_crossfall,
+        v->road_curvature, why, sizeof why);
     if (status == -2) {
         fmu_log(&v->base, fmi2Error, "fmi2DoStep: out of memory");
         return fmi2Error;

@@ -222,7 +222,7 @@ class VehicleSlave(Fmi2Slave):
                 )
         values = {spec.name: getattr(self, spec.name) for spec in self.parameters}
         crossfall, curvature = self.road_crossfall, self.road_curvature
-        if problem := geometry_problem(values["crossfall"], crossfall, curvature):
+        if problem := geometry_problem(values["crossfall"], crossfall, curvature, initial=True):
             raise ValueError(f"initial {problem}")
         values["crossfall"] += crossfall  # the operating point: exact there, linear about it
         sim = type(self).make_stepper(values)
@@ -274,9 +274,13 @@ class VehicleSlave(Fmi2Slave):
         return True
 
 
-def geometry_problem(parameter: float, crossfall: float, curvature: float) -> str | None:
-    """Why the road geometry inputs cannot be taken (None if they can)."""
-    if crossfall != 0.0 and not (  # the parameter alone: the model's check names it
+def geometry_problem(
+    parameter: float, crossfall: float, curvature: float, initial: bool = False
+) -> str | None:
+    """Why the road geometry inputs cannot be taken (None if they can). At initialisation a
+    road_crossfall of 0 leaves the parameter to the model's own check, which names it; in a
+    step the sum is checked whatever the input."""
+    if not (initial and crossfall == 0.0) and not (
         math.isfinite(crossfall) and abs(parameter + crossfall) <= MAX_ABS_CROSSFALL
     ):
         return (
