@@ -48,7 +48,7 @@ from ..road.geometry import MAX_ABS_CROSSFALL, RoadGeometry
 from ..runs.criteria import TYRES
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of
-from ..vehicles.archive import check_archive, checked_bytes
+from ..vehicles.archive import check_archive, check_nested, checked_bytes
 from ..vehicles.contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from ..vehicles.fmu_archive import write_fixed_zip
 from ..vehicles.fmu_runner import FmuRunner
@@ -308,7 +308,9 @@ def read_system(path: Path) -> SystemPackage:
                 " FMU in the package"
             )
         with zipfile.ZipFile(path) as package:
-            vehicle = _model_description(package.read(components[VEHICLE]))
+            vehicle_fmu = package.read(components[VEHICLE])
+        check_nested(vehicle_fmu, f"FMU {components[VEHICLE]!r} in SSP package {path}")
+        vehicle = _model_description(vehicle_fmu)
         geometry_inputs = vehicle_geometry_inputs(vehicle)
         _check_connections(path, ssd, geometry_inputs)
         return SystemPackage(

@@ -131,6 +131,12 @@ def extract_checked(path: Path, folder: Path, what: str = "FMU") -> Path:
     return Path(folder)
 
 
+def check_nested(data: bytes, label: str) -> None:
+    """Refuse an archive held in memory (an FMU inside a package) as check_archive does a file,
+    label naming it for the user (ArchiveError)."""
+    _checked_entries(io.BytesIO(data), label, MAX_UNPACKED_BYTES)
+
+
 def checked_bytes(path: Path, what: str = "FMU") -> bytes:
     """A fresh archive of the checked entries of path, each FMU inside it checked and rewritten
     the same way; all of it unpacks to at most MAX_UNPACKED_BYTES."""
