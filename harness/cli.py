@@ -22,7 +22,7 @@ from .road.generator import RoadSpecError
 from .road.geometry import GeometryError
 from .road.profile_io import ProfileFileError
 from .runs import drive, interrupts
-from .runs.run import CriteriaError
+from .runs.run import CriteriaError, RolledOverError
 from .runs.sweep import SchedulerUnreachableError
 from .study import commands as study_commands
 from .toolchain import road_fmu, ssp, ssp_check
@@ -47,6 +47,7 @@ BAD_INPUT = (
     FmuSetupError,
     RunInputError,
     SchedulerUnreachableError,
+    RolledOverError,  # a speed the road's curves do not allow
 )
 
 

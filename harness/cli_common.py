@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from pathlib import Path
 
 from .vehicles.contract import speed_problem
@@ -175,6 +176,18 @@ def existing_fmu(path: Path) -> Path:
     return path
 
 
+#: A value list that starts with a negative number (--curvatures -0.002,0) is a value, not an
+#: option: argparse takes only a single negative number for one unless told so.
+NEGATIVE_LIST = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,.*)?$")
+
+
+def take_negative_lists(parser: argparse.ArgumentParser) -> None:
+    """Let the parser's options take comma lists that start with a negative number. argparse
+    has no public switch for it: this sets the pattern it uses to tell a negative number from
+    an option (no option of ours looks like one)."""
+    parser._negative_number_matcher = NEGATIVE_LIST
+
+
 def add_geometry_arguments(parser: argparse.ArgumentParser) -> None:
     """--geometry and how to read a lane out of it (OpenCRG, OpenDRIVE)."""
     parser.add_argument(
@@ -227,14 +240,18 @@ def geometry_from_args(args: argparse.Namespace):
 
 
 def stored_geometry(args: argparse.Namespace, folder: Path) -> tuple[str, str]:
-    """--geometry read once and kept in the output folder as geometry.csv, so that every run
-    (on any worker) reads the same numbers: (its path, its sha256), or ("", "") without one."""
+    """--geometry read once and kept in the output folder as geometry-<sha256>.csv (named by
+    its content, so that sweeps of other geometries into one folder keep theirs), which every
+    run (on any worker) reads: (its path, its sha256), or ("", "") without one."""
     geometry = geometry_from_args(args)
     if geometry is None:
         return "", ""
     import hashlib
 
-    from .road.geometry import write_geometry_csv
+    from .atomic_file import write_atomically
+    from .road.geometry import geometry_csv_text
 
-    path = write_geometry_csv(geometry, Path(folder) / "geometry.csv")
-    return str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest()
+    text = geometry_csv_text(geometry)
+    sha256 = hashlib.sha256(text.encode()).hexdigest()
+    path = write_atomically(Path(folder) / f"geometry-{sha256[:12]}.csv", text)
+    return str(path.resolve()), sha256

@@ -247,6 +247,7 @@ def test_compare_runs_every_model_on_the_geometry(capsys, vehicle_fmus, tmp_path
     )
     assert code == 0, err
     results = pd.read_csv(out / "results.csv")
-    assert set(results["geometry"]) == {str((out / "geometry.csv").resolve())}
+    (stored,) = out.glob("geometry-*.csv")
+    assert set(results["geometry"]) == {str(stored.resolve())}
     assert (results["pd_A4_p95"] < -50).all()  # the curve loads the right (outer) path
     assert f"Every run follows the road geometry of {curve}" in (out / "report.md").read_text()

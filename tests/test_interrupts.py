@@ -3,11 +3,13 @@ worker behind; every FMI call's status in the driving loop is checked."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -19,6 +21,7 @@ from helpers import alive, build_test_fmu, children, interrupt, sweep_command
 from harness.runs import interrupts
 from harness.runs.run import RunSpec
 from harness.runs.sweep import ResultStore, execute
+from harness.runs.worker_pool import WORKER_GRACE_S
 from harness.vehicles.fmu_runner import FmuRunError, FmuRunner
 
 GRID = dict(iris=(1, 2, 3, 4), crossfalls=(0, 2, 4), length_m=1000.0)
@@ -282,3 +285,82 @@ def test_a_signal_while_a_library_loads_is_acted_on_once_it_has_loaded():
         interrupts.reset()
         for number, handler in previous.items():
             signal.signal(number, handler)
+
+
+#: `python -c` in a session of its own: a two-worker pool whose n-th worker meets a Ctrl-C of
+#: the group at a moment of its start that the start-up test's 150 ms steps seldom hit (a few
+#: ms wide): "created", the process exists but its spawn data is not yet written; "started",
+#: it is not yet in the pool's table. The sleeping thread takes the signal while the main one
+#: blocks it, as numpy's OpenBLAS threads do in the harness. Prints each worker's pid.
+_CTRL_C_AS_A_WORKER_STARTS = """
+import multiprocessing.context, multiprocessing.util, os, signal, sys, threading, time
+from harness.runs import interrupts
+from harness.runs.worker_pool import worker_pool
+
+moment, nth = sys.argv[1], int(sys.argv[2])
+spawn, start = multiprocessing.util.spawnv_passfds, multiprocessing.context.SpawnProcess.start
+workers = []
+
+def ctrl_c():
+    os.killpg(0, signal.SIGINT)
+    time.sleep(0.1)  # the other thread has taken it; Python's handler runs in this one
+
+def spawning(path, args, passfds):
+    pid = spawn(path, args, passfds)
+    if "spawn_main" in str(args):
+        workers.append(pid)
+        print(pid, flush=True)
+        if moment == "created" and len(workers) == nth:
+            ctrl_c()
+    return pid
+
+def starting(process):
+    start(process)
+    if moment == "started" and len(workers) == nth:
+        ctrl_c()
+
+multiprocessing.util.spawnv_passfds, multiprocessing.context.SpawnProcess.start = (
+    spawning, starting)
+threading.Thread(target=time.sleep, args=(60,), daemon=True).start()
+interrupts.install()
+try:
+    with worker_pool(2) as pool:
+        futures = [pool.submit(os.getpid) for _ in range(2)]
+        [future.result() for future in futures]
+except KeyboardInterrupt:
+    print("interrupted", file=sys.stderr)
+    sys.exit(130)
+"""
+
+
+@pytest.mark.parametrize("nth", [1, 2], ids=["first worker", "second worker"])
+@pytest.mark.parametrize("moment", ["created", "started"])
+def test_ctrl_c_as_a_worker_starts_is_a_quiet_130_and_leaves_no_worker(tmp_path, moment, nth):
+    """The parent raised it at once, not when the worker was started: one created but not sent
+    its spawn data printed "EOFError: Ran out of input", one started but not in the pool's
+    table a FileNotFoundError (the parent had removed the pool's semaphores) or, the second
+    worker, was joined at exit for ever (or took the other's stop, which was killed)."""
+    out, err = tmp_path / "stdout", tmp_path / "stderr"
+    started = time.monotonic()
+    with out.open("w") as stdout, err.open("w") as stderr:
+        process = subprocess.Popen(
+            [sys.executable, "-c", _CTRL_C_AS_A_WORKER_STARTS, moment, str(nth)],
+            cwd=ROOT, stdout=stdout, stderr=stderr, start_new_session=True,
+        )  # fmt: skip
+    try:
+        try:
+            rc = process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            rc = None  # it hung
+        seconds = time.monotonic() - started
+        workers = [int(pid) for pid in out.read_text().split()]
+        left = [pid for pid in workers if alive(pid)]  # as the parent ends
+        deadline = time.monotonic() + 10.0  # what they print before they go, if they go
+        while _session_processes(process.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+    assert len(workers) >= nth
+    assert (rc, err.read_text(), left) == (130, "interrupted\n", [])
+    assert seconds < WORKER_GRACE_S  # no worker had to be killed: each was told to stop

@@ -122,10 +122,7 @@ def test_a_flat_curve_loads_the_outer_wheels_as_the_opposite_crossfall(runners, 
     for left, right in zip(labels[::2], labels[1::2]):
         difference = curve[left] - curve[right]
         assert difference < 0  # the right (outer) side carries more
-        # PitchPlane: its gravity pitch term moves about 0.4 % of a corner's load change to
-        # the other axle, as it does with any load on the axle
-        tolerance = 1e-2 if model == "PitchPlane" else 3e-3
-        assert difference == pytest.approx(tilted[left] - tilted[right], rel=tolerance)
+        assert difference == pytest.approx(tilted[left] - tilted[right], rel=3e-3)
     assert sum(curve.values()) == pytest.approx(sum(straight.values()), rel=1e-12)
 
 
@@ -174,6 +171,16 @@ def test_a_crossfall_ramp_gives_the_quasi_static_load_transfer_along_it(runners,
     settled = along[int(round(415.0 / SPACING_M))]
     assert settled == pytest.approx(static_transfer(runner, speed, 300.0), rel=0.005)
     assert settled > 2.5 * along[int(round(90.0 / SPACING_M))]  # 6 % carries about 3 x 2 %
+
+
+@pytest.mark.parametrize("model", ["QuarterCar", "PitchPlane"])
+def test_the_simple_models_stand_on_the_trucks_loads_in_a_curve(runners, model):
+    """Each corner at rest carries Truck9DoF's static load for the geometry, exactly."""
+    kappa = np.full(1, 1 / 400.0)
+    truck = runners["Truck9DoF"].check_setup(SPEED_80, 0.02, geometry=(0.0, kappa[0])).forces
+    simple = runners[model].check_setup(SPEED_80, 0.02, geometry=(0.0, kappa[0])).forces
+    for label, force in truck.items():
+        assert simple[label][0] == pytest.approx(force[0], rel=1e-12, abs=1e-7)
 
 
 def test_curvature_changes_no_weight_on_a_level_road(runners):

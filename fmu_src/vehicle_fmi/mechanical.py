@@ -83,6 +83,12 @@ def mechanical_model(
     cz[:, :n] = -road.T
     cy = np.zeros((8, 2 * n))
     cy[:, :n] = diagnostics
+    # A load pressing on a tyre's coordinate reaches that tyre at rest only in part where the
+    # model couples its axles (PitchPlane's gravity pitch term moves about 0.3 % of it to the
+    # other axle): the loads are mixed so that at rest each tyre carries exactly its change.
+    pressing = -tyre_force_input
+    at_rest = cz @ np.linalg.solve(a, -pressing)  # tyre forces per unit pressing load
+    geometry_input = pressing @ np.linalg.solve(at_rest, np.asarray(geometry_loads_n, float))
     return MechanicalModel(
         values=values,
         speed=values["speed"],
@@ -96,8 +102,7 @@ def mechanical_model(
         Dy=np.zeros((8, 4)),
         y0=np.zeros(8),
         tyre_force_input=tyre_force_input,
-        # the load change presses on the tyre's coordinate: down, against the tyre's push
-        B_geo=-tyre_force_input @ np.asarray(geometry_loads_n, float),
+        B_geo=geometry_input,
         Dz_geo=np.zeros((4, 4)),
         Dy_geo=np.zeros((8, 4)),
     )

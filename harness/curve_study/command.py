@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from ..cli_common import (
     output_folder,
     positive_int,
     speed_list,
+    take_negative_lists,
 )
 from ..model_compare.command import model_labels
 from ..model_compare.folder import OwnedFolder
@@ -80,6 +80,7 @@ OUTPUTS = ("results.csv", "report.md", "report.html")
 #: tables; any other failure fails the command.
 PHYSICAL_FAILURES = {
     "the step diverged": "rolled over (dynamic)",
+    "rolled over on the road": "rolled over (dynamic)",
     "CriteriaError": "criteria failed",
 }
 
@@ -89,13 +90,8 @@ def physical_status(message: str) -> str | None:
     return next((status for phrase, status in PHYSICAL_FAILURES.items() if phrase in message), None)
 
 
-#: A value list that starts with a negative number (--superelevations -2,0,4) is a value, not
-#: an option: argparse takes only a single negative number for one unless told so.
-NEGATIVE_LIST = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,.*)?$")
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser._negative_number_matcher = NEGATIVE_LIST  # no option of this command looks like one
+    take_negative_lists(parser)  # --superelevations -2,0,4
     parser.add_argument(
         "--fmu",
         type=Path,

@@ -219,7 +219,7 @@ def _geometry_note(args: argparse.Namespace, geometry: tuple[str, str]) -> str:
     if not geometry[0]:
         return ""
     return (
-        f"Every run follows the road geometry of {args.geometry} (kept as geometry.csv, sha256"
-        f" {geometry[1][:12]}): its crossfall adds to each cell's, its curvature is the path's;"
-        " a model without geometry inputs ignores it (the results' `ignored` column)."
+        f"Every run follows the road geometry of {args.geometry} (kept as"
+        f" {Path(geometry[0]).name}): its crossfall adds to each cell's, its curvature is the"
+        " path's; a model without geometry inputs ignores it (the results' `ignored` column)."
     )

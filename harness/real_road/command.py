@@ -154,6 +154,11 @@ def run(args: argparse.Namespace) -> int:
     speed_kmh, track_m, offset_m = _checked_options(args)
     out = output_folder(args.out)
     runner = FmuRunner(existing_fmu(args.fmu))
+    if runner.layout.geometry_inputs is None:  # it would drive every curve as a straight road
+        raise UsageError(
+            f"{args.fmu} has no road_crossfall/road_curvature inputs ({runner.layout.source}):"
+            " real-road drives a road's curves and crossfall; give a vehicle FMU that takes them"
+        )
     setup = (speed_kmh / 3.6, 0.0, ())
     runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], {}))
     static = static_aggregates(static_wheel_loads(runner, setup[0]))  # refuses first

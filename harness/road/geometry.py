@@ -57,12 +57,16 @@ class RoadGeometry:
     def at(self, x_m) -> tuple[np.ndarray, np.ndarray]:
         """(crossfall, curvature) at stations x_m, linear between the geometry's stations.
 
-        Stations outside the geometry are refused: a road shorter than the run would otherwise
-        be continued silently with its end values."""
+        A geometry that starts at the test section (x <= 0) holds its first values over a
+        road's lead-in (x < 0: the generator's 50 m of road before the section, which an
+        OpenDRIVE or CRG geometry, starting at 0, does not have). Any other station outside
+        the geometry is refused: a road longer than it would otherwise be continued silently."""
         x = np.asarray(x_m, dtype=float)
         if np.isfinite(self.x_m[0]) and x.size:
             low, high = float(np.min(x)), float(np.max(x))
             tolerance = 1e-9 * max(1.0, abs(low), abs(high))
+            if self.x_m[0] <= tolerance:  # the lead-in, x < 0, takes the first values
+                low = max(low, min(0.0, float(self.x_m[0])))
             if low < self.x_m[0] - tolerance or high > self.x_m[-1] + tolerance:
                 raise GeometryError(
                     f"{self.source}: the geometry covers x = {self.x_m[0]:g} to"
@@ -70,6 +74,7 @@ class RoadGeometry:
                 )
         if not np.isfinite(self.x_m[0]):  # constant
             return np.full(x.shape, self.crossfall[0]), np.full(x.shape, self.curvature_1_m[0])
+        # np.interp holds the first values below the first station: only the lead-in gets there
         return (
             np.interp(x, self.x_m, self.crossfall),
             np.interp(x, self.x_m, self.curvature_1_m),
@@ -92,11 +97,15 @@ def check_geometry(geometry: RoadGeometry) -> None:
             f"{where}: needs at least two stations with one crossfall and one curvature each,"
             f" got {x.size}, {crossfall.size} and {curvature.size} values"
         )
+    constant = x.size == 2 and bool(np.all(np.isinf(x))) and x[0] < 0 < x[1]
     for name, values in (("x", x), ("crossfall", crossfall), ("curvature", curvature)):
-        bad = np.isnan(values) | (np.isinf(values) if name != "x" else np.zeros(values.size, bool))
+        bad = ~np.isfinite(values) if not (name == "x" and constant) else np.zeros(x.size, bool)
         if bad.any():
             k = int(np.argmax(bad))
-            raise GeometryError(f"{where}: {name} is {values[k]} at station {k} (not a number)")
+            at = "" if name == "x" else f" at x = {x[k]:g} m"
+            raise GeometryError(
+                f"{where}: {name} is {values[k]}{at} (row {k + 1}): not a finite number"
+            )
     steps = np.diff(x)
     if np.any(~(steps > 0)):
         k = int(np.argmax(~(steps > 0)))
@@ -119,7 +128,11 @@ def check_geometry(geometry: RoadGeometry) -> None:
 def read_geometry_csv(path: str | Path) -> RoadGeometry:
     """A plain CSV with the columns x [m], crossfall [1], curvature [1/m]."""
     path = Path(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise GeometryError(f"{path}: is a folder, not a geometry CSV")
+    if path.exists() and not path.is_file():
+        raise GeometryError(f"{path}: not a regular file (a FIFO or a device); give a CSV file")
+    if not path.exists():
         raise GeometryError(f"{path}: no such file")
     try:
         table = pd.read_csv(path, comment="#", skip_blank_lines=True)
@@ -138,18 +151,21 @@ def read_geometry_csv(path: str | Path) -> RoadGeometry:
         if values.isna().any():
             row = int(np.argmax(values.isna().to_numpy()))
             raise GeometryError(
-                f"{path}: missing or non-numeric value {table[name].iloc[row]!r} in column"
+                f"{path}: missing or non-numeric value '{table[name].iloc[row]}' in column"
                 f" '{name}' at data row {row + 1}"
             )
         columns[name] = values.to_numpy(dtype=float)
     return RoadGeometry(columns["x"], columns["crossfall"], columns["curvature"], str(path))
 
 
-def write_geometry_csv(geometry: RoadGeometry, path: str | Path) -> Path:
-    """Write x,crossfall,curvature as plain CSV (atomically)."""
-    path = Path(path)
+def geometry_csv_text(geometry: RoadGeometry) -> str:
+    """The geometry as plain CSV x,crossfall,curvature."""
     table = pd.DataFrame(
         {"x": geometry.x_m, "crossfall": geometry.crossfall, "curvature": geometry.curvature_1_m}
     )
-    write_atomically(path, table.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
-    return path
+    return table.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+
+
+def write_geometry_csv(geometry: RoadGeometry, path: str | Path) -> Path:
+    """Write x,crossfall,curvature as plain CSV (atomically)."""
+    return write_atomically(Path(path), geometry_csv_text(geometry))

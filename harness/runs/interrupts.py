@@ -100,7 +100,8 @@ def deferred() -> Iterator[None]:
 
 @contextlib.contextmanager
 def loading() -> Iterator[None]:
-    """A section that imports libraries: a signal in it is acted on when it ends."""
+    """A section that imports libraries or starts a worker: a signal in it is acted on when it
+    ends."""
     with deferred():
         yield
     if _State.pending and not (_State.in_worker or _State.raised) and _State.depth == 0:

@@ -166,7 +166,7 @@ class RunSpec:
         if not self.geometry_file:
             return RoadGeometry.constant(0.0, self.curvature_1_m, "steady curve")
         geometry = _geometry_file(self.geometry_file, self.geometry_sha256)
-        crossfall, curvature = geometry.at(np.maximum(x_m, geometry.x_m[0]))
+        crossfall, curvature = geometry.at(x_m)
         return RoadGeometry(
             x_m, crossfall, curvature + self.curvature_1_m, geometry.source, geometry.metadata
         )
@@ -288,6 +288,7 @@ def drive_section(
     result = runner.drive(
         left_m, right_m, step, speed_m_s, crossfall, dict(overrides), outputs, sampled
     )
+    check_not_rolled_over(result.forces, np.asarray(x_m), speed_m_s)
     forces = {label: trace[1:] for label, trace in result.forces.items()}
     positions = axle_positions_of(runner, *setup)
     section = align_to_stations(
@@ -298,6 +299,33 @@ def drive_section(
 
 class CriteriaError(ArithmeticError):
     """Criteria that are not finite numbers (e.g. a wheel off the road all the time)."""
+
+
+class RolledOverError(CriteriaError):
+    """A run in which the vehicle rolled over: the linear model's forces ran away."""
+
+
+#: A wheel force beyond this many times the whole vehicle's weight is no load but a linear
+#: model rolling over (its inner wheels off the road, its roll running away): no bump of a
+#: road the harness takes presses one wheel with twice the vehicle.
+ROLLOVER_WEIGHTS = 2.0
+
+
+def check_not_rolled_over(forces: dict[str, np.ndarray], x_m: np.ndarray, speed_m_s: float) -> None:
+    """Refuse a run whose wheel forces passed ROLLOVER_WEIGHTS times the weight (the sum of the
+    forces at rest, t = 0), naming the station and the wheel (RolledOverError)."""
+    weight = sum(float(trace[0]) for trace in forces.values())
+    for label, trace in forces.items():
+        over = np.flatnonzero(trace > ROLLOVER_WEIGHTS * weight)
+        if over.size:
+            k = min(int(over[0]), len(x_m)) - 1  # output k+1 follows station k
+            raise RolledOverError(
+                f"the vehicle rolled over on the road near x = {float(x_m[max(k, 0)]):.1f} m"
+                f" (wheel {label}: {float(trace[over[0]]):.3g} N, more than"
+                f" {ROLLOVER_WEIGHTS:g} times its weight of {weight:.4g} N, a linear model"
+                f" running away once its inner wheels leave the road) at {speed_m_s * 3.6:.4g}"
+                " km/h: drive slower, or take a wider curve or less adverse crossfall"
+            )
 
 
 def finite_criteria(section, static: tuple[float, float] = DISSERTATION_STATIC) -> dict[str, float]:

@@ -10,7 +10,9 @@ on Linux the kernel sends each worker SIGTERM when the parent dies (PR_SET_PDEAT
 SIGTERM ends a worker (`interrupts.install_in_worker`); elsewhere a thread in the worker
 watches the parent's pid. Workers are started with SIGINT and SIGTERM blocked, and unblock
 them once their handlers are in place: a Ctrl-C while a worker's interpreter starts (the
-terminal sends it to the whole process group) is not a traceback from inside its imports.
+terminal sends it to the whole process group) is not a traceback from inside its imports. In
+the parent, a Ctrl-C while it starts a worker is acted on once the worker has its spawn data
+and is in the pool's table (`_Pool.submit`).
 """
 
 from __future__ import annotations
@@ -59,14 +61,22 @@ def _watch_parent(parent_pid: int) -> None:
 
 
 class _Pool(ProcessPoolExecutor):
-    """Spawns its workers (in submit) with SIGINT and SIGTERM blocked; they inherit the mask."""
+    """Spawns its workers (in submit) with SIGINT and SIGTERM blocked; they inherit the mask.
+
+    A signal that comes meanwhile is raised when submit is done. The mask alone did not hold
+    it off: another thread of the parent (numpy's OpenBLAS ones) takes it, and Python then
+    runs the handler in this one at once. Raised between the fork and the write of the spawn
+    data, the KeyboardInterrupt left a worker that read an empty pipe ("EOFError: Ran out of
+    input" on stderr); raised after the start, one the pool did not know (`_stop` missed it).
+    """
 
     def submit(self, fn, /, *args, **kwargs) -> Future:
-        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, interrupts.SIGNALS)
-        try:
-            return super().submit(fn, *args, **kwargs)
-        finally:  # a signal that came meanwhile is delivered here, in the parent
-            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        with interrupts.loading():
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, interrupts.SIGNALS)
+            try:
+                return super().submit(fn, *args, **kwargs)
+            finally:  # a signal this thread kept off comes now: it only sets the flag
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 @contextlib.contextmanager

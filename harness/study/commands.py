@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ..atomic_file import write_atomically
 from ..cli_common import (
     UsageError,
@@ -22,8 +24,11 @@ from ..cli_common import (
     positive_int,
     speed_list,
     stored_geometry,
+    take_negative_lists,
 )
 from ..markdown import markdown_table
+from ..road.generator import LEAD_IN_M
+from ..road.geometry import MAX_ABS_CROSSFALL
 from ..runs.run import RunSpec, axle_positions_of
 from ..runs.sweep import ResultStore, execute
 from ..vehicles.fmu_runner import FmuRunner
@@ -61,10 +66,26 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
-    """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front."""
+    """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front; so
+    is a road geometry that does not cover a run's road or passes 15 % with its crossfall."""
     for setup in {spec.setup() for spec in specs}:
         runner.check_setup(setup[0], setup[1], dict(setup[2]))
         axle_positions_of(runner, *setup)
+    for spec in {s for s in specs if s.geometry_file or s.curvature_1_m}:
+        setup = spec.setup()
+        last_axle = float(axle_positions_of(runner, *setup)[-1])
+        road = np.array([-LEAD_IN_M, spec.length_m + last_axle + 1.0])
+        geometry = spec.geometry(road)  # GeometryError where it does not cover the road
+        if spec.geometry_file:
+            stored = spec.geometry(np.linspace(road[0], road[1], 2001)).crossfall
+            total = float(np.max(np.abs(stored + setup[1])))
+            if total > MAX_ABS_CROSSFALL:
+                raise UsageError(
+                    f"{spec.describe()}: the geometry's crossfall with the run's reaches"
+                    f" {total:g}, beyond the models' +-{MAX_ABS_CROSSFALL:g}"
+                )
+        start = (float(geometry.crossfall[0]), float(geometry.curvature_1_m[0]))
+        runner.check_setup(setup[0], setup[1], dict(setup[2]), start)  # e.g. rolls over
 
 
 def run_specs(
@@ -148,6 +169,7 @@ def _summary(args, results, comparison, misses, n_tables, figures) -> str:
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    take_negative_lists(parser)  # --curvatures -0.002,0.002 (a right and a left curve)
     _common(parser)
     parser.add_argument("--speeds", default="80", help="km/h, comma separated")
     parser.add_argument("--iris", default="2", help="m/km, comma separated")
@@ -156,7 +178,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--curvatures",
         default="0",
-        help="steady path curvatures [1/m, + = curving left], comma separated (0: straight)",
+        help="steady path curvatures [1/m, + = curving left], comma separated (0: straight);"
+        " each adds to a --geometry's curvature",
     )
     add_override_argument(parser)
     add_geometry_arguments(parser)

@@ -349,14 +349,22 @@ class FmuRunner:
         )
 
     def check_setup(
-        self, speed_m_s: float, crossfall: float, overrides: Mapping[str, float] | None = None
+        self,
+        speed_m_s: float,
+        crossfall: float,
+        overrides: Mapping[str, float] | None = None,
+        geometry: tuple[float, float] | None = None,
     ) -> RunResult:
         """Raise what drive() would raise for this set-up, at the cost of one 1 ms step; the
-        result's forces at t = 0 are the static wheel loads on a level road with the crossfall.
+        result's forces at t = 0 are the static wheel loads on a level road with the crossfall
+        (and the road geometry (crossfall [1], curvature [1/m]) at the start, if given).
 
         A static load at or below 0 N is refused: a vehicle that stands carries its weight on
         every wheel, so the sign (force_sign) or the output is wrong."""
-        result = self.drive(np.zeros(1), np.zeros(1), 1e-3, speed_m_s, crossfall, overrides)
+        initial = None if geometry is None else tuple(np.array([float(g)]) for g in geometry)
+        result = self.drive(
+            np.zeros(1), np.zeros(1), 1e-3, speed_m_s, crossfall, overrides, geometry=initial
+        )
         standing = {label: float(force[0]) for label, force in result.forces.items()}
         label = min(standing, key=standing.get)
         if standing[label] <= 0.0:

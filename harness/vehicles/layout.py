@@ -272,7 +272,7 @@ class VehicleLayout:
             what
             for what, values in (
                 ("the crossfall along the road", crossfall),
-                ("its curvature", curvature),
+                ("the road's curvature", curvature),
             )
             if np.any(values != 0.0)
         ]
