@@ -475,7 +475,7 @@ def _select_road(root: ET.Element, road_id: str | None, path: Path) -> ET.Elemen
         if len(roads) == 1:
             return roads[0]
         raise GeometryError(
-            f"{path}: the file has {len(roads)} roads, name one (road_id): ids {_listed(ids)}"
+            f"{path}: the file has {len(roads)} roads, name one (--road-id): ids {_listed(ids)}"
         )
     if str(road_id) not in ids:
         raise GeometryError(
