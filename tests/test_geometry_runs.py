@@ -188,7 +188,7 @@ right = {{ force = "Fz_rr" }}
         ('road_crossfall = "road_crossfall"\nroad_curvature = "road_curvature"', None),
         ('road_crossfall = "road_crossfall"', "give road_crossfall and road_curvature together"),
         ('road_crossfall = "speed"\nroad_curvature = "road_curvature"', "not an input"),
-        ("", "the FMU's inputs road_crossfall, road_curvature get no road"),
+        ("", None),  # the project's names are taken as they are
     ],
 )
 def test_a_vehicle_file_maps_the_geometry_inputs(truck_fmu, tmp_path, geometry, message):

@@ -34,6 +34,7 @@ from .layout import (
     VehicleFileError,
     VehicleLayout,
     Wheel,
+    geometry_inputs_of,
 )
 
 if sys.version_info >= (3, 11):
@@ -189,7 +190,7 @@ class _Checker:
         road_curvature (both or neither; unit 1 and 1/m, which the harness does not convert)."""
         given = [k for k in GEOMETRY_UNITS if k in vehicle]
         if not given:
-            return None
+            return self._project_geometry_inputs(mode)
         if len(given) == 1:
             raise self.fail(
                 f"[vehicle] {given[0]}", "give road_crossfall and road_curvature together"
@@ -212,6 +213,18 @@ class _Checker:
                 )
             names.append(name)
         return names[0], names[1]
+
+    def _project_geometry_inputs(self, mode: RoadMode) -> tuple[str, str] | None:
+        """A file that names no geometry inputs, for an FMU with the project's
+        (road_crossfall, road_curvature: a vehicle of the project): taken under the first
+        axle; with a road per wheel, left at 0 (the FMU then runs straight at its crossfall
+        parameter, and a run over road geometry says so)."""
+        names = geometry_inputs_of(self.md)
+        if names is None or any(n in self.used_inputs for n in names):
+            return None
+        for name in names:
+            self._claim_input(name, "the project's geometry input")
+        return names if mode is RoadMode.FIRST_AXLE else None
 
     def _all_inputs_given(self, unused) -> None:
         """Every input of the FMU gets a road, or is named in unused_inputs: an input left at
