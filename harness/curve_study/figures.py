@@ -45,14 +45,7 @@ def difference_figure(cells: pd.DataFrame, model: str, iri: float, out: Path) ->
     rows = cells[(cells.model == model) & (cells.iri == iri)]
     radii = sorted(rows.radius_m.unique(), key=lambda r: -r)
     colours = _colours(rows.superelevation_pct.unique())
-    fig, axes = plt.subplots(
-        1,
-        len(radii),
-        figsize=(max(7.0, 3.1 * len(radii)), 3.8),
-        sharex=True,
-        sharey=True,
-        squeeze=False,
-    )
+    fig, axes = _panels(len(radii))
     for ax, radius in zip(axes[0], radii):
         for e, line in rows[rows.radius_m == radius].groupby("superelevation_pct"):
             line = line.sort_values("speed_kmh")
@@ -133,14 +126,7 @@ def relative_damage_figure(relative: pd.DataFrame, model: str, iri: float, out: 
     rows = relative[(relative.model == model) & (relative.iri == iri)]
     radii = sorted(rows.radius_m.unique(), key=lambda r: -r)
     colours = _colours(rows.superelevation_pct.unique())
-    fig, axes = plt.subplots(
-        1,
-        max(1, len(radii)),
-        figsize=(max(7.0, 3.1 * len(radii)), 3.8),
-        sharex=True,
-        sharey=True,
-        squeeze=False,
-    )
+    fig, axes = _panels(len(radii))
     for ax, radius in zip(axes[0], radii):
         for e, line in rows[rows.radius_m == radius].groupby("superelevation_pct"):
             line = line.sort_values("speed_kmh")
@@ -156,3 +142,15 @@ def relative_damage_figure(relative: pd.DataFrame, model: str, iri: float, out: 
     axes[0][-1].legend(fontsize=7, title="solid: outer (R), --: inner (L)", title_fontsize=7)
     fig.suptitle(f"{model}, IRI {iri:g} m/km", fontsize=10)
     return _save(fig, out / "figures" / f"relative_damage_{file_stem(model)}.png")
+
+
+def _panels(count: int):
+    """One panel per radius, side by side, sharing their axes."""
+    return plt.subplots(
+        1,
+        max(1, count),
+        figsize=(max(7.0, 3.1 * count), 3.8),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
+    )
