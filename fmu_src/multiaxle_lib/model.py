@@ -6,13 +6,10 @@ from collections.abc import Mapping
 
 import numpy as np
 from vehicle_fmi.multi_stepper import MultiAxleStepper
-from vehicle_fmi.parameters import ParameterError, range_problems
+from vehicle_fmi.parameters import MAX_ABS_CROSSFALL, ParameterError, range_problems
 
 from .equations import VehicleEquations
 from .vehicle import VehicleFile
-
-#: The small-angle model's crossfall range, as Truck9DoF's.
-MAX_ABS_CROSSFALL = 0.15
 
 
 def parameter_problems(vehicle: VehicleFile, values: Mapping[str, float]) -> list[str]:

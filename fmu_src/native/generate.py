@@ -67,8 +67,8 @@ sys.path.insert(0, str(HERE.parent))
 
 from truck9dof_lib import equations  # noqa: E402
 from truck9dof_lib.parameters import MAX_ABS_CROSSFALL, NON_NEGATIVE, PARAMETERS  # noqa: E402
+from vehicle_fmi.parameters import MAX_ABS_CROSSFALL as GEOMETRY_MAX_ABS_CROSSFALL  # noqa: E402
 from vehicle_fmi.road_delay import SWITCH_SNAP  # noqa: E402
-from vehicle_fmi.road_geometry import MAX_ABS_CROSSFALL as GEOMETRY_MAX_ABS_CROSSFALL  # noqa: E402
 from vehicle_fmi.road_geometry import MAX_ABS_CURVATURE_1_M  # noqa: E402
 from vehicle_fmi.slave import GEOMETRY_INPUTS as GEOMETRY_VARIABLES  # noqa: E402
 from vehicle_fmi.stepper import (  # noqa: E402

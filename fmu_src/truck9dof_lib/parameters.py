@@ -11,7 +11,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from vehicle_fmi.parameters import ParameterError, ParameterSpec, Plausible, range_problems
+from vehicle_fmi.parameters import (
+    MAX_ABS_CROSSFALL,
+    ParameterError,
+    ParameterSpec,
+    Plausible,
+    range_problems,
+)
 
 __all__ = ["DEFAULTS", "PARAMETERS", "ParameterError", "ParameterSpec", "parameter_problems"]
 
@@ -19,8 +25,6 @@ __all__ = ["DEFAULTS", "PARAMETERS", "ParameterError", "ParameterSpec", "paramet
 #: 7 358 N of vertical load. The table is linear in load and slip, so one coefficient describes it.
 CORNERING_COEFFICIENT_PER_RAD = 1104.3 / 7358.0 * 180.0 / math.pi
 
-#: The dissertation's crossfall range is 0-5 %; beyond 15 % the small-angle model is not credible.
-MAX_ABS_CROSSFALL = 0.15
 
 # What a two-axle road vehicle can have, with room to spare (docs/fmi.md, "Parameters a set-up
 # may have"); the Table C.1 defaults sit well inside each range.

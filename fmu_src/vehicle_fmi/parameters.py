@@ -34,6 +34,11 @@ class ParameterSpec:
     plausible: Plausible | None = None
 
 
+#: Crossfall a vehicle model takes, its parameter and the road's together [1]: the
+#: dissertation's range is 0-5 %; beyond 15 % the small-angle models are not credible.
+MAX_ABS_CROSSFALL = 0.15
+
+
 class ParameterError(ValueError):
     """A parameter set the model cannot run with; the message names the parameter."""
 

@@ -19,8 +19,6 @@ from .road_delay import DelayLine
 
 #: Largest path curvature the inputs take [1/m]: a 10 m radius (docs/model.md, section 11).
 MAX_ABS_CURVATURE_1_M = 0.1
-#: Largest crossfall, parameter and input together [1]: the small-angle models' 15 %.
-MAX_ABS_CROSSFALL = 0.15
 
 
 class GeometryDrive:

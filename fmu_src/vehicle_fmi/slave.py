@@ -21,8 +21,8 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Real
 
 from .fmi_xml import complete_model_description, make_reproducible
-from .parameters import ParameterSpec
-from .road_geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M
+from .parameters import MAX_ABS_CROSSFALL, ParameterSpec
+from .road_geometry import MAX_ABS_CURVATURE_1_M
 from .stepper import MAX_ROAD_HEIGHT_M, ExactStepper, StepError
 
 TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
