@@ -33,7 +33,6 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
-import uuid
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -41,6 +40,7 @@ from xml.etree.ElementTree import tostring
 
 ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))
+from harness.vehicles import fmu_identity  # noqa: E402
 from harness.vehicles.fmu_archive import write_fixed_zip  # noqa: E402
 
 FMU_SRC = ROOT / "fmu_src"
@@ -61,6 +61,8 @@ MULTIAXLE_C = ("multiaxle_native.c", "multiaxle_model.h")
 #: Headers every native FMU ships under sources/, and those the vehicles add.
 NATIVE_HEADERS = ("fmi2_common.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h", "uri.h")
 VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "vehicle_face.h")
+#: The FMI 2.0 headers (fmpy's copy) a native FMU's sources/ ship beside its own.
+FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 ROAD_FMU = "RoadProfile"
 #: Example FMUs of examples/ -> their script; each ships fmu_src's EXAMPLE_LIBRARIES, and its
 #: vehicle file (<Name>.toml beside the script) is copied beside the FMU.
@@ -239,33 +241,41 @@ def _native_archive(
     describe,
     shared=NATIVE_HEADERS,
     tuning: tuple[str, ...] = (),
+    resources: dict[str, bytes] | None = None,
 ) -> dict:
-    """The entries of a native FMU: its binaries (linux64, and win64 when the MinGW cross
-    compiler is installed: `apt-get install gcc-mingw-w64-x86-64`), its C sources under
-    sources/ (to compile it for another platform: source, the shared headers of fmu_src/native
-    and the generated ones) and modelDescription.xml, describe(guid).
+    """The entries of a native FMU: modelDescription.xml, describe(guid); its C under sources/
+    (source, the shared headers of fmu_src/native, the generated ones, the FMI headers, the GUID
+    header and buildDescription.xml: they build with a C compiler alone, as the binaries here
+    are built from exactly those files); its binaries (linux64, and win64 when the MinGW cross
+    compiler is installed: `apt-get install gcc-mingw-w64-x86-64`); resources (archive name ->
+    bytes). A FMU with resources is a data FMU: its binary takes its GUID from them
+    (fmu_identity.GUID_RESOURCE), so that `harness road-fmu` can ship other data with it.
 
-    The GUID is the digest of the sources, generated headers included.
+    The GUID is the digest of all of it but the binaries (harness/vehicles/fmu_identity.py).
     """
+    sources = {p.name: p.read_bytes() for p in (source, *(NATIVE / n for n in shared))}
+    sources.update({n: (_fmi_headers() / n).read_bytes() for n in FMI2_HEADERS})
+    sources.update(headers)
+    sources["buildDescription.xml"] = fmu_identity.build_description(name, [source.name])
+    entries = {
+        "modelDescription.xml": describe(fmu_identity.GUID_PLACEHOLDER),
+        **{f"sources/{file}": data for file, data in sources.items()},
+        **(resources or {}),
+    }
+    guid = fmu_identity.fmu_guid(entries)
+    entries = fmu_identity.with_guid(entries, guid, data_fmu=bool(resources))
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        for file, data in headers.items():
-            (scratch / file).write_bytes(data)
-        sources = {p.name: p.read_bytes() for p in (source, *(NATIVE / n for n in shared))}
-        sources.update(headers)
-        digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(sources.items())))
-        guid = f"{{{uuid.UUID(digest.hexdigest()[:32])}}}"
-        flags = ([scratch, NATIVE, _fmi_headers()], {"MODEL_GUID": f'"{guid}"'})
-        entries = {
-            "modelDescription.xml": describe(guid),
-            f"binaries/{PLATFORM}/{name}.so": compile_shared(
-                source, scratch / f"{name}.so", *flags, tuning=tuning
-            ).read_bytes(),
-            **{f"sources/{file}": data for file, data in sources.items()},
-        }
+        for file, data in entries.items():
+            if file.startswith("sources/"):
+                (scratch / file.removeprefix("sources/")).write_bytes(data)
+        c_file = scratch / source.name
+        entries[f"binaries/{PLATFORM}/{name}.so"] = compile_shared(
+            c_file, scratch / f"{name}.so", [scratch], tuning=tuning
+        ).read_bytes()
         if shutil.which(WINDOWS_COMPILER):
             dll = compile_shared(
-                source, scratch / f"{name}.dll", *flags, windows=True, tuning=tuning
+                c_file, scratch / f"{name}.dll", [scratch], windows=True, tuning=tuning
             )
             entries[f"binaries/win64/{name}.dll"] = dll.read_bytes()
     return entries
@@ -320,8 +330,8 @@ def build_road(dest: Path) -> Path:
         NATIVE / "road_profile.c",
         {"road_variables.h": road_fmu.c_header().encode()},
         lambda guid: road_fmu.model_description(guid, road_fmu.describe(profile)),
+        resources=road_fmu.road_resources(profile),
     )
-    entries.update(road_fmu.road_resources(profile))
     return write_fixed_zip(dest / f"{road_fmu.MODEL_IDENTIFIER}.fmu", entries)
 
 
@@ -351,6 +361,7 @@ def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
     co_simulation = root.find("CoSimulation")
     co_simulation.set("modelIdentifier", identifier)
     co_simulation.set("needsExecutionTool", "false")
+    fmu_identity.add_source_files(co_simulation, [native_c(model)[0]])
     return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
 
 

@@ -41,6 +41,18 @@ def native_fmu(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_fmus(tmp_path_factory, native_fmu, road_fmu) -> dict[str, Path]:
+    """Every native FMU (build.NATIVE_FMUS and RoadProfile) built from this checkout, once per
+    session; Truck9DoFNative's being native_fmu."""
+    dest = tmp_path_factory.mktemp("natives")
+    built = {"Truck9DoFNative": native_fmu, build.ROAD_FMU: road_fmu}
+    for name in build.NATIVE_FMUS:
+        if name not in built:
+            built[name] = build.build_native(name, dest)
+    return built
+
+
+@pytest.fixture(scope="session")
 def truck_runner(truck_fmu):
     from harness.vehicles.fmu_runner import FmuRunner
 

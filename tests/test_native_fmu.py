@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import shutil
 import stat
 import subprocess
@@ -192,29 +191,6 @@ def test_the_binary_needs_no_python(native_fmu, tmp_path):
     assert "libpython" not in needed
     assert not [n for n in names if n.startswith("resources/")]  # no Python sources shipped
     assert {"sources/truck9dof_native.c", "sources/truck9dof_model.h"} <= set(names)
-
-
-@pytest.mark.parametrize("which", ["truck", "road"])
-def test_its_shipped_sources_compile_on_their_own(native_fmu, road_fmu, tmp_path, which):
-    """sources/ is what someone on another platform compiles: every header it includes is in."""
-    fmu, name = (native_fmu, "Truck9DoFNative") if which == "truck" else (road_fmu, "RoadProfile")
-    with zipfile.ZipFile(fmu) as archive:
-        sources = [n for n in archive.namelist() if n.startswith("sources/")]
-        archive.extractall(tmp_path, sources)
-        guid = re.search(r'guid="([^"]+)"', archive.read("modelDescription.xml").decode())[1]
-    [c_file] = [tmp_path / n for n in sources if n.endswith(".c")]
-    done = subprocess.run(
-        [
-            *("cc", "-std=gnu11", "-Wall", "-Werror", "-shared", "-fPIC"),
-            *(f"-I{tmp_path / 'sources'}", f"-I{build._fmi_headers()}"),
-            f'-DMODEL_GUID="{guid}"',
-            *(str(c_file), "-o", str(tmp_path / f"{name}.so"), "-lm"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
 
 
 @pytest.mark.parametrize("which", ["truck", "road"])

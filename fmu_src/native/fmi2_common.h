@@ -4,10 +4,18 @@
  * formatting. An instance struct begins with an FmuBase, so that these functions can take any
  * fmi2Component. A model defines model_prepare (check the set-up and compute the initial
  * outputs; called on leaving initialisation mode) and model_defaults (the state of a fresh
- * instance; called by fmi2Reset). The build defines MODEL_GUID, which fmi2Instantiate checks.
+ * instance; called by fmi2Reset). model_guid.h, which build.py generates into the FMU's sources/
+ * beside this file, defines MODEL_GUID, the GUID fmi2Instantiate checks: the sources compile with
+ * no definitions from outside.
  */
 #ifndef NATIVE_FMI2_COMMON_H
 #define NATIVE_FMI2_COMMON_H
+
+/* strdup, strtok_r are POSIX: with this the sources build as strict C11 too (-std=c11). It
+ * takes effect where this file is the first include, as in the vehicles' C. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L
+#endif
 
 #include <math.h>
 #include <stdarg.h>
@@ -17,9 +25,7 @@
 
 #include "fmi2Functions.h"
 
-#ifndef MODEL_GUID
-#error "MODEL_GUID must be defined by the build"
-#endif
+#include "model_guid.h"
 
 typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
 
@@ -65,16 +71,16 @@ static void fmu_log(const FmuBase *b, fmi2Status status, const char *format, ...
     b->callbacks.logger(b->callbacks.componentEnvironment, b->name, status, category, escaped);
 }
 
-/* What every native fmi2Instantiate refuses, logged: model exchange, and another FMU's GUID.
- * 1 when refused. */
-static int fmu_instantiate_refused(const FmuBase *b, fmi2Type type, fmi2String guid)
+/* What every native fmi2Instantiate refuses, logged: model exchange, and a GUID other than the
+ * expected one (MODEL_GUID, or what a data FMU's resources name). 1 when refused. */
+static int fmu_instantiate_refused(const FmuBase *b, fmi2Type type, fmi2String guid, const char *expected)
 {
     if (type != fmi2CoSimulation) {
         fmu_log(b, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
         return 1;
     }
-    if (guid != NULL && strcmp(guid, MODEL_GUID) != 0) {
-        fmu_log(b, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", guid, MODEL_GUID);
+    if (guid != NULL && strcmp(guid, expected) != 0) {
+        fmu_log(b, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", guid, expected);
         return 1;
     }
     return 0;

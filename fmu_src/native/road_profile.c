@@ -22,6 +22,7 @@
  */
 
 #define FMU_HAS_STRINGS
+#define _POSIX_C_SOURCE 200809L /* strdup, strtok_r: the sources build as strict C11 too */
 #include <ctype.h>
 #include <strings.h>
 #include <sys/stat.h>
@@ -676,10 +677,17 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     Road *r = calloc(1, sizeof *r);
     if (r == NULL) return NULL;
     fmu_base_init(&r->base, instanceName, functions, loggingOn);
-    if (!fmu_instantiate_refused(&r->base, fmuType, fmuGUID) && live_add(r) == 0) {
-        r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
-        char path[4096];
-        snprintf(path, sizeof path, "%s/road.txt", r->resources);
+    /* The FMU is this player and the road in its resources, and its GUID is theirs: build.py and
+     * `harness road-fmu` write it into resources/guid.txt with each road, the binary unchanged. */
+    r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
+    char path[4096];
+    snprintf(path, sizeof path, "%s/guid.txt", r->resources ? r->resources : ".");
+    char *guid = read_file(path);
+    if (guid != NULL) guid[strcspn(guid, "\r\n")] = '\0';
+    int refused = fmu_instantiate_refused(&r->base, fmuType, fmuGUID, guid ? guid : MODEL_GUID);
+    free(guid);
+    if (!refused && live_add(r) == 0) {
+        snprintf(path, sizeof path, "%s/road.txt", r->resources ? r->resources : ".");
         r->description = read_file(path);
         if (r->description == NULL) r->description = strdup("");
         char *end = r->description + strlen(r->description);
@@ -687,6 +695,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         model_defaults(r);
         return r;
     }
+    free(r->resources);
     free(r->base.name);
     free(r);
     return NULL;

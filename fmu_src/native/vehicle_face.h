@@ -156,7 +156,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     VEHICLE *v = calloc(1, sizeof *v);
     if (v == NULL) return NULL;
     fmu_base_init(&v->base, instanceName, functions, loggingOn);
-    if (!fmu_instantiate_refused(&v->base, fmuType, fmuGUID) && live_add(v) == 0) {
+    if (!fmu_instantiate_refused(&v->base, fmuType, fmuGUID, MODEL_GUID) && live_add(v) == 0) {
         model_defaults(v);
         return v;
     }

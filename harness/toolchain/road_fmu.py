@@ -41,8 +41,11 @@ from ..road.geometry_sources import read_road
 from ..vehicles.archive import check_archive
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
 from ..vehicles.fmu_archive import fixed_zip
+from ..vehicles.fmu_identity import GUID_PLACEHOLDER, add_source_files, fmu_guid, with_guid
 
 MODEL_IDENTIFIER = "RoadProfile"
+#: Its C, in fmu_src/native and in the FMU's sources/.
+C_FILE = "road_profile.c"
 DEFAULT_BASE = Path(__file__).resolve().parents[2] / "build" / f"{MODEL_IDENTIFIER}.fmu"
 DEFAULT_SPEED_M_S = 80.0 / 3.6
 #: (name, causality, variability, type, unit, description); the value reference is the index.
@@ -116,13 +119,14 @@ def model_description(guid: str, road: str) -> bytes:
         variableNamingConvention="flat",
         numberOfEventIndicators="0",
     )
-    SubElement(
+    co_simulation = SubElement(
         root,
         "CoSimulation",
         modelIdentifier=MODEL_IDENTIFIER,
         canHandleVariableCommunicationStepSize="true",
         canNotUseMemoryManagementFunctions="true",
     )
+    add_source_files(co_simulation, [C_FILE])
     units = SubElement(root, "UnitDefinitions")
     for unit, exponents in UNITS.items():
         SubElement(
@@ -217,15 +221,17 @@ def road_fmu_bytes(
             entries = {
                 i.filename: base.read(i) for i in checked if not i.filename.startswith("resources/")
             }
-        guid = _guid_of(entries["modelDescription.xml"])
-    except (zipfile.BadZipFile, KeyError, ValueError) as error:
+    except (zipfile.BadZipFile, ValueError) as error:
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py") from error
-    if f"binaries/linux64/{MODEL_IDENTIFIER}.so" not in entries:
+    if not {"modelDescription.xml", f"binaries/linux64/{MODEL_IDENTIFIER}.so"} <= set(entries):
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py")
     _check_outputs(base_fmu, entries["modelDescription.xml"])
-    entries["modelDescription.xml"] = model_description(guid, describe(profile, geometry))
+    entries["modelDescription.xml"] = model_description(
+        GUID_PLACEHOLDER, describe(profile, geometry)
+    )
     entries.update(road_resources(profile, geometry))
-    return fixed_zip(entries)
+    # The binary takes its GUID from the resources: another road is another FMU.
+    return fixed_zip(with_guid(entries, fmu_guid(entries), data_fmu=True))
 
 
 def _check_outputs(base_fmu: Path, xml: bytes) -> None:
@@ -329,9 +335,3 @@ def run(args: argparse.Namespace) -> int:
     write_atomically(out, road_fmu_bytes(args.road_fmu, profile, geometry))
     print(f"wrote {out}: {describe(profile, geometry)}, {profile.x.size} stations")
     return 0
-
-
-def _guid_of(xml: bytes) -> str:
-    text = xml.decode()
-    start = text.index(' guid="') + 7
-    return text[start : text.index('"', start)]
