@@ -8,10 +8,12 @@ OUT ?= out
 # OS packages, each with the check that it is there: a C compiler and the Python headers for the
 # FMUs' binaries (fmu_src/bridge, fmu_src/native), the MinGW cross compiler for the native FMUs'
 # win64 DLLs, valgrind for one test, libtbb12 for the ecos command-line tool that tests the
-# native FMUs in a host without Python. Installed with apt-get when missing and we may (root on
+# native FMUs in a host without Python, clang and cmake to build the native FMUs' sources as an
+# importer does (fmpy compile, ecos compile). Installed with apt-get when missing and we may (root on
 # Debian/Ubuntu); otherwise build.py and the tests say what is missing.
 HAS_PYTHON_H := $(shell $(PYTHON) -c "import os, sysconfig; print(int(os.path.isfile(os.path.join(sysconfig.get_paths()['include'], 'Python.h'))))")
-OS_CHECKS := gcc:"command -v cc" valgrind:"command -v valgrind" \
+OS_CHECKS := gcc:"command -v cc" clang:"command -v clang" cmake:"command -v cmake" \
+	valgrind:"command -v valgrind" \
 	libtbb12:"/sbin/ldconfig -p | grep -q libtbb.so.12" python3-dev:"test $(HAS_PYTHON_H) = 1" \
 	gcc-mingw-w64-x86-64-win32:"command -v x86_64-w64-mingw32-gcc"
 
