@@ -59,7 +59,10 @@ NATIVE_FMUS = {
 TRUCK_C = ("truck9dof_native.c", "truck9dof_model.h")
 MULTIAXLE_C = ("multiaxle_native.c", "multiaxle_model.h")
 #: Headers every native FMU ships under sources/, and those the vehicles add.
-NATIVE_HEADERS = ("fmi2_common.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h", "uri.h")
+NATIVE_HEADERS = (
+    *("fmi2_common.h", "fmi2_states.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h"),
+    "uri.h",
+)
 VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "vehicle_face.h")
 #: The FMI 2.0 headers (fmpy's copy) a native FMU's sources/ ship beside its own.
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
@@ -329,7 +332,7 @@ def build_road(dest: Path) -> Path:
         road_fmu.MODEL_IDENTIFIER,
         NATIVE / "road_profile.c",
         {"road_variables.h": road_fmu.c_header().encode()},
-        lambda guid: road_fmu.model_description(guid, road_fmu.describe(profile)),
+        lambda guid: road_fmu.model_description(guid, profile),
         resources=road_fmu.road_resources(profile),
     )
     return write_fixed_zip(dest / f"{road_fmu.MODEL_IDENTIFIER}.fmu", entries)

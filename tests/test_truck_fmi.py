@@ -61,5 +61,9 @@ def test_fmpy_example_of_the_readme_runs(truck_fmu):
         timeout=300,
     )
     assert done.returncode == 0, done.stderr[-2000:]
+    assert not done.stderr  # no warning (a missing input)
     forces = [float(v) for v in done.stdout.split(":")[-1].split()]
     assert forces[0] > forces[1] > 0  # the left wheel on the 10 mm step carries more
+    # The README prints what the example gives: at 0.5 ms, as the libcosim example runs.
+    printed = re.search(r"\n    (t = 1\.0 s, Fz_fl.*)\n", (ROOT / "README.md").read_text())[1]
+    assert done.stdout.strip() == printed

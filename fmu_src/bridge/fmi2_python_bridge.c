@@ -11,6 +11,11 @@
  *    releases the Python objects, which fmi2FreeInstance then releases again).
  *  - do_step returning False is fmi2Discard; True is fmi2OK.
  *  - fmi2Instantiate logs the Python error (e.g. ModuleNotFoundError) before returning NULL.
+ *  - The FMI 2.0 state machine is enforced (fmu_src/native/fmi2_states.h, the native FMUs'
+ *    table): a call out of state is fmi2Error with a CallOrderError naming the call and state.
+ *  - Each message goes under the category of its status (logEvents for fmi2OK, then
+ *    logStatusWarning, ...Discard, ...Error, ...Fatal); fmi2SetDebugLogging enables only the
+ *    categories it lists and refuses one the slave does not declare (its log_categories).
  *  - No global C++ objects: pythonfmu's global shared_ptr is released twice at process exit
  *    (its static destructor, then its library destructor), the "corrupted double-linked list"
  *    abort seen at exit. Nothing here runs at unload.
@@ -35,6 +40,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi2_states.h"
 #include "uri.h"
 
 typedef struct {
@@ -47,6 +53,7 @@ typedef struct {
     char **categories; /* debug-logging categories; NULL = all */
     size_t n_categories;
     double last_successful_time;
+    Phase phase;
     PyObject *strings; /* keeps fmi2GetString results alive until the next call */
 } Instance;
 
@@ -64,10 +71,21 @@ static int category_enabled(const Instance *in, const char *category)
     return 0;
 }
 
-/* Send one message. Warnings and worse always reach the host; other messages only with debug
- * logging on (and their category enabled). '%' is doubled: the logger takes a printf format. */
-static void emit(const Instance *in, fmi2Status status, const char *category, const char *text)
+/* The category of each status (fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal). */
+static const char *const STATUS_CATEGORIES[] = {
+    "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"};
+
+static const char *status_category(fmi2Status status)
 {
+    return status <= fmi2Fatal ? STATUS_CATEGORIES[status] : "logStatusError";
+}
+
+/* Send one message under its status's category. Warnings and worse always reach the host (they
+ * say why a call failed); others only with debug logging on and their category enabled. '%' is
+ * doubled: the logger takes a printf format. */
+static void emit(const Instance *in, fmi2Status status, const char *text)
+{
+    const char *category = status_category(status);
     if (in->callbacks.logger == NULL) return;
     if (status < fmi2Warning && !category_enabled(in, category)) return;
     size_t n = strlen(text), extra = 0;
@@ -80,8 +98,7 @@ static void emit(const Instance *in, fmi2Status status, const char *category, co
         if (text[i] == '%') *out++ = '%';
     }
     *out = '\0';
-    in->callbacks.logger(in->callbacks.componentEnvironment, in->instance_name, status,
-        category ? category : "logAll", format);
+    in->callbacks.logger(in->callbacks.componentEnvironment, in->instance_name, status, category, format);
     free(format);
 }
 
@@ -96,7 +113,7 @@ static void emitf(const Instance *in, fmi2Status status, const char *format, ...
     va_start(args, format);
     vsnprintf(text, (size_t)n + 1, format, args);
     va_end(args);
-    emit(in, status, status >= fmi2Error ? "logStatusError" : "logAll", text);
+    emit(in, status, text);
     free(text);
 }
 
@@ -113,17 +130,13 @@ static void flush_log(const Instance *in)
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *message = PyList_GetItem(queue, i); /* borrowed */
         PyObject *status = PyObject_GetAttrString(message, "status");
-        PyObject *category = PyObject_GetAttrString(message, "category");
         PyObject *text = PyObject_GetAttrString(message, "msg");
         PyObject *text_str = text ? PyObject_Str(text) : NULL;
         long status_value = status ? PyLong_AsLong(status) : fmi2OK;
-        const char *category_c = NULL;
-        if (category != NULL && category != Py_None) category_c = PyUnicode_AsUTF8AndSize(category, NULL);
         const char *text_c = text_str ? PyUnicode_AsUTF8AndSize(text_str, NULL) : NULL;
         PyErr_Clear();
-        if (text_c != NULL) emit(in, (fmi2Status)status_value, category_c, text_c);
+        if (text_c != NULL) emit(in, (fmi2Status)status_value, text_c);
         Py_XDECREF(status);
-        Py_XDECREF(category);
         Py_XDECREF(text);
         Py_XDECREF(text_str);
     }
@@ -269,6 +282,16 @@ static void free_instance(Instance *in)
 }
 
 #define INSTANCE(c) Instance *in = (Instance *)(c); if (in == NULL) return fmi2Error
+
+/* Refuse a call the instance's state does not allow (fmi2_states.h), logged: 1 when refused. */
+static int out_of_state(const Instance *in, StateCall call, const char *name)
+{
+    char message[256];
+    if (!call_refused(call, in->phase, name, FMI2_STATE_NAMES, message, sizeof message)) return 0;
+    emit(in, fmi2Error, message);
+    return 1;
+}
+#define CHECK_STATE(call, name) if (out_of_state(in, call, name)) return fmi2Error
 /* Run the statements with the GIL held (any thread may call an FMI function). */
 #define WITH_GIL(...) do { PyGILState_STATE gil_ = PyGILState_Ensure(); __VA_ARGS__; PyGILState_Release(gil_); } while (0)
 
@@ -287,6 +310,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     in->instance_name = strdup(instanceName ? instanceName : "");
     in->logging_on = loggingOn == fmi2True;
     in->last_successful_time = 0.0;
+    in->phase = INSTANTIATED;
     if (fmuType != fmi2CoSimulation) {
         emitf(in, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
         free_instance(in);
@@ -363,10 +387,41 @@ void fmi2FreeInstance(fmi2Component c)
     free_instance(in);
 }
 
+/* The categories the slave declares (its log_categories, modelDescription.xml's LogCategories):
+ * 1 if `name` is one, else 0 with the declared names, ", "-separated, in declared. GIL held. */
+static int declared_category(const Instance *in, const char *name, char *declared, size_t size)
+{
+    declared[0] = '\0';
+    PyObject *categories = PyObject_GetAttrString(in->slave, "log_categories");
+    PyObject *names = categories ? PyMapping_Keys(categories) : NULL;
+    int found = 0;
+    for (Py_ssize_t i = 0; names != NULL && i < PyList_Size(names); i++) {
+        const char *known = PyUnicode_AsUTF8AndSize(PyList_GetItem(names, i), NULL);
+        if (known == NULL) break;
+        found = found || strcmp(known, name) == 0;
+        if (declared[0]) strncat(declared, ", ", size - strlen(declared) - 1);
+        strncat(declared, known, size - strlen(declared) - 1);
+    }
+    Py_XDECREF(names);
+    Py_XDECREF(categories);
+    PyErr_Clear();
+    return found;
+}
+
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
     const fmi2String categories[])
 {
     INSTANCE(c);
+    for (size_t i = 0; i < nCategories && categories != NULL; i++) {
+        char declared[1024];
+        int known = 0;
+        WITH_GIL(known = categories[i] != NULL && declared_category(in, categories[i], declared, sizeof declared));
+        if (!known) {
+            emitf(in, fmi2Error, "fmi2SetDebugLogging: unknown log category '%s'; this FMU declares %s",
+                categories[i] ? categories[i] : "(null)", declared);
+            return fmi2Error;
+        }
+    }
     for (size_t i = 0; i < in->n_categories; i++) free(in->categories[i]);
     free(in->categories);
     in->categories = NULL;
@@ -385,6 +440,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     INSTANCE(c);
+    CHECK_STATE(CALL_SETUP_EXPERIMENT, "fmi2SetupExperiment");
     fmi2Status status;
     in->last_successful_time = startTime;
     WITH_GIL({
@@ -400,27 +456,32 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     return status;
 }
 
-static fmi2Status call_no_arguments(fmi2Component c, const char *method, const char *what)
+/* A life-cycle call: slave.<method>() if the state allows `call`, then the state `next`. */
+static fmi2Status change_state(fmi2Component c, StateCall call, const char *method, const char *what, Phase next)
 {
     INSTANCE(c);
+    CHECK_STATE(call, what);
     fmi2Status status;
     WITH_GIL(status = finish(in, what, PyObject_CallMethod(in->slave, method, NULL)));
+    if (status <= fmi2Warning) in->phase = next;
     return status;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    return call_no_arguments(c, "enter_initialization_mode", "fmi2EnterInitializationMode");
+    return change_state(c, CALL_ENTER_INITIALIZATION_MODE, "enter_initialization_mode",
+        "fmi2EnterInitializationMode", INITIALISATION);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    return call_no_arguments(c, "exit_initialization_mode", "fmi2ExitInitializationMode");
+    return change_state(c, CALL_EXIT_INITIALIZATION_MODE, "exit_initialization_mode", "fmi2ExitInitializationMode",
+        STEPPING);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    return call_no_arguments(c, "terminate", "fmi2Terminate");
+    return change_state(c, CALL_TERMINATE, "terminate", "fmi2Terminate", TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
@@ -437,6 +498,7 @@ fmi2Status fmi2Reset(fmi2Component c)
         } else {
             PyObject *old = in->slave;
             in->slave = fresh;
+            in->phase = INSTANTIATED;
             Py_XDECREF(old);
             flush_log(in);
         }
@@ -456,6 +518,7 @@ static const char *const SET_NAMES[] = {"fmi2SetReal", "fmi2SetInteger", "fmi2Se
 /* Call slave.get_<kind>(vrs); on success store the values through the callback. */
 static fmi2Status get_values(Instance *in, Kind kind, const fmi2ValueReference vr[], size_t nvr, void *out)
 {
+    CHECK_STATE(CALL_GET, GET_NAMES[kind]);
     if (nvr == 0) return fmi2OK;
     fmi2Status status = fmi2OK;
     WITH_GIL({
@@ -502,6 +565,7 @@ static fmi2Status get_values(Instance *in, Kind kind, const fmi2ValueReference v
 
 static fmi2Status set_values(Instance *in, Kind kind, const fmi2ValueReference vr[], size_t nvr, const void *values)
 {
+    CHECK_STATE(CALL_SET, SET_NAMES[kind]);
     if (nvr == 0) return fmi2OK;
     fmi2Status status;
     WITH_GIL({
@@ -584,6 +648,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     INSTANCE(c);
+    CHECK_STATE(CALL_DO_STEP, "fmi2DoStep");
     fmi2Status status;
     WITH_GIL({
         PyObject *result = PyObject_CallMethod(in->slave, "do_step", "(dd)",

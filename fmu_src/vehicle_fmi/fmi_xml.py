@@ -11,6 +11,25 @@ import uuid
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
+#: The log categories of every FMU of the project, in the order declared (FMI 2.0, 2.2.4). The
+#: binaries send each message under its status's category (fmi2OK: logEvents), and the
+#: categories fmi2SetDebugLogging may enable are these.
+LOG_CATEGORIES: dict[str, str] = {
+    "logEvents": (
+        "events, sent with debug logging on: the static wheel loads at initialisation, a wheel"
+        " leaving the road and every wheel back on it"
+    ),
+    "logStatusWarning": "messages with status fmi2Warning",
+    "logStatusDiscard": (
+        "steps discarded (fmi2Discard): road input or geometry out of range, a result beyond any"
+        " tyre's force; the outputs hold their last values"
+    ),
+    "logStatusError": (
+        "calls refused (fmi2Error): parameters or set-up refused, calls out of state, unknown"
+        " variables"
+    ),
+    "logStatusFatal": "messages with status fmi2Fatal",
+}
 #: SI base-unit exponents of every unit the project's FMUs use.
 UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "m": {"m": 1},
@@ -31,8 +50,12 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
 }
 
 
-def complete_model_description(root: Element, units: dict[str, str]) -> None:
-    """Add UnitDefinitions, unit attributes, output dependencies and InitialUnknowns.
+def complete_model_description(
+    root: Element, units: dict[str, str], ranges: dict[str, tuple[float, float]]
+) -> None:
+    """Add UnitDefinitions, unit attributes, min and max (ranges: name -> the values the FMU
+    takes, beyond which it refuses a value), output dependencies and InitialUnknowns, and name
+    the variable naming convention of every FMU of the project: flat (no hierarchical names).
 
     Outputs are computed at the end of a step from the state, so none depends directly on an
     input: `dependencies=""` says so and spares a master an algebraic loop. In initialisation
@@ -47,6 +70,7 @@ def complete_model_description(root: Element, units: dict[str, str]) -> None:
     # Schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
     position = [child.tag for child in root].index("CoSimulation") + 1
     root.insert(position, definitions)
+    root.set("variableNamingConvention", "flat")
 
     variables = root.find("ModelVariables")
     outputs = []
@@ -55,6 +79,9 @@ def complete_model_description(root: Element, units: dict[str, str]) -> None:
         real = variable.find("Real")
         if name in units and real is not None:
             real.set("unit", units[name])
+        if name in ranges and real is not None:
+            real.set("min", repr(float(ranges[name][0])))
+            real.set("max", repr(float(ranges[name][1])))
         if variable.get("causality") == "output":
             outputs.append(index)
 

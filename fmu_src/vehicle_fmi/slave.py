@@ -20,12 +20,14 @@ from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variabili
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Real
 
-from .fmi_xml import complete_model_description, make_reproducible
+from .fmi_xml import LOG_CATEGORIES, complete_model_description, make_reproducible
 from .parameters import MAX_ABS_CROSSFALL, ParameterSpec
 from .road_geometry import MAX_ABS_CURVATURE_1_M
 from .stepper import MAX_ROAD_HEIGHT_M, ExactStepper, StepError
 
 TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
+#: The road heights under the first axle, the inputs of every vehicle.
+ROAD_INPUTS = ("road_left", "road_right")
 DIAGNOSTIC_OUTPUTS = (
     ("roll_s", "rad", "sprung-mass roll angle, ISO 8855 (+ = right side down)"),
     ("pitch_s", "rad", "sprung-mass pitch angle (+ = nose down)"),
@@ -59,10 +61,6 @@ class FixedParameterError(ValueError):
     """A master tried to change a fixed parameter after initialisation."""
 
 
-class CallOrderError(RuntimeError):
-    """An FMI call the current state of the instance does not allow."""
-
-
 class VehicleSlave(Fmi2Slave):
     """A vehicle under the interface contract; subclasses say which model it is."""
 
@@ -70,6 +68,7 @@ class VehicleSlave(Fmi2Slave):
     license = "MIT"
     version = "1.0.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=4.5e-4)
+    log_categories = LOG_CATEGORIES
     #: The model's parameter table, one fixed FMI parameter per entry.
     parameters: tuple[ParameterSpec, ...] = ()
     #: The packages of fmu_src/ the model imports (the FMU ships them; its GUID hashes them).
@@ -85,6 +84,7 @@ class VehicleSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self.units: dict[str, str] = {}
         self._stepping = False  # after fmi2ExitInitializationMode
+        self._airborne = False  # a wheel was off the road in the last step
         # The stepper for the current parameters and initial road, built on demand before
         # stepping starts (so outputs read in initialisation mode are the static loads).
         self._sim: ExactStepper | None = None
@@ -161,9 +161,20 @@ class VehicleSlave(Fmi2Slave):
 
         return getter
 
+    def _ranges(self) -> dict[str, tuple[float, float]]:
+        """The values each range-checked variable takes (modelDescription's min and max): a
+        parameter's plausible range, the crossfall's small-angle limit, the road heights and
+        curvature a step takes. Where > 0 is required, min is 0: FMI's min is inclusive."""
+        specs = self.parameters
+        ranges = {s.name: (s.plausible.low, s.plausible.high) for s in specs if s.plausible}
+        ranges["crossfall"] = (-MAX_ABS_CROSSFALL, MAX_ABS_CROSSFALL)
+        ranges.update({name: (-MAX_ROAD_HEIGHT_M, MAX_ROAD_HEIGHT_M) for name in ROAD_INPUTS})
+        ranges["road_curvature"] = (-MAX_ABS_CURVATURE_1_M, MAX_ABS_CURVATURE_1_M)
+        return ranges
+
     def to_xml(self, model_options=None):
         root = super().to_xml(model_options or {})
-        complete_model_description(root, self.units)
+        complete_model_description(root, self.units, self._ranges())
         script = Path(inspect.getfile(type(self))).resolve()
         packages = [Path(__file__).resolve().parent]  # this package, then the model's
         packages += [script.parent / name for name in self.libraries]
@@ -234,10 +245,11 @@ class VehicleSlave(Fmi2Slave):
     def exit_initialization_mode(self) -> None:
         self._ensure_prepared()
         self._stepping = True
+        loads = zip(self._tyre_output_specs(), self._values)
+        self.log(f"static wheel loads: {', '.join(f'{n} = {f!r} N' for (n, _, _), f in loads)}")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if not self._stepping:
-            raise CallOrderError("fmi2DoStep before fmi2ExitInitializationMode")
+        """One step (the binary calls it in step-complete state only, fmi2_states.h)."""
         if not (math.isfinite(step_size) and step_size > 0.0):  # FMI 2.0 requires > 0
             raise ValueError(f"communication step must be a finite number > 0 s, got {step_size}")
         left, right = self.road_left, self.road_right
@@ -246,7 +258,7 @@ class VehicleSlave(Fmi2Slave):
                 f"road input at t = {current_time} s is not a road height (road_left = {left},"
                 f" road_right = {right}; finite and within +-{MAX_ROAD_HEIGHT_M:g} m);"
                 " step discarded, outputs hold their last values",
-                Fmi2Status.error,
+                Fmi2Status.discard,
             )
             return False
         crossfall, curvature = self.road_crossfall, self.road_curvature
@@ -254,7 +266,7 @@ class VehicleSlave(Fmi2Slave):
             self.log(
                 f"at t = {current_time} s: {problem}; step discarded, outputs hold their last"
                 " values",
-                Fmi2Status.error,
+                Fmi2Status.discard,
             )
             return False
         sim = self._sim
@@ -268,9 +280,19 @@ class VehicleSlave(Fmi2Slave):
                 curvature,
             )
         except StepError as error:
-            self.log(f"{error}; step discarded, outputs hold their last values", Fmi2Status.error)
+            self.log(f"{error}; step discarded, outputs hold their last values", Fmi2Status.discard)
             return False
+        airborne = sim.outputs[-1] > self._values[-1]  # liftoff_time grew
         self._values = sim.outputs
+        if airborne != self._airborne:
+            end = current_time + step_size
+            self.log(
+                f"lift-off: a wheel left the road in the step from t = {current_time!r} s to"
+                f" {end!r} s"
+                if airborne
+                else f"landing: every wheel is on the road again by t = {end!r} s"
+            )
+            self._airborne = airborne
         return True
 
 

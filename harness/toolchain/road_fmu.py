@@ -107,8 +107,35 @@ def c_header() -> str:
     return "\n".join(lines) + "\n"
 
 
-def model_description(guid: str, road: str) -> bytes:
-    """modelDescription.xml of the FMU shipping `road` (a one-line description)."""
+#: The log categories (names as every FMU of the project declares them, fmu_src/vehicle_fmi/
+#: fmi_xml.py), with what this FMU sends under each.
+LOG_CATEGORIES = {
+    "logEvents": "events, sent with debug logging on: the road loaded at initialisation",
+    "logStatusWarning": "messages with status fmi2Warning",
+    "logStatusDiscard": "messages with status fmi2Discard",
+    "logStatusError": (
+        "calls refused (fmi2Error): a profile or parameter refused, calls out of state, unknown"
+        " variables"
+    ),
+    "logStatusFatal": "messages with status fmi2Fatal",
+}
+#: The smallest values the parameters take (modelDescription's min: > 0 is required of the
+#: speed; FMI's min is inclusive). The crossfall changes nothing here and is not checked.
+MINIMA = {"speed": 0.0}
+
+
+def _short(value: float) -> str:
+    """A time for the DefaultExperiment, without the last bits of a division's rounding: the
+    shortest repr of it to 12 significant digits (0.01 m / (80/3.6 m/s) -> '0.00045')."""
+    return repr(float(f"{value:.12g}"))
+
+
+def model_description(
+    guid: str, profile: RoadProfile, geometry: RoadGeometry | None = None
+) -> bytes:
+    """modelDescription.xml of the FMU shipping `profile` (and its geometry); its default
+    experiment plays the whole road at the default speed, a step per 10 mm of road."""
+    road = describe(profile, geometry)
     root = Element(
         "fmiModelDescription",
         fmiVersion="2.0",
@@ -134,7 +161,16 @@ def model_description(guid: str, road: str) -> bytes:
             "BaseUnit",
             {k: str(v) for k, v in exponents.items()},
         )
-    SubElement(root, "DefaultExperiment", startTime="0.0", stepSize=f"{0.01 / DEFAULT_SPEED_M_S!r}")
+    categories = SubElement(root, "LogCategories")
+    for name, text in LOG_CATEGORIES.items():
+        SubElement(categories, "Category", name=name, description=text)
+    SubElement(
+        root,
+        "DefaultExperiment",
+        startTime="0.0",
+        stopTime=_short((profile.x[-1] - profile.x[0]) / DEFAULT_SPEED_M_S),
+        stepSize=_short(0.01 / DEFAULT_SPEED_M_S),
+    )
     variables = SubElement(root, "ModelVariables")
     outputs = []
     for k, (name, causality, variability, kind, unit, text) in enumerate(VARIABLES):
@@ -148,6 +184,8 @@ def model_description(guid: str, road: str) -> bytes:
             real = {"unit": unit}
             if causality == "parameter":
                 real["start"] = repr(DEFAULT_SPEED_M_S if name == "speed" else 0.0)
+            if name in MINIMA:
+                real["min"] = repr(MINIMA[name])
             SubElement(variable, "Real", real)
         else:
             SubElement(variable, "String", start=road if name == "road" else "")
@@ -226,9 +264,7 @@ def road_fmu_bytes(
     if not {"modelDescription.xml", f"binaries/linux64/{MODEL_IDENTIFIER}.so"} <= set(entries):
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py")
     _check_outputs(base_fmu, entries["modelDescription.xml"])
-    entries["modelDescription.xml"] = model_description(
-        GUID_PLACEHOLDER, describe(profile, geometry)
-    )
+    entries["modelDescription.xml"] = model_description(GUID_PLACEHOLDER, profile, geometry)
     entries.update(road_resources(profile, geometry))
     # The binary takes its GUID from the resources: another road is another FMU.
     return fixed_zip(with_guid(entries, fmu_guid(entries), data_fmu=True))

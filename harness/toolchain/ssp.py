@@ -56,6 +56,7 @@ from ..vehicles.layout import geometry_inputs_of
 from .road_fmu import (
     GEOMETRY_OUTPUTS,
     MODEL_IDENTIFIER,
+    UNITS,
     add_road_arguments,
     road_and_geometry,
     road_fmu_bytes,
@@ -77,6 +78,11 @@ ROAD_OUTPUTS = ("road_left", "road_right")
 _CONNECTIONS = tuple((ROAD, o, VEHICLE, i) for o, i in zip(ROAD_OUTPUTS, ROAD_INPUTS))
 #: The units of the road's geometry outputs, and of the vehicle inputs of the same names.
 GEOMETRY_UNITS = dict(zip(GEOMETRY_OUTPUTS, ("1", "1/m")))
+#: The parameters every component's connectors name (both FMUs have them), with their units.
+PARAMETER_CONNECTORS = (("speed", "m/s"), ("crossfall", "1"))
+#: SI base-unit exponents of every unit a connector names: SSP 1.0 (5.3.5) wants each defined
+#: in the file that uses it (<ssd:Units>).
+SSD_UNITS = {**UNITS, "N": {"kg": 1, "m": 1, "s": -2}}
 
 
 def vehicle_geometry_inputs(md: ModelDescription) -> tuple[str, ...]:
@@ -141,6 +147,8 @@ def system_structure(
             + [(n, "output", "N") for n in force_outputs],
         ),
     )
+    used = {unit for *_, connectors in components for *_, unit in connectors}
+    used = sorted(used | {unit for _, unit in PARAMETER_CONNECTORS})
     for name, source, connectors in components:
         component = SubElement(
             elements,
@@ -152,8 +160,8 @@ def system_structure(
         box = SubElement(component, _q("ssd", "Connectors"))
         for connector, kind, unit in connectors:
             _connector(box, connector, kind, unit)
-        _connector(box, "speed", "parameter", "m/s")
-        _connector(box, "crossfall", "parameter", "1")
+        for parameter, unit in PARAMETER_CONNECTORS:
+            _connector(box, parameter, "parameter", unit)
         bindings = SubElement(component, _q("ssd", "ParameterBindings"))
         SubElement(bindings, _q("ssd", "ParameterBinding"), source=PARAMETERS)
     wires = SubElement(system, _q("ssd", "Connections"))
@@ -165,6 +173,13 @@ def system_structure(
             startConnector=output,
             endElement=end,
             endConnector=input_,
+        )
+    units = SubElement(root, _q("ssd", "Units"))
+    for unit in used:
+        SubElement(
+            SubElement(units, _q("ssc", "Unit"), name=unit),
+            _q("ssc", "BaseUnit"),
+            {k: str(v) for k, v in SSD_UNITS[unit].items()},
         )
     experiment = SubElement(
         root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(stop_time_s)
