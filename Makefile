@@ -7,7 +7,8 @@ PY := $(VENV)/bin/python
 OUT ?= out
 # OS packages, each with the check that it is there: a C compiler and the Python headers for the
 # FMUs' binaries (fmu_src/bridge, fmu_src/native), the MinGW cross compiler for the native FMUs'
-# win64 DLLs, valgrind for one test, libtbb12 for the ecos command-line tool that tests the
+# win64 DLLs and wine64 to run them (Debian's is /usr/lib/wine/wine64, not on PATH), valgrind
+# for one test, libtbb12 for the ecos command-line tool that tests the
 # native FMUs in a host without Python, clang and cmake to build the native FMUs' sources as an
 # importer does (fmpy compile, ecos compile). Installed with apt-get when missing and we may (root on
 # Debian/Ubuntu); otherwise build.py and the tests say what is missing.
@@ -15,7 +16,8 @@ HAS_PYTHON_H := $(shell $(PYTHON) -c "import os, sysconfig; print(int(os.path.is
 OS_CHECKS := gcc:"command -v cc" clang:"command -v clang" cmake:"command -v cmake" \
 	valgrind:"command -v valgrind" \
 	libtbb12:"/sbin/ldconfig -p | grep -q libtbb.so.12" python3-dev:"test $(HAS_PYTHON_H) = 1" \
-	gcc-mingw-w64-x86-64-win32:"command -v x86_64-w64-mingw32-gcc"
+	gcc-mingw-w64-x86-64-win32:"command -v x86_64-w64-mingw32-gcc" \
+	wine64:"command -v wine64 || test -x /usr/lib/wine/wine64"
 
 .PHONY: run test build lint benchmark clean os-packages
 
@@ -47,8 +49,7 @@ run: build
 	$(PY) -m harness trailer-study --out $(OUT)/trailer_study
 	$(PY) -m harness curve-study --quick --out $(OUT)/curve_study
 	$(PY) -m harness real-road --out $(OUT)/real_road
-	$(PY) -m harness compare --fmu build/QuarterCar.fmu --fmu build/PitchPlane.fmu \
-	    --fmu build/Truck9DoF.fmu --out $(OUT)/compare
+	$(PY) -m harness compare --out $(OUT)/compare
 	$(PY) -m harness ssp --iri 2 --seed 0 --length 1000 --speed 80 --crossfall 2 \
 	    --out $(OUT)/toolchain/system.ssp
 	$(PY) -m harness ssp-check $(OUT)/toolchain/system.ssp --out $(OUT)/toolchain/check.csv

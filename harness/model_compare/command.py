@@ -17,6 +17,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..cli_common import (
+    BUILD,
+    NATIVE_FMU,
     UsageError,
     add_geometry_arguments,
     add_override_argument,
@@ -37,6 +39,10 @@ from .report import future_work_5, report_files
 from .table import ONE_SEED, comparison_table
 from .validation import validate_models
 
+#: The models compared when no --fmu is given: the native builds (the fast ones), the 9-DoF
+#: truck last, as the baseline.
+DEFAULT_MODELS = (BUILD / "QuarterCarNative.fmu", BUILD / "PitchPlaneNative.fmu", NATIVE_FMU)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -44,8 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         action=_FmuAction,
         dest="models",
-        required=True,
-        help="vehicle FMU, repeated for each model; the last one is the baseline",
+        help="vehicle FMU, repeated for each model; the last one is the baseline (default: "
+        + ", ".join(str(p) for p in DEFAULT_MODELS)
+        + ", the native builds)",
     )
     parser.add_argument(
         "--vehicle",
@@ -151,6 +158,8 @@ def _grid(args) -> tuple[dict[str, list], bool]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not args.models:
+        args.models = [(path, None) for path in DEFAULT_MODELS]
     if len(args.models) < 2:
         raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
     # contract (or vehicle file beside the FMU) checked here

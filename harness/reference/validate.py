@@ -36,7 +36,13 @@ import numpy as np
 import pandas as pd
 
 from ..atomic_file import write_atomically
-from ..cli_common import add_fmu_argument, add_vehicle_argument, existing_fmu, output_folder
+from ..cli_common import (
+    NATIVE_FMU,
+    add_fmu_argument,
+    add_vehicle_argument,
+    existing_fmu,
+    output_folder,
+)
 from ..runs.criteria import TYRES
 from ..vehicles.contract import ContractError
 from ..vehicles.fmu_runner import FmuRunError, FmuRunner
@@ -50,7 +56,7 @@ FLOOR_SHARE_OF_DLC = {"force": 0.10, "A1": 0.10, "A4": 0.40, "dlc": 0.0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_fmu_argument(parser, "vehicle FMU to validate")
+    add_fmu_argument(parser, "vehicle FMU to validate", NATIVE_FMU)
     add_vehicle_argument(parser)
     parser.add_argument("--out", type=Path, required=True, help="report folder")
     parser.add_argument(

@@ -11,6 +11,8 @@ import numpy as np
 
 from ..atomic_file import write_atomically
 from ..cli_common import (
+    DEFAULT_FMU,
+    NATIVE_FMU,
     UsageError,
     add_fmu_argument,
     add_geometry_arguments,
@@ -41,8 +43,10 @@ from .tables import long_form, write_base_tables, write_study_tables
 GRID_OPTIONS = {"speed": "--speeds", "crossfall": "--crossfalls"}
 
 
-def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
-    add_fmu_argument(parser)
+def _common(
+    parser: argparse.ArgumentParser, out_required: bool = True, fmu: Path = DEFAULT_FMU
+) -> None:
+    add_fmu_argument(parser, default=fmu)
     add_vehicle_argument(parser)
     parser.add_argument("--out", type=Path, required=out_required, help="output folder")
     parser.add_argument(
@@ -53,7 +57,7 @@ def _common(parser: argparse.ArgumentParser, out_required: bool = True) -> None:
 
 
 def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
-    _common(parser)
+    _common(parser, fmu=NATIVE_FMU)  # the fast build; Truck9DoF.fmu gives the same to 1e-11
     parser.add_argument(
         "--quick",
         action="store_true",
