@@ -1,8 +1,8 @@
 """Per-step cost of the vehicle FMUs through fmpy against an empty FMU with the same interface.
 
-Truck9DoF, QuarterCar, PitchPlane, Truck9DoFNative, the 6-axle TractorSemitrailer (and its
-native build, where build.py has one) and the empty NullTruck (a pythonfmu FMU that does
-nothing: the floor of any pythonfmu FMU) are driven by the harness's own loop (FmuRunner) over
+Every model of fmu_src/ (Truck9DoF, QuarterCar, PitchPlane, the semitrailers), every native
+build of one, and the empty NullTruck (a pythonfmu FMU that does nothing: the floor of any
+pythonfmu FMU) are driven by the harness's own loop (FmuRunner) over
 the same road, interleaved, best of several repeats; the ratio to NullTruck is what the FMI
 call costs with the model inside ("tyre forces": each model's own, 4 or 12).
 Run: python benchmarks/fmu_step.py [--steps 20000 --repeats 7]
@@ -24,8 +24,8 @@ sys.path.insert(0, str(ROOT))
 import build  # noqa: E402
 from harness.vehicles.fmu_runner import FmuRunner  # noqa: E402
 
-MODELS = ("Truck9DoF", "QuarterCar", "PitchPlane", "Truck9DoFNative", "TractorSemitrailer")
-MODELS += tuple(n for n in ("TractorSemitrailerNative",) if n in build.NATIVE_FMUS)
+#: Every pythonfmu model, then every native build of one (build.NATIVE_FMUS).
+MODELS = (*build.fmu_sources(), *build.NATIVE_FMUS)
 
 
 def build_null(dest: Path) -> Path:

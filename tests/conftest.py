@@ -82,7 +82,7 @@ def light_truck_fmu(tmp_path_factory) -> Path:
         source.replace('ParameterSpec("m_s", 12500.0,', 'ParameterSpec("m_s", 7500.0,')
     )
     done = subprocess.run(
-        [sys.executable, "build.py", "--dest", str(root / "build")],
+        [sys.executable, "build.py", "--dest", str(root / "build"), "Truck9DoF"],
         cwd=tree,
         capture_output=True,
         text=True,

@@ -1,6 +1,8 @@
 """Truck9DoFNative: the truck without Python. Equal to the pythonfmu Truck9DoF on every stored
 reference case and through lift-off, the same answers to bad input, no Python symbol in its
-binary, and a run in a C++ host (the ecos command-line tool) with no Python around."""
+binary, and a run in a C++ host (the ecos command-line tool) with no Python around.
+QuarterCarNative and PitchPlaneNative (mechanical_native.c) stand the same comparisons with
+their pythonfmu twins: every reference case, lift-off, any step, bad input."""
 
 from __future__ import annotations
 
@@ -27,11 +29,29 @@ from harness.vehicles.contract import TYRE_FORCES
 from harness.vehicles.fmu_runner import FmuRunner
 
 OK, DISCARD, ERROR = 0, 2, 3
+#: the two-axle pythonfmu vehicles -> their native builds
+TWINS = {
+    "Truck9DoF": "Truck9DoFNative",
+    "QuarterCar": "QuarterCarNative",
+    "PitchPlane": "PitchPlaneNative",
+}
 
 
 @pytest.fixture(scope="module")
 def pair(truck_fmu, native_fmu):
     return FmuRunner(truck_fmu), FmuRunner(native_fmu)
+
+
+@pytest.fixture(scope="module")
+def fmus(vehicle_fmus, native_fmus) -> dict[str, Path]:
+    """Every twin, built from this checkout (once per session)."""
+    return {**{n: vehicle_fmus[n] for n in TWINS}, **{n: native_fmus[n] for n in TWINS.values()}}
+
+
+@pytest.fixture(scope="module", params=list(TWINS))
+def twin(request, fmus) -> tuple[str, FmuRunner, FmuRunner]:
+    """(pythonfmu vehicle, its runner, its native build's runner), for each twin."""
+    return request.param, FmuRunner(fmus[request.param]), FmuRunner(fmus[TWINS[request.param]])
 
 
 def _relative_gap(a: dict, b: dict) -> float:
@@ -42,8 +62,8 @@ def _relative_gap(a: dict, b: dict) -> float:
 
 
 @pytest.mark.slow
-def test_equal_to_the_pythonfmu_truck_on_every_reference_case(pair):
-    python, native = pair
+def test_equal_to_the_pythonfmu_twin_on_every_reference_case(twin):
+    vehicle, python, native = twin
     manifest = load_manifest()
     lifted = 0
     for meta in manifest["cases"]:
@@ -56,11 +76,12 @@ def test_equal_to_the_pythonfmu_truck_on_every_reference_case(pair):
         assert _relative_gap(a, b) < 1e-9, case.name
         assert b["liftoff_time"][-1] == pytest.approx(a["liftoff_time"][-1], abs=1e-12)
         lifted += a["liftoff_time"][-1] > 0
-    assert lifted >= 2  # IRI 10 cases leave the road: lift-off is compared too
+    # IRI 10 cases leave the road: lift-off is compared too
+    assert lifted >= (2 if vehicle == "Truck9DoF" else 1)
 
 
-def test_equal_through_lift_off_on_a_kerb(pair):
-    python, native = pair
+def test_equal_through_lift_off_on_a_kerb(twin):
+    _, python, native = twin
     left = np.where((np.arange(4000) > 500) & (np.arange(4000) < 530), 0.15, 0.0)
     a = python.run(left, np.zeros(4000), 4.5e-4, {"crossfall": 0.05}).outputs
     b = native.run(left, np.zeros(4000), 4.5e-4, {"crossfall": 0.05}).outputs
@@ -70,8 +91,8 @@ def test_equal_through_lift_off_on_a_kerb(pair):
 
 
 @pytest.mark.parametrize("step_s", [2.5e-4, 1e-3, 3.7e-3])
-def test_equal_at_any_communication_step(pair, step_s):
-    python, native = pair
+def test_equal_at_any_communication_step(twin, step_s):
+    _, python, native = twin
     rng = np.random.default_rng(4)
     left, right = rng.normal(0, 0.004, (2, 600))
     a = python.run(left, right, step_s, {"crossfall": 0.02, "eccentricity": 0.1}).outputs
@@ -97,23 +118,55 @@ BAD_CALLS = [
 
 
 @pytest.mark.parametrize("label, set_up, in_step", BAD_CALLS, ids=[c[0] for c in BAD_CALLS])
-def test_the_same_answers_to_bad_input(truck_fmu, native_fmu, label, set_up, in_step):
-    """Status and message of every call are those of the pythonfmu truck."""
+@pytest.mark.parametrize("vehicle", TWINS)
+def test_the_same_answers_to_bad_input(fmus, vehicle, label, set_up, in_step):
+    """Status and message of every call are those of the pythonfmu twin."""
     answers = []
-    for fmu in (truck_fmu, native_fmu):
+    for fmu in (fmus[vehicle], fmus[TWINS[vehicle]]):
         truck = HandDriven(fmu)
         statuses = [truck.initialise(**set_up)]
         if in_step:
             truck.set(**{in_step[0]: in_step[1]})
         statuses.append(truck.status("doStep", 0.0, 1e-3))
         statuses.append(truck.set(speed=5.0))
-        answers.append(
-            (statuses, [line.replace("Truck9DoFNative", "Truck9DoF") for line in truck.log])
-        )
+        answers.append((statuses, [line.replace(TWINS[vehicle], vehicle) for line in truck.log]))
         truck.free()
     (python_status, python_log), (native_status, native_log) = answers
     assert native_status == python_status, (label, python_log, native_log)
     assert native_log == python_log
+
+
+@pytest.mark.parametrize("vehicle", TWINS)
+def test_the_same_answers_to_an_output_set_and_an_unknown_value_reference(fmus, vehicle):
+    answers = []
+    for fmu in (fmus[vehicle], fmus[TWINS[vehicle]]):
+        instance = HandDriven(fmu)
+        statuses = [instance.initialise(), instance.set(Fz_rl=1.0), instance.set(road_left=0.01)]
+        statuses.append(instance.status("setReal", [9999], [0.0]))
+        statuses.append(instance.status("doStep", 0.0, 1e-3))
+        log = [line.replace(TWINS[vehicle], vehicle) for line in instance.log]
+        answers.append((statuses, log, instance.get("Fz_fl", "Fz_rl", "liftoff_time")))
+        instance.free()
+    (statuses, log, forces), (native_statuses, native_log, native_forces) = answers
+    assert statuses == [OK, ERROR, OK, ERROR, OK]
+    assert "fmi2SetReal: ValueError: 'Fz_rl' is an output and cannot be set" in log[-2]
+    assert log[-1].endswith("KeyError: 'no variable with value reference 9999'")
+    assert native_statuses == statuses and native_log == log
+    assert native_forces == pytest.approx(forces, rel=1e-9)
+
+
+@pytest.mark.parametrize("vehicle", ["QuarterCar", "Truck9DoF"])
+def test_the_same_answers_to_an_unknown_value_reference_read(fmus, vehicle):
+    """Both faces word it as fmi2SetReal does."""
+    logs = []
+    for fmu in (fmus[vehicle], fmus[TWINS[vehicle]]):
+        instance = HandDriven(fmu)
+        assert instance.initialise() == OK
+        assert instance.status("getReal", [9999]) == ERROR
+        logs.append(instance.log[-1].replace(TWINS[vehicle], vehicle))
+        instance.free()
+    assert logs[1] == logs[0]
+    assert logs[0].endswith("fmi2GetReal: KeyError: 'no variable with value reference 9999'")
 
 
 STEP_SIZES = textwrap.dedent("""

@@ -37,21 +37,20 @@ TWINS = {
     "Truck9DoF": "Truck9DoFNative",
     "TractorSemitrailer": "TractorSemitrailerNative",
     "Tractor4x2Semitrailer": "Tractor4x2SemitrailerNative",
+    "QuarterCar": "QuarterCarNative",
+    "PitchPlane": "PitchPlaneNative",
 }
 MULTIAXLE = ("TractorSemitrailer", "Tractor4x2Semitrailer")
+#: the native builds that commit BEFORE has (QuarterCar's and PitchPlane's came later)
+BEFORE_NATIVES = ("Truck9DoFNative", "TractorSemitrailerNative", "Tractor4x2SemitrailerNative")
 #: the generated header of each native build
 HEADERS = {"Truck9DoFNative": "truck9dof_model.h"}
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory, truck_fmu, native_fmu) -> dict[str, Path]:
-    """Every twin, built from this checkout."""
-    dest = tmp_path_factory.mktemp("native_geometry")
-    built = {"Truck9DoF": truck_fmu, "Truck9DoFNative": native_fmu}
-    for python in MULTIAXLE:
-        built[python] = build.build(python, build.fmu_sources()[python], dest)
-        built[TWINS[python]] = build.build_native(TWINS[python], dest)
-    return built
+def fmus(vehicle_fmus, native_fmus) -> dict[str, Path]:
+    """Every twin, built from this checkout (once per session)."""
+    return {**{n: vehicle_fmus[n] for n in TWINS}, **{n: native_fmus[n] for n in TWINS.values()}}
 
 
 @pytest.fixture(scope="module")
@@ -74,14 +73,14 @@ def before(tmp_path_factory) -> dict[str, Path]:
     subprocess.run(["tar", "-x", "-C", str(tree)], input=done.stdout, check=True, timeout=120)
     out = tree / "out"
     done = subprocess.run(
-        [sys.executable, "build.py", "--dest", str(out), *TWINS.values()],
+        [sys.executable, "build.py", "--dest", str(out), *BEFORE_NATIVES],
         cwd=tree,
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert done.returncode == 0, done.stderr[-2000:]
-    return {name: out / f"{name}.fmu" for name in TWINS.values()}
+    return {name: out / f"{name}.fmu" for name in BEFORE_NATIVES}
 
 
 def rough_road(length_m: float = 300.0, spacing_m: float = 0.01, iri: float = 2.0, seed: int = 3):
@@ -149,7 +148,7 @@ ZERO_CASES = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ZERO_CASES)
-@pytest.mark.parametrize("vehicle", TWINS.values())
+@pytest.mark.parametrize("vehicle", BEFORE_NATIVES)
 def test_zero_geometry_is_bit_for_bit_the_build_before_the_inputs(fmus, before, vehicle, case):
     """With no geometry inputs set, and with both set to 0 at every step: every output of every
     step equal, bit for bit, to the native build of commit BEFORE."""
@@ -170,7 +169,7 @@ def test_zero_geometry_is_bit_for_bit_the_build_before_the_inputs(fmus, before, 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle", TWINS.values())
+@pytest.mark.parametrize("vehicle", BEFORE_NATIVES)
 def test_the_generated_model_is_the_one_before_with_the_geometry_added(fmus, before, vehicle):
     """Every generated function of the build before is in the new header unchanged (the geometry
     is functions of its own), and the new header adds only the geometry."""
@@ -407,7 +406,7 @@ def test_the_same_answers_to_bad_geometry(fmus, vehicle, label, set_up, in_step)
 @pytest.mark.parametrize("vehicle", TWINS)
 def test_a_set_up_that_cannot_stand_names_the_crossfall_it_is_built_for(fmus, vehicle):
     """The initial road_crossfall folded into 'crossfall' is what the refusal names."""
-    offset = {"Truck9DoF": "eccentricity"}.get(vehicle, "trailer_payload_e")
+    offset = "trailer_payload_e" if vehicle in MULTIAXLE else "eccentricity"
     set_up = {
         "crossfall": 0.05,
         "road_crossfall": 0.09,
@@ -591,3 +590,38 @@ def test_a_multiaxle_vehicle_whose_python_geometry_changed_stops_the_generation(
     monkeypatch.setattr(VehicleEquations, "__init__", heavier)
     with pytest.raises(ValueError, match="generated B_geo of TractorSemitrailer differs"):
         generate.check_against_python(stages, vehicle, dict(vehicle.defaults))
+
+
+def test_a_mechanical_model_whose_python_changed_stops_the_generation(monkeypatch):
+    """PitchPlane's static loads, or its composition's geometry mixing, each changed in the
+    Python alone, stop generate_mechanical.py (its matrices are generated from the Python)."""
+    spec = importlib.util.spec_from_file_location(
+        "native_generate_mechanical", build.NATIVE / "generate_mechanical.py"
+    )
+    generate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generate)
+    import pitchplane_lib.model as pitch_plane
+
+    stages = generate.MechanicalStages("PitchPlane")
+    values = generate._disturbed()
+    generate.check_against_python(stages, values)  # as it is: passes
+    response = generate.static_tyre_response
+
+    def lighter(values):
+        loads, per_geometry = response(values)
+        return 0.999 * loads, per_geometry
+
+    monkeypatch.setattr(generate, "static_tyre_response", lighter)
+    with pytest.raises(ValueError, match="generated loads of PitchPlane differs"):
+        generate.check_against_python(stages, values)
+    monkeypatch.undo()
+    composition = pitch_plane.mechanical_model
+
+    def mixed_otherwise(*arguments):
+        model = composition(*arguments)
+        model.B_geo = 1.001 * model.B_geo
+        return model
+
+    monkeypatch.setattr(pitch_plane, "mechanical_model", mixed_otherwise)
+    with pytest.raises(ValueError, match="generated B_geo of PitchPlane differs"):
+        generate.check_against_python(stages, values)

@@ -44,7 +44,8 @@ def _outputs(fmu: Path | str, name: str) -> np.ndarray:
 
 
 @pytest.fixture(
-    scope="module", params=["Truck9DoFNative", "TractorSemitrailerNative", "RoadProfile"]
+    scope="module",
+    params=["Truck9DoFNative", "TractorSemitrailerNative", "QuarterCarNative", "RoadProfile"],
 )
 def source_fmu(request, native_fmus, tmp_path_factory) -> tuple[str, Path, Path]:
     """(name, FMU, its unzipped folder) of native FMUs of each kind of C."""

@@ -1,7 +1,7 @@
 /*
  * The delay line of vehicle_fmi/road_delay.py in C: the piecewise-constant history of the
  * (left, right) road heights under the first axle, read back with an axle's delay and cut into
- * the constant pieces of a step. Used by truck9dof_native.c (one delayed axle) and
+ * the constant pieces of a step. Used by two_axle_vehicle.h (one delayed axle) and
  * multiaxle_native.c (one line per delayed axle). Needs SWITCH_SNAP (the generated header).
  */
 #ifndef NATIVE_DELAY_LINE_H

@@ -2,7 +2,8 @@
  * A linear vehicle as both native vehicles step it (vehicle_fmi/stepper.py, multi_stepper.py):
  * the first-order model assembled from the generated blocks, its rest state, its outputs, the
  * exact step's matrix from the matrix exponential, and RK4 sub-steps with unilateral tyres near
- * lift-off. truck9dof_native.c is the two-axle case, multiaxle_native.c the N-axle one.
+ * lift-off. two_axle_vehicle.h (truck9dof_native.c, mechanical_native.c) is the two-axle case,
+ * multiaxle_native.c the N-axle one.
  *
  * The including file first includes fmi2_common.h, linalg.h, its generated header and
  * delay_line.h; the header gives N_STATES, N_POS, N_VEL, N_REL, N_DIAGNOSTICS, ModelBlocks (K,
@@ -106,11 +107,11 @@ static int linear_assemble_geometry(LinearModel *v, const ModelBlocks *m, const 
     return 0;
 }
 
-/* The eigenvalue test (vehicle_fmi/stepper.py, growing_mode_problem): 1 with the message if
- * dx/dt = A x has a mode that grows. */
-static int growing_mode_problem(const LinearModel *v, char *error, size_t size)
+/* The eigenvalue test (vehicle_fmi/stepper.py, growing_mode_problem) of any n x n matrix A: 1
+ * with the message if dx/dt = A x has a mode that grows. */
+static int growing_mode_test(int n, const double *A, char *error, size_t size)
 {
-    double largest = max_real_eigenvalue(N, v->A);
+    double largest = max_real_eigenvalue(n, A);
     if (largest <= 1e-9) return 0;
     snprintf(error, size,
         "unstable set-up: the eigenvalue test finds a growing mode of the equations of motion"
@@ -119,6 +120,12 @@ static int growing_mode_problem(const LinearModel *v, char *error, size_t size)
         " geometry",
         largest);
     return 1;
+}
+
+/* The eigenvalue test of the model: 1 with the message if it has a mode that grows. */
+static int growing_mode_problem(const LinearModel *v, char *error, size_t size)
+{
+    return growing_mode_test(N, v->A, error, size);
 }
 
 /* The rest state on a level road (A x + c = 0), its outputs and the lift-off margin. 0, or -1:

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 
 import numpy as np
 from truck9dof_lib.model import static_tyre_response
-from vehicle_fmi.mechanical import MechanicalModel, mechanical_model
+from vehicle_fmi.mechanical import MechanicalModel, SecondOrder, mechanical_model
 from vehicle_fmi.stepper import ExactStepper
 
 #: Coordinates of one path: body bounce, body pitch, front axle half, rear axle half.
@@ -30,12 +30,15 @@ def pitch_axis_height(values: Mapping[str, float]) -> float:
     return (values["b"] * values["h_rc_f"] + values["a"] * values["h_rc_r"]) / wheelbase
 
 
-def pitch_plane_model(values: Mapping[str, float]) -> MechanicalModel:
-    """q = [z_s, pitch, z_uf, z_ur] of the left path, then of the right path [m, rad]."""
+def second_order(values: Mapping[str, float], functions=math) -> SecondOrder:
+    """q = [z_s, pitch, z_uf, z_ur] of the left path, then of the right path [m, rad];
+    functions: math for numbers, sympy for symbols (the native build's generator: then the
+    arrays hold objects)."""
     n = 2 * len(PATH)
-    mass, damping, stiffness = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    dtype = float if functions is math else object
+    mass, damping, stiffness = (np.zeros((n, n), dtype=dtype) for _ in range(3))
     arm = values["h_s"] - pitch_axis_height(values)
-    g_normal = values["g"] * math.cos(math.atan(values["crossfall"]))
+    g_normal = values["g"] * functions.cos(functions.atan(values["crossfall"]))
     half_body = values["m_s"] / 2.0
     for path in range(2):
         z_s, pitch, z_uf, z_ur = (path * len(PATH) + k for k in range(len(PATH)))
@@ -46,25 +49,27 @@ def pitch_plane_model(values: Mapping[str, float]) -> MechanicalModel:
         stiffness[pitch, pitch] -= half_body * g_normal * arm  # the body above its pitch axis
         for axle, x, z_u in (("f", values["a"], z_uf), ("r", -values["b"], z_ur)):
             # Spring compression z_u - (z_s - x pitch): its force pushes the body up at x.
-            lever = np.zeros(n)
+            lever = np.zeros(n, dtype=dtype)
             lever[[z_s, pitch, z_u]] = 1.0, -x, -1.0
             stiffness += values[f"k_{axle}"] * np.outer(lever, lever)
             damping += values[f"c_{axle}"] * np.outer(lever, lever)
-    diagnostics = np.zeros((8, n))
+    diagnostics = np.zeros((8, n), dtype=dtype)
     diagnostics[PITCH_DIAGNOSTIC, [1, len(PATH) + 1]] = 0.5
     left, right = 0, len(PATH)
-    loads, per_geometry = static_tyre_response(values)
-    return mechanical_model(
-        values,
+    return SecondOrder(
         mass,
         damping,
         stiffness,
         tyre_coordinate=[left + 2, right + 2, left + 3, right + 3],  # fl, fr, rl, rr
         tyre_stiffness_n_per_m=[values["k_t_f"], values["k_t_f"], values["k_t_r"], values["k_t_r"]],
-        static_loads_n=loads,
         diagnostics=diagnostics,
-        geometry_loads_n=per_geometry,
     )
+
+
+def pitch_plane_model(values: Mapping[str, float]) -> MechanicalModel:
+    """The half-cars on Truck9DoF's static tyre loads (its set-up checks first)."""
+    loads, per_geometry = static_tyre_response(values)
+    return mechanical_model(values, second_order(values), loads, per_geometry)
 
 
 def pitch_plane_stepper(values: Mapping[str, float]) -> ExactStepper:

@@ -9,11 +9,12 @@ or lateral coupling: the diagnostics are 0.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
 from truck9dof_lib.model import static_tyre_response
-from vehicle_fmi.mechanical import MechanicalModel, mechanical_model
+from vehicle_fmi.mechanical import MechanicalModel, SecondOrder, mechanical_model
 from vehicle_fmi.stepper import ExactStepper
 
 CORNERS = ("fl", "fr", "rl", "rr")
@@ -27,12 +28,13 @@ def corner_masses(values: Mapping[str, float]) -> list[tuple[float, float]]:
     return [front, front, rear, rear]
 
 
-def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
-    """q = [z_s, z_u] of fl, fr, rl, rr [m]."""
+def second_order(values: Mapping[str, float], functions=math) -> SecondOrder:
+    """q = [z_s, z_u] of fl, fr, rl, rr [m]; functions: math for numbers, sympy for symbols
+    (the native build's generator: then the arrays hold objects)."""
     n = 2 * len(CORNERS)
-    mass, damping, stiffness = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    dtype = float if functions is math else object
+    mass, damping, stiffness = (np.zeros((n, n), dtype=dtype) for _ in range(3))
     tyre_coordinate, tyre_stiffness = [], []
-    loads, per_geometry = static_tyre_response(values)
     for corner, (sprung, unsprung) in zip(CORNERS, corner_masses(values)):
         axle = corner[0]
         s, u = 2 * CORNERS.index(corner), 2 * CORNERS.index(corner) + 1
@@ -44,17 +46,15 @@ def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
             matrix[np.ix_([s, u], [s, u])] += coefficient * np.array([[1.0, -1.0], [-1.0, 1.0]])
         tyre_coordinate.append(u)
         tyre_stiffness.append(values[f"k_t_{axle}"])
-    return mechanical_model(
-        values,
-        mass,
-        damping,
-        stiffness,
-        tyre_coordinate,
-        tyre_stiffness,
-        loads,
-        diagnostics=np.zeros((8, n)),
-        geometry_loads_n=per_geometry,
+    return SecondOrder(
+        mass, damping, stiffness, tyre_coordinate, tyre_stiffness, np.zeros((8, n), dtype=dtype)
     )
+
+
+def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
+    """The quarter cars on Truck9DoF's static tyre loads (its set-up checks first)."""
+    loads, per_geometry = static_tyre_response(values)
+    return mechanical_model(values, second_order(values), loads, per_geometry)
 
 
 def quarter_car_stepper(values: Mapping[str, float]) -> ExactStepper:
