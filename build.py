@@ -14,11 +14,18 @@ two builds of one model with one model identifier. The archive is written reprod
 timestamps, sorted entries, a deterministic compile), so the same sources give the same FMU
 sha256, which results are keyed by.
 
+Every FMI 2.0 FMU but the examples ships its reference result, documentation/<Name>_ref.csv: the
+standard case of harness/toolchain/reference_case.py run in fmpy on the FMU as built
+(add_reference_result).
+
 The example FMUs of examples/ (EXAMPLE_FMUS: ForeignTruck, a vehicle FMU with names and units of
 its own) are built the same way, shipping truck9dof_lib and vehicle_fmi, with their vehicle file
 copied beside them (build/ForeignTruck.toml).
 
-Usage: python build.py [--dest build] [Name ...]
+Native FMUs also get an FMI 3.0 build, dest/fmi3/<Name>.fmu (build_fmi3): `build.py` with no
+names builds them all, `build.py fmi3/<Name>` one.
+
+Usage: python build.py [--dest build] [Name ... | fmi3/Name ...]
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import importlib
+import importlib.util
 import os
 import re
 import shutil
@@ -53,17 +61,21 @@ NATIVE_FMUS = {
     "Truck9DoFNative": "Truck9DoF",
     "TractorSemitrailerNative": "TractorSemitrailer",
     "Tractor4x2SemitrailerNative": "Tractor4x2Semitrailer",
+    "QuarterCarNative": "QuarterCar",
+    "PitchPlaneNative": "PitchPlane",
 }
-#: The C of a native vehicle (fmu_src/native): the truck's, and one file for every N-axle
-#: vehicle (a MultiAxleSlave), each with the header generate.py writes for it.
+#: The C of a native vehicle (fmu_src/native): the truck's, one file for every N-axle vehicle
+#: (a MultiAxleSlave), and one for every model built on vehicle_fmi/mechanical.py (QuarterCar,
+#: PitchPlane), each with the header generate.py writes for it.
 TRUCK_C = ("truck9dof_native.c", "truck9dof_model.h")
 MULTIAXLE_C = ("multiaxle_native.c", "multiaxle_model.h")
+MECHANICAL_C = ("mechanical_native.c", "mechanical_model.h")
 #: Headers every native FMU ships under sources/, and those the vehicles add.
 NATIVE_HEADERS = (
     *("fmi2_common.h", "fmi2_states.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h"),
     "uri.h",
 )
-VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "vehicle_face.h")
+VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "two_axle_vehicle.h", "vehicle_face.h")
 #: The FMI 2.0 headers (fmpy's copy) a native FMU's sources/ ship beside its own.
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 ROAD_FMU = "RoadProfile"
@@ -219,9 +231,28 @@ def libraries(script: Path) -> tuple[Path, ...]:
     return tuple(FMU_SRC / n for n in names)
 
 
+def add_reference_result(path: Path, name: str) -> Path:
+    """Ship the reference result of the FMU at path, documentation/<name>_ref.csv: the
+    standard case of harness/toolchain/reference_case.py (3 s at 10 ms, a 10 mm step under the
+    left track at 0.5 s, 2 % crossfall; RoadProfile at its defaults), run in fmpy on the FMU
+    as built. documentation/ is left out of the GUID (fmu_identity), and the run is
+    deterministic, so the archive stays reproducible."""
+    from harness.toolchain import reference_case
+
+    try:
+        result = reference_case.reference_csv(path)
+    except Exception as error:  # fmpy raises bare Exceptions, and an FMU may fail its run
+        raise BuildError(f"the reference run of {path.name} in fmpy failed: {error}") from error
+    with zipfile.ZipFile(path) as archive:
+        entries = {i.filename: archive.read(i) for i in archive.infolist() if not i.is_dir()}
+    entries[reference_case.entry(name)] = result
+    return write_fixed_zip(path, entries)
+
+
 def build(name: str, script: Path, dest: Path) -> Path:
-    """Build one project FMU (fmu_src/<Name>.py, vehicle_fmi and its libraries)."""
-    return build_fmu(script, dest, libraries(script))
+    """Build one project FMU (fmu_src/<Name>.py, vehicle_fmi and its libraries), with its
+    reference result."""
+    return add_reference_result(build_fmu(script, dest, libraries(script)), name)
 
 
 def build_example(name: str, dest: Path) -> Path:
@@ -287,10 +318,13 @@ def _native_archive(
 def native_c(model: str) -> tuple[str, str]:
     """(C file, generated header) of the native build of the Python model fmu_src/<model>.py."""
     libraries(fmu_sources()[model])  # fmu_src on sys.path
+    from vehicle_fmi.mechanical import second_order_builder
     from vehicle_fmi.slave import MultiAxleSlave
 
     slave = getattr(importlib.import_module(model), model)
-    return MULTIAXLE_C if issubclass(slave, MultiAxleSlave) else TRUCK_C
+    if issubclass(slave, MultiAxleSlave):
+        return MULTIAXLE_C
+    return MECHANICAL_C if second_order_builder(slave) else TRUCK_C
 
 
 def build_native(name: str, dest: Path) -> Path:
@@ -317,7 +351,7 @@ def build_native(name: str, dest: Path) -> Path:
         shared=NATIVE_HEADERS + VEHICLE_HEADERS,
         tuning=NATIVE_TUNING,
     )
-    return write_fixed_zip(dest / f"{name}.fmu", entries)
+    return add_reference_result(write_fixed_zip(dest / f"{name}.fmu", entries), name)
 
 
 def build_road(dest: Path) -> Path:
@@ -335,7 +369,83 @@ def build_road(dest: Path) -> Path:
         lambda guid: road_fmu.model_description(guid, profile),
         resources=road_fmu.road_resources(profile),
     )
-    return write_fixed_zip(dest / f"{road_fmu.MODEL_IDENTIFIER}.fmu", entries)
+    path = write_fixed_zip(dest / f"{road_fmu.MODEL_IDENTIFIER}.fmu", entries)
+    return add_reference_result(path, ROAD_FMU)
+
+
+#: The FMI 3.0 builds of the native FMUs: dest/fmi3/<Name>.fmu (build_fmi3).
+FMI3_FOLDER = "fmi3"
+#: The FMI 3.0 headers (fmpy's copy) and the FMI 3.0 face of fmu_src/native they add.
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+FMI3_FACE = ("fmi3_common.h",)
+#: FMI 2.0's binaries folders -> FMI 3.0's platform tuples.
+FMI3_PLATFORMS = {PLATFORM: "x86_64-linux", "win64": "x86_64-windows"}
+
+
+def build_fmi3(name: str, dest: Path, fmi2: Path | None = None) -> Path:
+    """The FMI 3.0 co-simulation build of the native FMU `name` (NATIVE_FMUS, RoadProfile) at
+    dest/fmi3/<name>.fmu, derived from its FMI 2.0 build fmi2 (default: one built for it here):
+    the same C (the FMI 2.0 build's sources/, compiled with FMU_FMI3 for the FMI 3.0 face of
+    fmi2_common.h, vehicle_face.h and road_profile.c), its modelDescription.xml turned into the
+    FMI 3.0 one (fmu_src/native/fmi3_description.py), the same resources; a GUID of its own,
+    the instantiationToken."""
+    if name not in (*NATIVE_FMUS, ROAD_FMU):
+        raise BuildError(f"{name} is no native FMU: only those have an FMI 3.0 build")
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch = Path(scratch)
+        if fmi2 is None:
+            fmi2 = build_road(scratch) if name == ROAD_FMU else build_native(name, scratch)
+        with zipfile.ZipFile(fmi2) as archive:
+            entries = {i.filename: archive.read(i) for i in archive.infolist() if not i.is_dir()}
+        derived = (
+            fmu_identity.GUID_HEADER,
+            fmu_identity.GUID_RESOURCE,
+            "sources/buildDescription.xml",
+        )
+        sources = {
+            n.removeprefix("sources/"): data
+            for n, data in entries.items()
+            if n.startswith("sources/") and n not in derived
+        }
+        c_files = [n for n in sources if n.endswith(".c")]
+        if len(c_files) != 1:
+            raise BuildError(f"{fmi2} has not one C file in sources/ but {c_files}")
+        spec = importlib.util.spec_from_file_location(
+            "fmi3_description", NATIVE / "fmi3_description.py"
+        )
+        description = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(description)
+        fmi2_xml = entries["modelDescription.xml"]
+        wrapper = scratch / f"{Path(c_files[0]).stem}_fmi3.c"
+        wrapper.write_text(
+            f"/* The FMI 3.0 build of {name} (build.py, build_fmi3): {c_files[0]}, the C of its"
+            " FMI 2.0 build,\n * with the FMI 3.0 face. FMU_TIME_VR: the value reference of the"
+            " independent variable time. */\n"
+            "#define FMU_FMI3\n"
+            f"#define FMU_TIME_VR {description.time_value_reference(fmi2_xml)}\n"
+            f'#include "{c_files[0]}"\n'
+        )
+        sources.update({n: (_fmi_headers() / n).read_bytes() for n in FMI3_HEADERS})
+        resources = {
+            n: data
+            for n, data in entries.items()
+            if n.startswith("resources/") and n not in derived
+        }
+        fmu = _native_archive(
+            name,
+            wrapper,
+            sources,
+            lambda guid: description.fmi3_model_description(fmi2_xml, guid),
+            shared=FMI3_FACE,
+            tuning=NATIVE_TUNING if name in NATIVE_FMUS else (),
+            resources=resources or None,
+        )
+    # FMI 3.0 names the binaries' folders by platform tuple (the GUID leaves binaries out)
+    for fmi2_folder, fmi3_folder in FMI3_PLATFORMS.items():
+        for entry in [e for e in fmu if e.startswith(f"binaries/{fmi2_folder}/")]:
+            fmu[entry.replace(f"/{fmi2_folder}/", f"/{fmi3_folder}/", 1)] = fmu.pop(entry)
+    (dest / FMI3_FOLDER).mkdir(parents=True, exist_ok=True)
+    return write_fixed_zip(dest / FMI3_FOLDER / f"{name}.fmu", fmu)
 
 
 def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
@@ -378,8 +488,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dest", type=Path, default=ROOT / "build")
     args = parser.parse_args(argv)
     sources = fmu_sources()
+    # fmi3/<Name>: the FMI 3.0 build of a native FMU; with no names, every one of them too
+    fmi3 = [
+        n.removeprefix(f"{FMI3_FOLDER}/") for n in args.names if n.startswith(f"{FMI3_FOLDER}/")
+    ]
+    args.names = [n for n in args.names if not n.startswith(f"{FMI3_FOLDER}/")]
     known = {*sources, *NATIVE_FMUS, ROAD_FMU, *EXAMPLE_FMUS}
     unknown = sorted(set(args.names) - known)
+    unknown += [f"{FMI3_FOLDER}/{n}" for n in fmi3 if n not in (*NATIVE_FMUS, ROAD_FMU)]
     if unknown:
         print(
             f"build.py: no FMU named {', '.join(unknown)} in {FMU_SRC} or examples/",
@@ -388,7 +504,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     # A copy of fmu_src/ and build.py alone (as a test makes one) has no examples/ to build.
     examples = [name for name, script in EXAMPLE_FMUS.items() if script.is_file()]
-    for name in args.names or [*sources, *NATIVE_FMUS, ROAD_FMU, *examples]:
+    if not args.names and not fmi3:
+        args.names = [*sources, *NATIVE_FMUS, ROAD_FMU, *examples]
+        fmi3 = [*NATIVE_FMUS, ROAD_FMU]
+    built = {}
+    for name in args.names:
         try:
             if name == ROAD_FMU:
                 path = build_road(args.dest)
@@ -398,6 +518,17 @@ def main(argv: list[str] | None = None) -> int:
                 path = build_example(name, args.dest)
             else:
                 path = build(name, sources[name], args.dest)
+        except BuildError as error:
+            print(f"build.py: {error}", file=sys.stderr)
+            return 1
+        print(
+            f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
+            f"  sha256 {sha256(path)[:16]}"
+        )
+        built[name] = path
+    for name in fmi3:  # derived from the FMI 2.0 build of this run, if there is one
+        try:
+            path = build_fmi3(name, args.dest, built.get(name))
         except BuildError as error:
             print(f"build.py: {error}", file=sys.stderr)
             return 1

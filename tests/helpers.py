@@ -115,7 +115,11 @@ class HandDriven:
     the tests of status semantics need.
     """
 
-    def __init__(self, fmu_path, instance_name: str = "test") -> None:
+    def __init__(self, fmu_path, instance_name: str = "test", logging_on: bool = False) -> None:
+        """logging_on: the instance's loggingOn. Off by default: warnings and worse reach the log
+        all the same, and the info messages left out (logEvents: the static wheel loads,
+        lift-off, landing; docs/fmi.md) carry numbers that a native build and its pythonfmu twin
+        share to 1e-9, not to the last digit, so that their logs compare equal."""
         import ctypes
 
         from fmpy import extract, read_model_description
@@ -139,7 +143,7 @@ class HandDriven:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=instance_name,
         )
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
 
     def status(self, call: str, *args, **kwargs) -> int:
         from fmpy.fmi1 import FMICallException

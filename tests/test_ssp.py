@@ -4,6 +4,7 @@ libcosim, the ecos command-line tool and fmpy, against `harness drive` on the sa
 from __future__ import annotations
 
 import tempfile
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
@@ -74,6 +75,31 @@ def test_the_package_is_valid_ssp_and_binds_speed_and_crossfall(native_system, n
     assert package.vehicle_entry == "resources/Truck9DoFNative.fmu"
     with zipfile.ZipFile(native_system) as archive:
         assert "resources/RoadProfile.fmu" in archive.namelist()
+
+
+def test_the_ssd_defines_every_unit_its_connectors_name(native_system, native_fmu):
+    """SSP 1.0 (5.3.5): a unit a connector names is defined in the same file, here with the SI
+    base exponents the FMUs' own UnitDefinitions give it."""
+    from fmpy import read_model_description
+
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"}  # fmt: skip
+    with zipfile.ZipFile(native_system) as archive:
+        root = ET.fromstring(archive.read("SystemStructure.ssd"))
+    named = {real.get("unit") for real in root.iterfind(".//ssd:Connector/ssc:Real", ns)}
+    defined = {
+        unit.get("name"): dict(unit.find("ssc:BaseUnit", ns).attrib)
+        for unit in root.iterfind("ssd:Units/ssc:Unit", ns)
+    }
+    assert named - {None} == set(defined)
+    md = read_model_description(str(native_fmu))
+    in_fmu = {u.name: u.baseUnit for u in md.unitDefinitions}
+    for name, exponents in defined.items():
+        base = in_fmu[name]
+        fmu_exponents = {
+            k: str(getattr(base, k)) for k in ("kg", "m", "s", "rad") if getattr(base, k)
+        }
+        assert exponents == fmu_exponents, name
 
 
 def _check(system, hosts):

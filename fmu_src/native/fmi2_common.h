@@ -1,12 +1,19 @@
 /*
- * What the native FMUs share: the FMI face every instance has (logging, the life cycle, the
- * status functions, and the answers to the calls a model does not support), and number
- * formatting. An instance struct begins with an FmuBase, so that these functions can take any
- * fmi2Component. A model defines model_prepare (check the set-up and compute the initial
- * outputs; called on leaving initialisation mode) and model_defaults (the state of a fresh
- * instance; called by fmi2Reset). model_guid.h, which build.py generates into the FMU's sources/
- * beside this file, defines MODEL_GUID, the GUID fmi2Instantiate checks: the sources compile with
- * no definitions from outside.
+ * What the native FMUs share: the FMI face every instance has (logging under the declared
+ * categories, the state machine of fmi2_states.h, the life cycle, the status functions, and the
+ * answers to the calls a model does not support), and number formatting. An instance struct
+ * begins with an FmuBase, so that these functions can take any instance. A model defines
+ * model_prepare (check the set-up and compute the initial outputs; called on leaving
+ * initialisation mode), model_defaults (the state of a fresh instance; called by fmi2Reset) and
+ * model_initialised (its info message once initialisation has ended: vehicle_face.h for every
+ * vehicle). model_guid.h, which build.py generates into the FMU's sources/ beside this file,
+ * defines MODEL_GUID, the GUID fmi2Instantiate checks: the sources compile with no definitions
+ * from outside.
+ *
+ * Two faces share everything here. By default this is the FMI 2.0 face; a file that defines
+ * FMU_FMI3 before including the model's C (build.py writes it for the FMI 3.0 build,
+ * build/fmi3/) gets the FMI 3.0 face of fmi3_common.h instead, on the same version-neutral
+ * functions (fmu_*: statuses FMU_OK .. FMU_FATAL, the numbers of both standards' statuses).
  */
 #ifndef NATIVE_FMI2_COMMON_H
 #define NATIVE_FMI2_COMMON_H
@@ -23,64 +30,146 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef FMU_FMI3
+#include "fmi3Functions.h"
+#include "fmi2TypesPlatform.h" /* fmi2Component, the type of the models' hooks below */
+typedef fmi3LogMessageCallback FmuHostLogger;
+#define FMU_STATE_NAMES FMI3_STATE_NAMES
+#else
 #include "fmi2Functions.h"
+typedef fmi2CallbackLogger FmuHostLogger;
+#define FMU_STATE_NAMES FMI2_STATE_NAMES
+#endif
 
 #include "model_guid.h"
 
-typedef enum { INSTANTIATED, INITIALISATION, STEPPING } Phase;
+#include "fmi2_states.h"
+
+/* The statuses of both standards (fmi2Status and fmi3Status have these numbers). */
+typedef enum { FMU_OK, FMU_WARNING, FMU_DISCARD, FMU_ERROR, FMU_FATAL } FmuStatus;
+
+/* A value reference: fmi2ValueReference and fmi3ValueReference are both an unsigned int. */
+typedef unsigned int FmuRef;
 
 typedef struct {
-    fmi2CallbackFunctions callbacks;
+    FmuHostLogger logger; /* the host's, NULL: no messages */
+    void *environment;    /* handed back to the logger */
     char *name;
     int logging_on;
+    unsigned categories; /* bit k: LOG_CATEGORIES[k] enabled */
     Phase phase;
     double start_time, last_successful_time;
+    /* vehicles (vehicle_face.h): the place of liftoff_time in the outputs (-1: none), and
+     * whether it grew in the last step */
+    int liftoff_output, lifted;
 } FmuBase;
 
 static int model_prepare(fmi2Component c, char *error, size_t size);
 static void model_defaults(fmi2Component c);
+static void model_initialised(fmi2Component c);
 
 #include "live_instances.h"
 
-static void fmu_base_init(FmuBase *b, fmi2String name, const fmi2CallbackFunctions *f, fmi2Boolean on)
+/* What a face's instantiate call hands on: the call's name, the instance name, the GUID or
+ * instantiation token asked for, the resources folder as a file system path (NULL if none),
+ * whether co-simulation was asked for, loggingOn, and the host's logger. */
+typedef struct {
+    const char *call, *name, *token, *resources;
+    int co_simulation, logging_on;
+    FmuHostLogger logger;
+    void *environment;
+} FmuSetup;
+
+/* ----- logging ------------------------------------------------------------------------------- */
+
+/* The log categories every FMU declares, in this order; a message goes under its status's:
+ * FMU_OK under logEvents, FMU_WARNING .. FMU_FATAL under logStatus<status>. */
+#define N_LOG_CATEGORIES 5
+#define ALL_LOG_CATEGORIES ((1u << N_LOG_CATEGORIES) - 1)
+static const char *const LOG_CATEGORIES[N_LOG_CATEGORIES] = {
+    "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"};
+
+static void fmu_base_init(FmuBase *b, const FmuSetup *s)
 {
-    if (f != NULL) b->callbacks = *f;
-    b->name = strdup(name ? name : "");
-    b->logging_on = on == fmi2True;
+    b->logger = s->logger;
+    b->environment = s->environment;
+    b->name = strdup(s->name ? s->name : "");
+    b->logging_on = s->logging_on;
+    b->categories = ALL_LOG_CATEGORIES;
 }
 
-/* Send one message: warnings and worse always, others with logging on. '%' is doubled: the
- * host's logger takes a printf format. */
-static void fmu_log(const FmuBase *b, fmi2Status status, const char *format, ...)
+/* 1 when an info message (logEvents) would be sent: logging on and logEvents enabled. */
+static int fmu_logs_events(const FmuBase *b)
 {
-    if (b->callbacks.logger == NULL || (status < fmi2Warning && !b->logging_on)) return;
-    char text[2048], escaped[4096];
+    return b->logger != NULL && b->logging_on && (b->categories & 1u);
+}
+
+/* The face's: hand one message to the host's logger. */
+static void fmu_send(const FmuBase *b, FmuStatus status, const char *category, const char *text);
+
+/* Send one message under its status's category: warnings and worse always (a master must
+ * learn why a call failed), info messages (FMU_OK) with logging on and logEvents enabled. */
+static void fmu_log(const FmuBase *b, FmuStatus status, const char *format, ...)
+{
+    if (b->logger == NULL || (status == FMU_OK && !fmu_logs_events(b))) return;
+    char text[4096];
     va_list args;
     va_start(args, format);
     vsnprintf(text, sizeof text, format, args);
     va_end(args);
-    size_t o = 0;
-    for (size_t i = 0; text[i] && o + 2 < sizeof escaped; i++) {
-        escaped[o++] = text[i];
-        if (text[i] == '%') escaped[o++] = '%';
-    }
-    escaped[o] = '\0';
-    const char *category = status >= fmi2Error ? "logStatusError"
-        : status == fmi2Warning               ? "logStatusWarning"
-                                               : "logAll";
-    b->callbacks.logger(b->callbacks.componentEnvironment, b->name, status, category, escaped);
+    fmu_send(b, status, LOG_CATEGORIES[status <= FMU_FATAL ? status : FMU_FATAL], text);
 }
 
-/* What every native fmi2Instantiate refuses, logged: model exchange, and a GUID other than the
- * expected one (MODEL_GUID, or what a data FMU's resources name). 1 when refused. */
-static int fmu_instantiate_refused(const FmuBase *b, fmi2Type type, fmi2String guid, const char *expected)
+/* SetDebugLogging: with no categories loggingOn applies to all; with some, only those are
+ * enabled. An unknown category is refused (FMU_ERROR, logged) and the setting left as it was. */
+static FmuStatus fmu_set_debug_logging(FmuBase *b, const char *call, int on, size_t n, const char *const names[])
 {
-    if (type != fmi2CoSimulation) {
-        fmu_log(b, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
+    unsigned wanted = n ? 0u : ALL_LOG_CATEGORIES;
+    for (size_t i = 0; i < n; i++) {
+        const char *name = names != NULL ? names[i] : NULL;
+        int k = 0;
+        while (k < N_LOG_CATEGORIES && !(name && strcmp(name, LOG_CATEGORIES[k]) == 0)) k++;
+        if (k == N_LOG_CATEGORIES) {
+            fmu_log(b, FMU_ERROR,
+                "%s: unknown log category '%s'; this FMU declares logEvents, logStatusWarning,"
+                " logStatusDiscard, logStatusError, logStatusFatal",
+                call, name ? name : "(null)");
+            return FMU_ERROR;
+        }
+        wanted |= 1u << k;
+    }
+    b->logging_on = on;
+    b->categories = wanted;
+    return FMU_OK;
+}
+
+/* 0 when the call is allowed in the instance's state (fmi2_states.h); else the CallOrderError
+ * logged, 1. */
+static int fmu_out_of_state(const FmuBase *b, StateCall call, const char *name)
+{
+    char message[256];
+    if (!call_refused(call, b->phase, name, FMU_STATE_NAMES, message, sizeof message)) return 0;
+    fmu_log(b, FMU_ERROR, "%s", message);
+    return 1;
+}
+
+#ifdef FMU_FMI3
+#define FMU_TOKEN_WORD "instantiation token"
+#else
+#define FMU_TOKEN_WORD "GUID"
+#endif
+
+/* What every native instantiation refuses, logged: model exchange (and scheduled execution),
+ * and a GUID (instantiation token) other than the expected one (MODEL_GUID, or what a data FMU's
+ * resources name). 1 when refused. */
+static int fmu_instantiate_refused(const FmuBase *b, const FmuSetup *s, const char *expected)
+{
+    if (!s->co_simulation) {
+        fmu_log(b, FMU_ERROR, "%s: this FMU supports co-simulation only", s->call);
         return 1;
     }
-    if (guid != NULL && strcmp(guid, expected) != 0) {
-        fmu_log(b, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s", guid, expected);
+    if (s->token != NULL && strcmp(s->token, expected) != 0) {
+        fmu_log(b, FMU_ERROR, "%s: " FMU_TOKEN_WORD " %s does not match this FMU's %s", s->call, s->token, expected);
         return 1;
     }
     return 0;
@@ -106,6 +195,120 @@ static const char *repr(char *buffer, size_t size, double value)
     return buffer;
 }
 
+/* FMI 3.0's independent variable, time: its value reference comes with the FMI 3.0 build
+ * (FMU_TIME_VR, in the C file build.py writes for it; fmi3_description.py), FMI 2.0 has none.
+ * 1 (and the instance's time in *value) when vr is it. */
+static int fmu_time_value(const FmuBase *b, FmuRef vr, double *value)
+{
+#ifdef FMU_TIME_VR
+    if (vr == FMU_TIME_VR) {
+        *value = b->last_successful_time; /* the start time until a step has been made */
+        return 1;
+    }
+#endif
+    (void)b, (void)vr, (void)value;
+    return 0;
+}
+
+/* A setter's refusal of time, logged: 1 if vr is it. */
+static int fmu_sets_time(const FmuBase *b, const char *call, FmuRef vr)
+{
+    double ignored;
+    if (!fmu_time_value(b, vr, &ignored)) return 0;
+    fmu_log(b, FMU_ERROR, "%s: ValueError: 'time' is the independent variable and cannot be set", call);
+    return 1;
+}
+
+/* ----- the life cycle, for both faces -------------------------------------------------------- */
+
+static FmuStatus fmu_enter_initialization(FmuBase *b, const char *call)
+{
+    if (fmu_out_of_state(b, CALL_ENTER_INITIALIZATION_MODE, call)) return FMU_ERROR;
+    b->phase = INITIALISATION;
+    return FMU_OK;
+}
+
+/* Prepare the model (an error logged, the instance staying in initialisation mode), then step
+ * mode and the model's info message. */
+static FmuStatus fmu_exit_initialization(fmi2Component c, const char *call)
+{
+    FmuBase *b = c;
+    if (fmu_out_of_state(b, CALL_EXIT_INITIALIZATION_MODE, call)) return FMU_ERROR;
+    char error[2048];
+    if (model_prepare(c, error, sizeof error) != 0) {
+        fmu_log(b, FMU_ERROR, "%s: %s", call, error);
+        return FMU_ERROR;
+    }
+    b->phase = STEPPING;
+    if (fmu_logs_events(b)) model_initialised(c);
+    return FMU_OK;
+}
+
+static FmuStatus fmu_terminate(FmuBase *b, const char *call)
+{
+    if (fmu_out_of_state(b, CALL_TERMINATE, call)) return FMU_ERROR;
+    b->phase = TERMINATED;
+    return FMU_OK;
+}
+
+/* A fresh instance (model_defaults puts it in "instantiated"), from any state. */
+static FmuStatus fmu_reset(fmi2Component c)
+{
+    FmuBase *b = c;
+    model_defaults(c);
+    b->phase = INSTANTIATED;
+    b->lifted = 0;
+    return FMU_OK;
+}
+
+/* A getter or setter of a type the model has no variable of: the state checked first, then
+ * refused if it names any variable. */
+static FmuStatus fmu_other_type(FmuBase *b, StateCall call, const char *what, size_t nvr)
+{
+    if (fmu_out_of_state(b, call, what)) return FMU_ERROR;
+    if (nvr == 0) return FMU_OK;
+    fmu_log(b, FMU_ERROR, "%s: this FMU has no variable of that type (see its modelDescription.xml)", what);
+    return FMU_ERROR;
+}
+
+static FmuStatus fmu_unsupported(FmuBase *b, const char *what)
+{
+    fmu_log(b, FMU_ERROR, "%s is not supported by this FMU (see its modelDescription.xml)", what);
+    return FMU_ERROR;
+}
+
+#ifdef FMU_FMI3
+#include "fmi3_common.h"
+#else
+
+/* ----- the FMI 2.0 face ---------------------------------------------------------------------- */
+
+/* '%' is doubled: the FMI 2.0 host's logger takes a printf format. */
+static void fmu_send(const FmuBase *b, FmuStatus status, const char *category, const char *text)
+{
+    char escaped[8192];
+    size_t o = 0;
+    for (size_t i = 0; text[i] && o + 2 < sizeof escaped; i++) {
+        escaped[o++] = text[i];
+        if (text[i] == '%') escaped[o++] = '%';
+    }
+    escaped[o] = '\0';
+    b->logger(b->environment, b->name, (fmi2Status)status, category, escaped);
+}
+
+/* The set-up of an fmi2Instantiate call. */
+static FmuSetup fmi2_setup(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+    const char *resources, const fmi2CallbackFunctions *functions, fmi2Boolean loggingOn)
+{
+    FmuSetup s = {.call = "fmi2Instantiate", .name = instanceName, .token = fmuGUID, .resources = resources,
+        .co_simulation = fmuType == fmi2CoSimulation, .logging_on = loggingOn == fmi2True};
+    if (functions != NULL) {
+        s.logger = functions->logger;
+        s.environment = functions->componentEnvironment;
+    }
+    return s;
+}
+
 #define BASE(c) FmuBase *base = (FmuBase *)(c); if (base == NULL) return fmi2Error
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -113,19 +316,16 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String categories[])
 {
-    (void)n, (void)categories;
     BASE(c);
-    base->logging_on = loggingOn == fmi2True;
-    return fmi2OK;
+    return (fmi2Status)fmu_set_debug_logging(base, "fmi2SetDebugLogging", loggingOn == fmi2True, n, categories);
 }
-
-/* ----- the life cycle ------------------------------------------------------------------------ */
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
     fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
     BASE(c);
+    if (fmu_out_of_state(base, CALL_SETUP_EXPERIMENT, "fmi2SetupExperiment")) return fmi2Error;
     base->start_time = base->last_successful_time = startTime;
     return fmi2OK;
 }
@@ -133,78 +333,73 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
     BASE(c);
-    base->phase = INITIALISATION;
-    return fmi2OK;
+    return (fmi2Status)fmu_enter_initialization(base, "fmi2EnterInitializationMode");
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     BASE(c);
-    char error[2048];
-    if (model_prepare(c, error, sizeof error) != 0) {
-        fmu_log(base, fmi2Error, "fmi2ExitInitializationMode: %s", error);
-        return fmi2Error;
-    }
-    base->phase = STEPPING;
-    return fmi2OK;
+    return (fmi2Status)fmu_exit_initialization(base, "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
     BASE(c);
-    return fmi2OK;
+    return (fmi2Status)fmu_terminate(base, "fmi2Terminate");
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
     BASE(c);
-    model_defaults(c);
-    return fmi2OK;
+    return (fmi2Status)fmu_reset(base);
 }
 
 /* ----- the rest of the FMI 2.0 co-simulation API -------------------------------------------- */
 
-static fmi2Status not_for_this_model(fmi2Component c, const char *what)
-{
-    BASE(c);
-    fmu_log(base, fmi2Error, "%s: this FMU has no variable of that type (see its modelDescription.xml)", what);
-    return fmi2Error;
-}
-
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetInteger") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_GET, "fmi2GetInteger", nvr);
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetBoolean") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_GET, "fmi2GetBoolean", nvr);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetInteger") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_SET, "fmi2SetInteger", nvr);
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetBoolean") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_SET, "fmi2SetBoolean", nvr);
 }
 #ifndef FMU_HAS_STRINGS /* a model with String variables writes its own */
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2GetString") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_GET, "fmi2GetString", nvr);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
     (void)vr, (void)value;
-    return nvr ? not_for_this_model(c, "fmi2SetString") : fmi2OK;
+    BASE(c);
+    return (fmi2Status)fmu_other_type(base, CALL_SET, "fmi2SetString", nvr);
 }
 #endif
 
-fmi2Status fmi2CancelStep(fmi2Component c) { return not_for_this_model(c, "fmi2CancelStep (steps are synchronous)"); }
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    BASE(c);
+    return (fmi2Status)fmu_unsupported(base, "fmi2CancelStep (steps are synchronous)");
+}
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
@@ -239,10 +434,11 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 static fmi2Status unsupported(fmi2Component c, const char *what)
 {
     BASE(c);
-    fmu_log(base, fmi2Error, "%s is not supported by this FMU (see its modelDescription.xml)", what);
-    return fmi2Error;
+    return (fmi2Status)fmu_unsupported(base, what);
 }
 
 #include "fmi2_unsupported.h"
+
+#endif /* FMU_FMI3 */
 
 #endif

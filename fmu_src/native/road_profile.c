@@ -1,6 +1,7 @@
 /*
  * RoadProfile: a dual-track road profile played back at the front axle of a vehicle moving at
- * `speed`, as an FMI 2.0 co-simulation FMU without Python. Outputs road_left and road_right
+ * `speed`, as an FMI 2.0 co-simulation FMU without Python (and FMI 3.0 with FMU_FMI3: the
+ * version-neutral road_* functions under two thin faces, at the end of this file). Outputs road_left and road_right
  * [m] (heights in the crossfall plane, as every vehicle FMU of the project takes them) and
  * x_front [m], the station of the front axle: x_front = first station + speed * t, and the
  * road's geometry there: road_crossfall [1] (+ = left side lower) and road_curvature [1/m]
@@ -29,7 +30,9 @@
 
 #include "fmi2_common.h"
 #include "road_variables.h"
-#include "uri.h"
+#ifndef FMU_FMI3
+#include "uri.h" /* FMI 2.0 passes the resources as a URI, FMI 3.0 as a path */
+#endif
 
 typedef struct {
     FmuBase base;
@@ -583,11 +586,17 @@ static int check_geometry(const Road *r, const char *path, char *error, size_t s
     return 0;
 }
 
+/* The file the profile is read from: the parameter's, or the one in the resources. */
+static void profile_path(const Road *r, char *path, size_t size)
+{
+    if (r->profile && r->profile[0]) snprintf(path, size, "%s", r->profile);
+    else snprintf(path, size, "%s/profile.csv", r->resources ? r->resources : ".");
+}
+
 static int load(Road *r, char *error, size_t size)
 {
     char path[4096];
-    if (r->profile && r->profile[0]) snprintf(path, sizeof path, "%s", r->profile);
-    else snprintf(path, sizeof path, "%s/profile.csv", r->resources ? r->resources : ".");
+    profile_path(r, path, sizeof path);
     if (file_problem(path, error, size) != 0) return -1;
     Lines lines = {.file = fopen(path, "rb"), .path = path, .error = error, .size = size, .line = 1};
     if (lines.file == NULL) {
@@ -655,7 +664,13 @@ static int model_prepare(fmi2Component c, char *error, size_t size)
     return 0;
 }
 
-/* ----- FMI 2.0 ------------------------------------------------------------------------------ */
+/* ----- the FMI face, for both standards ---------------------------------------------------- */
+
+#ifdef FMU_FMI3
+#define REAL "Float64" /* the type of the Real variables, in the face's words */
+#else
+#define REAL "Real"
+#endif
 
 static void model_defaults(fmi2Component c)
 {
@@ -669,22 +684,39 @@ static void model_defaults(fmi2Component c)
     memset(r->outputs, 0, sizeof r->outputs);
 }
 
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
-    fmi2Boolean loggingOn)
+/* Once initialisation has ended (with logEvents on): the road played, and when the front axle
+ * reaches its end (a master's stop time). */
+static void model_initialised(fmi2Component c)
 {
-    (void)visible;
+    Road *r = c;
+    char path[4096], x0[64], x1[64], speed[64], end[64];
+    profile_path(r, path, sizeof path);
+    fmu_log(&r->base, FMU_OK,
+        "road: %s%s, %zu samples from x = %s m to %s m; at speed = %s m/s the front axle reaches its end at t = %s s",
+        r->profile && r->profile[0] ? "profile " : "the shipped profile resources/profile.csv",
+        r->profile && r->profile[0] ? path : "", r->n, repr(x0, sizeof x0, r->x[0]),
+        repr(x1, sizeof x1, r->x[r->n - 1]), repr(speed, sizeof speed, r->speed),
+        repr(end, sizeof end, r->base.start_time + (r->x[r->n - 1] - r->x[0]) / r->speed));
+}
+
+/* resources: the FMU's resources folder as a path (NULL: none; "." is looked in). */
+static Road *road_instantiate(const FmuSetup *s)
+{
     Road *r = calloc(1, sizeof *r);
     if (r == NULL) return NULL;
-    fmu_base_init(&r->base, instanceName, functions, loggingOn);
+    fmu_base_init(&r->base, s);
+    r->resources = strdup(s->resources ? s->resources : ".");
+    if (r->resources != NULL) { /* FMI 3.0's resourcePath ends with a separator */
+        size_t n = strlen(r->resources);
+        while (n > 1 && (r->resources[n - 1] == '/' || r->resources[n - 1] == '\\')) r->resources[--n] = '\0';
+    }
     /* The FMU is this player and the road in its resources, and its GUID is theirs: build.py and
      * `harness road-fmu` write it into resources/guid.txt with each road, the binary unchanged. */
-    r->resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : strdup(".");
     char path[4096];
     snprintf(path, sizeof path, "%s/guid.txt", r->resources ? r->resources : ".");
     char *guid = read_file(path);
     if (guid != NULL) guid[strcspn(guid, "\r\n")] = '\0';
-    int refused = fmu_instantiate_refused(&r->base, fmuType, fmuGUID, guid ? guid : MODEL_GUID);
+    int refused = fmu_instantiate_refused(&r->base, s, guid ? guid : MODEL_GUID);
     free(guid);
     if (!refused && live_add(r) == 0) {
         snprintf(path, sizeof path, "%s/road.txt", r->resources ? r->resources : ".");
@@ -701,9 +733,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return NULL;
 }
 
-void fmi2FreeInstance(fmi2Component c)
+static void road_free(Road *r)
 {
-    Road *r = c;
     if (r == NULL || !live_remove(r)) return;
     free(r->x);
     free(r->line);
@@ -718,124 +749,232 @@ void fmi2FreeInstance(fmi2Component c)
     free(r);
 }
 
-#define ROAD(c) Road *r = (Road *)(c); if (r == NULL) return fmi2Error
-
-static fmi2Status refuse_fixed(Road *r, const char *call, const char *name)
+static FmuStatus refuse_fixed(Road *r, const char *call, const char *name)
 {
-    fmu_log(&r->base, fmi2Error,
+    fmu_log(&r->base, FMU_ERROR,
         "%s: FixedParameterError: parameter '%s' is fixed and cannot be changed after"
         " initialisation; the instance goes on with its old value",
         call, name);
-    return fmi2Error;
+    return FMU_ERROR;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+static FmuStatus road_set_real(Road *r, const char *call, const FmuRef vr[], size_t nvr, const double value[])
 {
-    ROAD(c);
+    if (fmu_out_of_state(&r->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
+        if (fmu_sets_time(&r->base, call, vr[i])) return FMU_ERROR;
         if (vr[i] != VR_speed && vr[i] != VR_crossfall) {
-            fmu_log(&r->base, fmi2Error, "fmi2SetReal: ValueError: value reference %u is not a Real parameter", vr[i]);
-            return fmi2Error;
+            fmu_log(&r->base, FMU_ERROR, "%s: ValueError: value reference %u is not a " REAL " parameter", call, vr[i]);
+            return FMU_ERROR;
         }
-        if (r->base.phase == STEPPING) return refuse_fixed(r, "fmi2SetReal", vr[i] == VR_speed ? "speed" : "crossfall");
+        if (r->base.phase == STEPPING) return refuse_fixed(r, call, vr[i] == VR_speed ? "speed" : "crossfall");
     }
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_speed) r->speed = value[i];
         else r->crossfall = value[i];
     }
     r->loaded = 0;
-    return fmi2OK;
+    return FMU_OK;
 }
 
 /* The place of an output in Road.outputs, or -1 for a value reference that is no output. */
-static int output_index(fmi2ValueReference vr)
+static int output_index(FmuRef vr)
 {
-    static const fmi2ValueReference OUTPUTS[5] = {
-        VR_road_left, VR_road_right, VR_x_front, VR_road_crossfall, VR_road_curvature};
+    static const FmuRef OUTPUTS[5] = {VR_road_left, VR_road_right, VR_x_front, VR_road_crossfall, VR_road_curvature};
     for (int k = 0; k < 5; k++)
         if (vr == OUTPUTS[k]) return k;
     return -1;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+static FmuStatus road_get_real(Road *r, const char *call, const FmuRef vr[], size_t nvr, double value[])
 {
-    ROAD(c);
+    if (fmu_out_of_state(&r->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         int output = output_index(vr[i]);
         if (output >= 0) {
             char error[2048];
             if (model_prepare(r, error, sizeof error) != 0) {
-                fmu_log(&r->base, fmi2Error, "fmi2GetReal: %s", error);
-                return fmi2Error;
+                fmu_log(&r->base, FMU_ERROR, "%s: %s", call, error);
+                return FMU_ERROR;
             }
             value[i] = r->outputs[output];
         } else if (vr[i] == VR_speed) {
             value[i] = r->speed;
         } else if (vr[i] == VR_crossfall) {
             value[i] = r->crossfall;
-        } else {
-            fmu_log(&r->base, fmi2Error, "fmi2GetReal: ValueError: value reference %u is not a Real", vr[i]);
-            return fmi2Error;
+        } else if (!fmu_time_value(&r->base, vr[i], &value[i])) {
+            fmu_log(&r->base, FMU_ERROR, "%s: ValueError: value reference %u is not a " REAL, call, vr[i]);
+            return FMU_ERROR;
         }
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+static FmuStatus road_set_string(Road *r, const char *call, const FmuRef vr[], size_t nvr, const char *const value[])
 {
-    ROAD(c);
+    if (fmu_out_of_state(&r->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] != VR_profile) {
-            fmu_log(&r->base, fmi2Error, "fmi2SetString: ValueError: value reference %u is not a String parameter", vr[i]);
-            return fmi2Error;
+            fmu_log(&r->base, FMU_ERROR, "%s: ValueError: value reference %u is not a String parameter", call, vr[i]);
+            return FMU_ERROR;
         }
-        if (r->base.phase == STEPPING) return refuse_fixed(r, "fmi2SetString", "profile");
+        if (r->base.phase == STEPPING) return refuse_fixed(r, call, "profile");
     }
     for (size_t i = 0; i < nvr; i++) {
         free(r->profile);
         r->profile = strdup(value[i] ? value[i] : "");
     }
     r->loaded = 0;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+static FmuStatus road_get_string(Road *r, const char *call, const FmuRef vr[], size_t nvr, const char *value[])
 {
-    ROAD(c);
+    if (fmu_out_of_state(&r->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_profile) value[i] = r->profile;
         else if (vr[i] == VR_road) value[i] = r->description;
         else {
-            fmu_log(&r->base, fmi2Error, "fmi2GetString: ValueError: value reference %u is not a String", vr[i]);
-            return fmi2Error;
+            fmu_log(&r->base, FMU_ERROR, "%s: ValueError: value reference %u is not a String", call, vr[i]);
+            return FMU_ERROR;
         }
     }
-    return fmi2OK;
+    return FMU_OK;
+}
+
+static FmuStatus road_do_step(Road *r, const char *call, double time, double h)
+{
+    char a[64], b[64], t[64];
+    if (fmu_out_of_state(&r->base, CALL_DO_STEP, call)) return FMU_ERROR;
+    if (!(isfinite(h) && h > 0.0)) { /* docs/fmi.md */
+        fmu_log(&r->base, FMU_ERROR, "%s: ValueError: communication step must be a finite number > 0 s, got %s", call,
+            repr(a, sizeof a, h));
+        return FMU_ERROR;
+    }
+    double end = time + h;
+    if (heights_at(r, end) != 0) {
+        double x = r->x[0] + r->speed * (end - r->base.start_time);
+        fmu_log(&r->base, FMU_ERROR,
+            "the front axle has run past the end of the profile: x_front = %s m > %s m at t = %s s",
+            repr(a, sizeof a, x), repr(b, sizeof b, r->x[r->n - 1]), repr(t, sizeof t, end));
+        return FMU_ERROR;
+    }
+    r->base.last_successful_time = end;
+    return FMU_OK;
+}
+
+#define ROAD(c, failed) Road *r = (Road *)(c); if (r == NULL) return failed
+
+#ifdef FMU_FMI3
+
+/* ----- the FMI 3.0 face ---------------------------------------------------------------------- */
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+    fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    (void)visible, (void)eventModeUsed, (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
+    FmuSetup s = fmi3_setup("fmi3InstantiateCoSimulation", instanceName, instantiationToken, resourcePath, loggingOn,
+        instanceEnvironment, logMessage);
+    return road_instantiate(&s);
+}
+
+void fmi3FreeInstance(fmi3Instance c) { road_free(c); }
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
+    size_t nValues)
+{
+    ROAD(c, fmi3Error);
+    if (fmi3_not_scalar(&r->base, "fmi3SetFloat64", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)road_set_real(r, "fmi3SetFloat64", vr, nvr, value);
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 value[],
+    size_t nValues)
+{
+    ROAD(c, fmi3Error);
+    if (fmi3_not_scalar(&r->base, "fmi3GetFloat64", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)road_get_real(r, "fmi3GetFloat64", vr, nvr, value);
+}
+
+fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3String value[],
+    size_t nValues)
+{
+    ROAD(c, fmi3Error);
+    if (fmi3_not_scalar(&r->base, "fmi3SetString", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)road_set_string(r, "fmi3SetString", vr, nvr, value);
+}
+
+fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3String value[],
+    size_t nValues)
+{
+    ROAD(c, fmi3Error);
+    if (fmi3_not_scalar(&r->base, "fmi3GetString", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)road_get_string(r, "fmi3GetString", vr, nvr, value);
+}
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+    fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
+    fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ROAD(c, fmi3Error);
+    FmuStatus status = road_do_step(r, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    fmi3_step_results(&r->base, eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime);
+    return (fmi3Status)status;
+}
+
+#else
+
+/* ----- the FMI 2.0 face ---------------------------------------------------------------------- */
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+    fmi2Boolean loggingOn)
+{
+    (void)visible;
+    char *resources = fmuResourceLocation ? resource_path(fmuResourceLocation) : NULL;
+    FmuSetup s = fmi2_setup(instanceName, fmuType, fmuGUID, resources, functions, loggingOn);
+    Road *r = road_instantiate(&s);
+    free(resources);
+    return r;
+}
+
+void fmi2FreeInstance(fmi2Component c) { road_free(c); }
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    ROAD(c, fmi2Error);
+    return (fmi2Status)road_set_real(r, "fmi2SetReal", vr, nvr, value);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    ROAD(c, fmi2Error);
+    return (fmi2Status)road_get_real(r, "fmi2GetReal", vr, nvr, value);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    ROAD(c, fmi2Error);
+    return (fmi2Status)road_set_string(r, "fmi2SetString", vr, nvr, value);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    ROAD(c, fmi2Error);
+    return (fmi2Status)road_get_string(r, "fmi2GetString", vr, nvr, value);
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
     fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    ROAD(c);
-    char a[64], b[64], t[64];
-    if (r->base.phase != STEPPING) {
-        fmu_log(&r->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
-        return fmi2Error;
-    }
-    if (!(isfinite(communicationStepSize) && communicationStepSize > 0.0)) { /* docs/fmi.md */
-        fmu_log(&r->base, fmi2Error, "fmi2DoStep: ValueError: communication step must be a finite number > 0 s, got %s",
-            repr(a, sizeof a, communicationStepSize));
-        return fmi2Error;
-    }
-    double end = currentCommunicationPoint + communicationStepSize;
-    if (heights_at(r, end) != 0) {
-        double x = r->x[0] + r->speed * (end - r->base.start_time);
-        fmu_log(&r->base, fmi2Error,
-            "the front axle has run past the end of the profile: x_front = %s m > %s m at t = %s s",
-            repr(a, sizeof a, x), repr(b, sizeof b, r->x[r->n - 1]), repr(t, sizeof t, end));
-        return fmi2Error;
-    }
-    r->base.last_successful_time = end;
-    return fmi2OK;
+    ROAD(c, fmi2Error);
+    return (fmi2Status)road_do_step(r, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
 }
+
+#endif /* FMU_FMI3 */

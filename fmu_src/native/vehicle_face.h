@@ -3,7 +3,12 @@
  * and its words (docs/fmi.md), for truck9dof_native.c and multiaxle_native.c. Road heights under
  * the first axle in, and the road geometry there (road_crossfall, road_curvature), fixed
  * parameters, outputs computed at the end of a step (the static loads before initialisation
- * ends).
+ * ends), and the info messages of logEvents (the static wheel loads, lift-off, landing).
+ *
+ * One face for both standards: version-neutral functions (vehicle_instantiate, vehicle_set_real,
+ * vehicle_get_real, vehicle_do_step: the checks, statuses and words, the calling function's name
+ * in the messages) under two thin faces, FMI 2.0's and, when FMU_FMI3 is defined (build.py's
+ * FMI 3.0 build), FMI 3.0's.
  *
  * The including file includes fmi2_common.h and its generated header (N_PARAMETERS,
  * PARAMETER_TABLE, PARAMETER_RANGE, N_OUTPUTS, OUTPUT_NAMES, VR_ROAD_LEFT, VR_ROAD_RIGHT,
@@ -136,7 +141,7 @@ static int initial_geometry(VEHICLE *v, char *error, size_t size)
     return 0;
 }
 
-/* ----- FMI 2.0 ------------------------------------------------------------------------------ */
+/* ----- the FMI face, for both standards ---------------------------------------------------- */
 
 static void model_defaults(fmi2Component c)
 {
@@ -148,15 +153,38 @@ static void model_defaults(fmi2Component c)
     memset(v->outputs, 0, sizeof v->outputs);
 }
 
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
-    fmi2Boolean loggingOn)
+/* The place of the output `name` in outputs, or -1. */
+static int output_named(const char *name)
 {
-    (void)fmuResourceLocation, (void)visible;
+    for (int k = 0; k < N_OUTPUTS; k++)
+        if (strcmp(OUTPUT_NAMES[k], name) == 0) return k;
+    return -1;
+}
+
+/* Once initialisation has ended (with logEvents on): the static wheel loads, every tyre-force
+ * output (Fz_*) in the order of modelDescription.xml. */
+static void model_initialised(fmi2Component c)
+{
+    VEHICLE *v = c;
+    char text[2048] = "static wheel loads: ", value[64];
+    const char *separator = "";
+    for (int k = 0; k < N_OUTPUTS; k++)
+        if (strncmp(OUTPUT_NAMES[k], "Fz_", 3) == 0) {
+            size_t used = strlen(text);
+            snprintf(text + used, sizeof text - used, "%s%s = %s N", separator, OUTPUT_NAMES[k],
+                repr(value, sizeof value, v->outputs[k]));
+            separator = ", ";
+        }
+    fmu_log(&v->base, FMU_OK, "%s", text);
+}
+
+static VEHICLE *vehicle_instantiate(const FmuSetup *s)
+{
     VEHICLE *v = calloc(1, sizeof *v);
     if (v == NULL) return NULL;
-    fmu_base_init(&v->base, instanceName, functions, loggingOn);
-    if (!fmu_instantiate_refused(&v->base, fmuType, fmuGUID, MODEL_GUID) && live_add(v) == 0) {
+    fmu_base_init(&v->base, s);
+    v->base.liftoff_output = output_named("liftoff_time");
+    if (!fmu_instantiate_refused(&v->base, s, MODEL_GUID) && live_add(v) == 0) {
         model_defaults(v);
         return v;
     }
@@ -165,43 +193,42 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return NULL;
 }
 
-void fmi2FreeInstance(fmi2Component c)
+static void vehicle_free(VEHICLE *v)
 {
-    VEHICLE *v = c;
     if (v == NULL || !live_remove(v)) return;
     vehicle_release(v);
     free(v->base.name);
     free(v);
 }
 
-#define THE_VEHICLE(c) VEHICLE *v = (VEHICLE *)(c); if (v == NULL) return fmi2Error
-
-static int is_parameter(fmi2ValueReference vr) { return vr >= VR_FIRST_PARAMETER && vr < VR_FIRST_PARAMETER + N_PARAMETERS; }
-static int is_output(fmi2ValueReference vr) { return vr >= VR_FIRST_OUTPUT && vr < VR_FIRST_OUTPUT + N_OUTPUTS; }
-static int is_input(fmi2ValueReference vr)
+static int is_parameter(FmuRef vr) { return vr >= VR_FIRST_PARAMETER && vr < VR_FIRST_PARAMETER + N_PARAMETERS; }
+static int is_output(FmuRef vr) { return vr >= VR_FIRST_OUTPUT && vr < VR_FIRST_OUTPUT + N_OUTPUTS; }
+static int is_input(FmuRef vr)
 {
     return vr == VR_ROAD_LEFT || vr == VR_ROAD_RIGHT || vr == VR_ROAD_CROSSFALL || vr == VR_ROAD_CURVATURE;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+/* Set inputs and parameters; `call` names the face's function in messages. */
+static FmuStatus vehicle_set_real(VEHICLE *v, const char *call, const FmuRef vr[], size_t nvr, const double value[])
 {
-    THE_VEHICLE(c);
+    if (fmu_out_of_state(&v->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
-            fmu_log(&v->base, fmi2Error, "fmi2SetReal: ValueError: '%s' is an output and cannot be set",
+            fmu_log(&v->base, FMU_ERROR, "%s: ValueError: '%s' is an output and cannot be set", call,
                 OUTPUT_NAMES[vr[i] - VR_FIRST_OUTPUT]);
-            return fmi2Error;
+            return FMU_ERROR;
         }
+        if (fmu_sets_time(&v->base, call, vr[i])) return FMU_ERROR;
         if (!is_input(vr[i]) && !is_parameter(vr[i])) {
-            fmu_log(&v->base, fmi2Error, "fmi2SetReal: KeyError: 'no variable with value reference %u'", vr[i]);
-            return fmi2Error;
+            fmu_log(&v->base, FMU_ERROR, "%s: KeyError: 'no variable with value reference %u'", call, vr[i]);
+            return FMU_ERROR;
         }
         if (v->base.phase == STEPPING && is_parameter(vr[i])) {
-            fmu_log(&v->base, fmi2Error,
-                "fmi2SetReal: FixedParameterError: parameter '%s' is fixed and cannot be changed"
+            fmu_log(&v->base, FMU_ERROR,
+                "%s: FixedParameterError: parameter '%s' is fixed and cannot be changed"
                 " after initialisation; the instance goes on with its old value",
-                PARAMETER_TABLE[vr[i] - VR_FIRST_PARAMETER].name);
-            return fmi2Error;
+                call, PARAMETER_TABLE[vr[i] - VR_FIRST_PARAMETER].name);
+            return FMU_ERROR;
         }
     }
     for (size_t i = 0; i < nvr; i++) {
@@ -212,18 +239,18 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         else v->p[vr[i] - VR_FIRST_PARAMETER] = value[i];
     }
     if (v->base.phase != STEPPING) v->prepared = 0;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+static FmuStatus vehicle_get_real(VEHICLE *v, const char *call, const FmuRef vr[], size_t nvr, double value[])
 {
-    THE_VEHICLE(c);
+    if (fmu_out_of_state(&v->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
             char error[2048];
             if (model_prepare(v, error, sizeof error) != 0) {
-                fmu_log(&v->base, fmi2Error, "fmi2GetReal: %s", error);
-                return fmi2Error;
+                fmu_log(&v->base, FMU_ERROR, "%s: %s", call, error);
+                return FMU_ERROR;
             }
             value[i] = v->outputs[vr[i] - VR_FIRST_OUTPUT];
         } else if (is_parameter(vr[i])) {
@@ -236,56 +263,152 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             value[i] = v->road_crossfall;
         } else if (vr[i] == VR_ROAD_CURVATURE) {
             value[i] = v->road_curvature;
-        } else {
-            fmu_log(&v->base, fmi2Error, "fmi2GetReal: KeyError: 'no variable with value reference %u'", vr[i]);
-            return fmi2Error;
+        } else if (!fmu_time_value(&v->base, vr[i], &value[i])) {
+            fmu_log(&v->base, FMU_ERROR, "%s: KeyError: 'no variable with value reference %u'", call, vr[i]);
+            return FMU_ERROR;
         }
     }
-    return fmi2OK;
+    return FMU_OK;
+}
+
+/* After a step: the info messages of lift-off (liftoff_time grew in this step and not in the
+ * one before) and landing (it grew in the one before and not in this one). */
+static void liftoff_events(VEHICLE *v, double time, double h, double liftoff_before)
+{
+    int grew = v->outputs[v->base.liftoff_output] > liftoff_before;
+    char a[64], b[64];
+    if (grew && !v->base.lifted)
+        fmu_log(&v->base, FMU_OK, "lift-off: a wheel left the road in the step from t = %s s to %s s",
+            repr(a, sizeof a, time), repr(b, sizeof b, time + h));
+    else if (!grew && v->base.lifted)
+        fmu_log(&v->base, FMU_OK, "landing: every wheel is on the road again by t = %s s",
+            repr(b, sizeof b, time + h));
+    v->base.lifted = grew;
+}
+
+static FmuStatus vehicle_do_step(VEHICLE *v, const char *call, double time, double h)
+{
+    char a[64], b[64], s[64];
+    if (fmu_out_of_state(&v->base, CALL_DO_STEP, call)) return FMU_ERROR;
+    if (!(isfinite(h) && h > 0.0)) { /* FMI requires > 0: an invalid argument, not a step */
+        fmu_log(&v->base, FMU_ERROR, "%s: ValueError: communication step must be a finite number > 0 s, got %s",
+            call, repr(s, sizeof s, h));
+        return FMU_ERROR;
+    }
+    if (!(fabs(v->road_left) <= MAX_ROAD_HEIGHT_M && fabs(v->road_right) <= MAX_ROAD_HEIGHT_M)) {
+        fmu_log(&v->base, FMU_DISCARD,
+            "road input at t = %s s is not a road height (road_left = %s, road_right = %s; finite"
+            " and within +-%g m); step discarded, outputs hold their last values",
+            repr(s, sizeof s, time), repr(a, sizeof a, v->road_left), repr(b, sizeof b, v->road_right),
+            MAX_ROAD_HEIGHT_M);
+        return FMU_DISCARD;
+    }
+    char why[512];
+    if (geometry_problem(v->p[CROSSFALL], v->road_crossfall, v->road_curvature, 0, why, sizeof why)) {
+        fmu_log(&v->base, FMU_DISCARD, "at t = %s s: %s; step discarded, outputs hold their last values",
+            repr(s, sizeof s, time), why);
+        return FMU_DISCARD;
+    }
+    int liftoff = v->base.liftoff_output;
+    double liftoff_before = liftoff >= 0 ? v->outputs[liftoff] : 0.0;
+    int status = vehicle_step(v, time, h, v->road_left, v->road_right, v->road_crossfall - v->initial_road_crossfall,
+        v->road_curvature, why, sizeof why);
+    if (status == -2) {
+        fmu_log(&v->base, FMU_ERROR, "%s: out of memory", call);
+        return FMU_ERROR;
+    }
+    if (status != 0) {
+        fmu_log(&v->base, FMU_DISCARD, "%s; step discarded, outputs hold their last values", why);
+        return FMU_DISCARD;
+    }
+    v->base.last_successful_time = time + h;
+    if (liftoff >= 0) liftoff_events(v, time, h, liftoff_before);
+    return FMU_OK;
+}
+
+#define THE_VEHICLE(c, failed) VEHICLE *v = (VEHICLE *)(c); if (v == NULL) return failed
+
+#ifdef FMU_FMI3
+
+/* ----- the FMI 3.0 face ---------------------------------------------------------------------- */
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+    fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    (void)resourcePath, (void)visible, (void)eventModeUsed, (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables, (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
+    FmuSetup s = fmi3_setup("fmi3InstantiateCoSimulation", instanceName, instantiationToken, NULL, loggingOn,
+        instanceEnvironment, logMessage);
+    return vehicle_instantiate(&s);
+}
+
+void fmi3FreeInstance(fmi3Instance c) { vehicle_free(c); }
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
+    size_t nValues)
+{
+    THE_VEHICLE(c, fmi3Error);
+    if (fmi3_not_scalar(&v->base, "fmi3SetFloat64", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)vehicle_set_real(v, "fmi3SetFloat64", vr, nvr, value);
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 value[],
+    size_t nValues)
+{
+    THE_VEHICLE(c, fmi3Error);
+    if (fmi3_not_scalar(&v->base, "fmi3GetFloat64", nvr, nValues)) return fmi3Error;
+    return (fmi3Status)vehicle_get_real(v, "fmi3GetFloat64", vr, nvr, value);
+}
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+    fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
+    fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    THE_VEHICLE(c, fmi3Error);
+    FmuStatus status = vehicle_do_step(v, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    fmi3_step_results(&v->base, eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime);
+    return (fmi3Status)status;
+}
+
+#else
+
+/* ----- the FMI 2.0 face ---------------------------------------------------------------------- */
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+    fmi2Boolean loggingOn)
+{
+    (void)fmuResourceLocation, (void)visible;
+    FmuSetup s = fmi2_setup(instanceName, fmuType, fmuGUID, NULL, functions, loggingOn);
+    return vehicle_instantiate(&s);
+}
+
+void fmi2FreeInstance(fmi2Component c) { vehicle_free(c); }
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    THE_VEHICLE(c, fmi2Error);
+    return (fmi2Status)vehicle_set_real(v, "fmi2SetReal", vr, nvr, value);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    THE_VEHICLE(c, fmi2Error);
+    return (fmi2Status)vehicle_get_real(v, "fmi2GetReal", vr, nvr, value);
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
     fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    THE_VEHICLE(c);
-    double time = currentCommunicationPoint, h = communicationStepSize;
-    char a[64], b[64], s[64];
-    if (v->base.phase != STEPPING) {
-        fmu_log(&v->base, fmi2Error, "fmi2DoStep: CallOrderError: fmi2DoStep before fmi2ExitInitializationMode");
-        return fmi2Error;
-    }
-    if (!(isfinite(h) && h > 0.0)) { /* FMI 2.0 requires > 0: an invalid argument, not a step */
-        fmu_log(&v->base, fmi2Error, "fmi2DoStep: ValueError: communication step must be a finite number > 0 s, got %s",
-            repr(s, sizeof s, h));
-        return fmi2Error;
-    }
-    if (!(fabs(v->road_left) <= MAX_ROAD_HEIGHT_M && fabs(v->road_right) <= MAX_ROAD_HEIGHT_M)) {
-        fmu_log(&v->base, fmi2Error,
-            "road input at t = %s s is not a road height (road_left = %s, road_right = %s; finite"
-            " and within +-%g m); step discarded, outputs hold their last values",
-            repr(s, sizeof s, time), repr(a, sizeof a, v->road_left), repr(b, sizeof b, v->road_right),
-            MAX_ROAD_HEIGHT_M);
-        return fmi2Discard;
-    }
-    char why[512];
-    if (geometry_problem(v->p[CROSSFALL], v->road_crossfall, v->road_curvature, 0, why, sizeof why)) {
-        fmu_log(&v->base, fmi2Error, "at t = %s s: %s; step discarded, outputs hold their last values",
-            repr(s, sizeof s, time), why);
-        return fmi2Discard;
-    }
-    int status = vehicle_step(v, time, h, v->road_left, v->road_right, v->road_crossfall - v->initial_road_crossfall,
-        v->road_curvature, why, sizeof why);
-    if (status == -2) {
-        fmu_log(&v->base, fmi2Error, "fmi2DoStep: out of memory");
-        return fmi2Error;
-    }
-    if (status != 0) {
-        fmu_log(&v->base, fmi2Error, "%s; step discarded, outputs hold their last values", why);
-        return fmi2Discard;
-    }
-    v->base.last_successful_time = time + h;
-    return fmi2OK;
+    THE_VEHICLE(c, fmi2Error);
+    return (fmi2Status)vehicle_do_step(v, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
 }
+
+#endif /* FMU_FMI3 */
 
 #endif

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import math
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -119,9 +120,10 @@ LOG_CATEGORIES = {
     ),
     "logStatusFatal": "messages with status fmi2Fatal",
 }
-#: The smallest values the parameters take (modelDescription's min: > 0 is required of the
-#: speed; FMI's min is inclusive). The crossfall changes nothing here and is not checked.
-MINIMA = {"speed": 0.0}
+#: The smallest values the parameters take (modelDescription's min, which is inclusive: the
+#: speed must be > 0, so its min is the smallest double > 0). The crossfall changes nothing
+#: here and is not checked.
+MINIMA = {"speed": math.ulp(0.0)}
 
 
 def _short(value: float) -> str:
@@ -252,12 +254,16 @@ def road_fmu_bytes(
     base_fmu: Path, profile: RoadProfile, geometry: RoadGeometry | None = None
 ) -> bytes:
     """The RoadProfile FMU base_fmu with `profile` (and its geometry, at the profile's
-    stations) in its resources, its binary unchanged."""
+    stations) in its resources, its binary unchanged; without the base's reference result,
+    which is its road's (build.py: add_reference_result)."""
     checked = check_archive(base_fmu, "--road-fmu")
     try:
         with zipfile.ZipFile(base_fmu) as base:
+            # the base's reference result (documentation/RoadProfile_ref.csv) is its own road's
             entries = {
-                i.filename: base.read(i) for i in checked if not i.filename.startswith("resources/")
+                i.filename: base.read(i)
+                for i in checked
+                if not i.filename.startswith(("resources/", "documentation/"))
             }
     except (zipfile.BadZipFile, ValueError) as error:
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py") from error
