@@ -13,6 +13,10 @@ from fmpy.model_description import ModelDescription
 ROAD_INPUTS = ("road_left", "road_right")
 TYRE_FORCES = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
 REQUIRED_PARAMETERS = ("speed", "crossfall")
+#: The FMI versions the harness drives (co-simulation): fmpy's FMU2Slave or FMU3Slave.
+FMI_VERSIONS = ("2.0", "3.0")
+#: A real variable's type: Real in FMI 2.0, Float64 in FMI 3.0 (the harness feeds doubles).
+REAL_TYPES = ("Real", "Float64")
 #: Outputs a vehicle FMU may offer for the validation plots; the harness uses those present.
 DIAGNOSTICS = ("roll_s", "pitch_s", "roll_uf", "roll_ur", "Fy_f", "Fy_r", "M_arb_f", "M_arb_r")
 LIFTOFF = "liftoff_time"
@@ -48,8 +52,8 @@ class ContractCheck:
 def check_contract(md: ModelDescription, source: str) -> ContractCheck:
     """Check a model description against the contract; raise ContractError naming every gap."""
     problems = []
-    if md.fmiVersion != "2.0":
-        problems.append(f"FMI version is {md.fmiVersion}, the contract needs 2.0")
+    if md.fmiVersion not in FMI_VERSIONS:
+        problems.append(f"FMI version is {md.fmiVersion}, the contract needs 2.0 or 3.0")
     if md.coSimulation is None:
         problems.append("it has no CoSimulation interface")
     by_name = {v.name: v for v in md.modelVariables}
@@ -64,8 +68,10 @@ def check_contract(md: ModelDescription, source: str) -> ContractCheck:
                     f"'{name}' is {_article(variable.causality)} {variable.causality}, the"
                     f" contract needs {causality}"
                 )
-            elif variable.type != "Real":
-                problems.append(f"'{name}' is {variable.type}, the contract needs Real")
+            elif variable.type not in REAL_TYPES:
+                problems.append(
+                    f"'{name}' is {variable.type}, the contract needs Real (Float64 in FMI 3.0)"
+                )
 
     need(ROAD_INPUTS, "input")
     need(TYRE_FORCES, "output")

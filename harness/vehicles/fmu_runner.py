@@ -3,6 +3,10 @@
 The FMU is extracted once per process and its instances are created and freed per run;
 re-extracting per run (as fmpy.simulate_fmu does) is the known cost this avoids. The FMI calls
 go through pre-allocated ctypes arrays, which halves fmpy's per-call overhead.
+
+FMI 2.0 and FMI 3.0 co-simulation FMUs run the same way: a run differs between the two only in
+the calls of `_Fmi2` and `_Fmi3` (fmpy's FMU2Slave or FMU3Slave, how an instance is made and
+initialised, and the shapes of the three calls of the hot loop).
 """
 
 from __future__ import annotations
@@ -32,12 +36,14 @@ from fmpy.fmi2 import (
     fmi2Warning,
     free,
 )
+from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi3 import printLogMessage as printLogMessage3
 from fmpy.logging import addLoggerProxy
 
 from ..road.geometry import MAX_ABS_CROSSFALL
 from ..runs import interrupts
 from .archive import extract_checked
-from .contract import MAX_ROAD_HEIGHT_M
+from .contract import FMI_VERSIONS, MAX_ROAD_HEIGHT_M, REAL_TYPES
 from .layout import RoadMode, VehicleLayout, layout_from_model
 from .vehicle_file import beside, read_vehicle_file, vehicle_file_bytes
 
@@ -61,19 +67,75 @@ class RunInputError(ValueError):
 # callback would leave that pointer dangling after the run, and the next FMU that logs through
 # fmpy's default callbacks would crash the process. So there is one logger for the life of the
 # process; it files messages under the run of its thread, or prints them as fmpy would.
+# FMI 3.0 has no proxy (its messages come formatted) and fmpy keeps the callback of each
+# instance; it files messages the same way.
 _RUN_LOG = threading.local()
 
 
-def _log_to_current_run(environment, instance, status, category, message) -> None:
+def _filed(status: int, message: bytes) -> bool:
+    """File a message under the run of this thread; False when no run collects one."""
     lines = getattr(_RUN_LOG, "lines", None)
     if lines is None:
-        printLogMessage(environment, instance, status, category, message)
-        return
+        return False
     label = _STATUS[status] if 0 <= status < len(_STATUS) else status
     lines.append(f"[{label}] {message.decode('utf-8', errors='replace')}")
+    return True
+
+
+def _problems(log: list[str]) -> str:
+    """The messages of a run's log that say why a call failed: its warnings and worse, not the
+    events an FMU reports with logging on (the static loads, a lift-off)."""
+    return " ".join(line for line in log if not line.startswith("[ok]"))
+
+
+def _log_to_current_run(environment, instance, status, category, message) -> None:
+    if not _filed(status, message):
+        printLogMessage(environment, instance, status, category, message)
+
+
+def _log3_to_current_run(environment, status, category, message) -> None:
+    if not _filed(status, message):
+        printLogMessage3(environment, status, category, message)
 
 
 _LOG_TO_CURRENT_RUN = fmi2CallbackLoggerTYPE(_log_to_current_run)
+
+
+class _Fmi2:
+    """What a run does in FMI 2.0 where FMI 3.0 differs."""
+
+    slave = FMU2Slave
+    #: fmpy's call that sets Reals
+    set_reals = "setReal"
+    #: the hot loop's calls: set the inputs, step, get the outputs
+    raw = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
+    #: (fmpy call, keyword arguments) from instantiated to initialisation mode
+    enter = (("setupExperiment", {"startTime": 0.0}), ("enterInitializationMode", {}))
+
+    @staticmethod
+    def instantiate(fmu: FMU2Slave) -> None:
+        callbacks = fmi2CallbackFunctions()  # fmpy keeps it with the instance
+        callbacks.logger = _LOG_TO_CURRENT_RUN
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(callbacks))
+        fmu.instantiate(callbacks=callbacks, loggingOn=True)
+
+
+class _Fmi3:
+    """What a run does in FMI 3.0 where FMI 2.0 differs: no event mode, no early return."""
+
+    slave = FMU3Slave
+    set_reals = "setFloat64"
+    raw = ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")
+    enter = (("enterInitializationMode", {"startTime": 0.0}),)
+
+    @staticmethod
+    def instantiate(fmu: FMU3Slave) -> None:
+        fmu.instantiate(loggingOn=True, logMessage=_log3_to_current_run)
+
+
+_FACES = dict(zip(FMI_VERSIONS, (_Fmi2, _Fmi3)))
 
 
 @contextlib.contextmanager
@@ -130,6 +192,7 @@ class FmuRunner:
             self.md = read_model_description(self.unzip_dir, validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
             raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
+        self._face = _FACES.get(self.md.fmiVersion)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
         self.parameter_names = tuple(
@@ -149,6 +212,12 @@ class FmuRunner:
         if self.vehicle_file is not None:
             both = self.sha256.encode() + vehicle_file_bytes(self.vehicle_file)
             self.identity = hashlib.sha256(both).hexdigest()
+        if self._face is None or self.md.coSimulation is None:  # a vehicle file checks neither
+            raise FmuSetupError(
+                f"{path.name} is an FMI {self.md.fmiVersion}"
+                f"{'' if self.md.coSimulation else ' model-exchange'} FMU: the harness drives"
+                " FMI 2.0 and 3.0 co-simulation FMUs"
+            )
         #: Static wheel loads per set-up (runs.static_wheel_loads).
         self.static_loads: dict[tuple, tuple[float, ...]] = {}
 
@@ -157,7 +226,7 @@ class FmuRunner:
         return {
             v.name: float(v.start)
             for v in self.md.modelVariables
-            if v.causality == "parameter" and v.type == "Real" and v.start is not None
+            if v.causality == "parameter" and v.type in REAL_TYPES and v.start is not None
         }
 
     def _vr(self, name: str) -> int:
@@ -285,16 +354,12 @@ class FmuRunner:
         self.check_parameters(parameters)
 
         log: list[str] = []
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = _LOG_TO_CURRENT_RUN
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(callbacks))
+        face = self._face
         n = road.shape[0]
         samples = np.empty((n + 1, len(names)))
         with interrupts.deferred(), _collecting_log(log):
             try:
-                fmu = FMU2Slave(
+                fmu = face.slave(
                     guid=self.md.guid,
                     unzipDirectory=self.unzip_dir,
                     modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -303,27 +368,27 @@ class FmuRunner:
             except Exception as error:  # fmpy raises bare Exceptions for a library it cannot load
                 raise FmuSetupError(f"{self.path.name}: {error}") from error
             try:
-                fmu.instantiate(callbacks=callbacks, loggingOn=True)
+                face.instantiate(fmu)
             except Exception as error:
                 fmu.freeLibrary()
                 raise FmuSetupError(
-                    f"{self.path.name} failed to instantiate: {' '.join(log) or error}"
+                    f"{self.path.name} failed to instantiate: {_problems(log) or error}"
                 ) from error
             initialised = False
             try:
-                self._call(fmu, log, "setupExperiment", startTime=0.0)
-                self._call(fmu, log, "enterInitializationMode")
+                for function, arguments in face.enter:
+                    self._call(fmu, log, function, **arguments)
                 if parameters:
                     self._call(
                         fmu,
                         log,
-                        "setReal",
+                        face.set_reals,
                         [self._vr(k) for k in parameters],
                         [float(v) for v in parameters.values()],
                         what="rejected a parameter",
                         error=FmuSetupError,
                     )
-                self._call(fmu, log, "setReal", [self._vr(i) for i in inputs], list(road[0]))
+                self._call(fmu, log, face.set_reals, [self._vr(i) for i in inputs], list(road[0]))
                 self._call(
                     fmu,
                     log,
@@ -400,18 +465,17 @@ class FmuRunner:
         except FMICallException as failure:
             raise error(
                 f"{self.path.name} {what or function + ' failed'}:"
-                f" {' '.join(log) or _STATUS[failure.status]}"
+                f" {_problems(log) or _STATUS[failure.status]}"
             ) from failure
 
     def _loop(self, fmu, inputs, road, step_s, names, samples, log) -> None:
-        """The hot loop: raw fmi2 calls, every status checked. The road heights are read from,
+        """The hot loop: raw FMI calls, every status checked. The road heights are read from,
         and the outputs written into, one buffer each by pointer offset: no per-step copies."""
         # Fresh function objects without argtypes, fed ctypes values of the exact C types: no
         # per-call conversion (fmpy's own objects check and convert every argument).
         component = ctypes.c_void_p(fmu.component)
-        set_real, do_step, get_real = (
-            fmu.dll[f"fmi2{f}"] for f in ("SetReal", "DoStep", "GetReal")
-        )
+        set_real, do_step, get_real = (fmu.dll[f] for f in self._face.raw)
+        setter, getter = (f"{f[4].lower()}{f[5:]}" for f in self._face.raw[::2])  # setReal, ...
         width = len(inputs)
         in_vr = (ctypes.c_uint * width)(*[self._vr(name) for name in inputs])
         road_c = ctypes.c_double.from_buffer(road)  # the first height; byref offsets reach the rest
@@ -421,31 +485,67 @@ class FmuRunner:
         byref, pending = ctypes.byref, interrupts.pending
         row = 8 * m  # bytes per sample
 
-        def failed(call: str, status: int, k: int) -> FmuRunError:
+        def failed(call: str, status: int, k: int, why: str = "") -> FmuRunError:
             label = _STATUS[status] if 0 <= status < 6 else status
             return FmuRunError(
-                f"{self.path.name} {call} at t = {k * step_s:.6g} s returned {label}:"
+                f"{self.path.name} {call} at t = {k * step_s:.6g} s returned {label}{why}:"
                 f" {' '.join(log[-3:])}"
             )
 
         n_in, n_out, step = ctypes.c_size_t(width), ctypes.c_size_t(m), ctypes.c_double(step_s)
         in_row = 8 * width  # bytes per road sample
-        status = get_real(component, out_vr, n_out, byref(samples_c))
+        time_s, n = ctypes.c_double, road.shape[0]
+        # One loop per FMI version (fmi2Warning = fmi3Warning = 1): their calls differ in their
+        # arguments, and one loop that unpacked the difference into each call cost 12 % of a
+        # native step more.
+        if self._face is _Fmi2:
+            status = get_real(component, out_vr, n_out, byref(samples_c))
+            if status > fmi2Warning:
+                raise failed(getter, status, 0)
+            for k in range(n):
+                if pending():
+                    raise interrupts.Interrupted
+                status = set_real(component, in_vr, n_in, byref(road_c, in_row * k))
+                if status > fmi2Warning:
+                    raise failed(setter, status, k)
+                status = do_step(component, time_s(k * step_s), step, 1)
+                if status > fmi2Warning:
+                    raise failed("doStep", status, k)
+                status = get_real(component, out_vr, n_out, byref(samples_c, row * (k + 1)))
+                if status > fmi2Warning:
+                    raise failed(getter, status, k + 1)
+            return
+        # FMI 3.0: the number of values follows the values; doStep answers through pointers
+        # (event handling and early return are off: only terminateSimulation can be set).
+        no_prior_state, event, terminate, early = (ctypes.c_bool(v) for v in (1, 0, 0, 0))
+        last_time = ctypes.c_double()
+        event_p, terminate_p, early_p, last_p = map(byref, (event, terminate, early, last_time))
+        status = get_real(component, out_vr, n_out, byref(samples_c), n_out)
         if status > fmi2Warning:
-            raise failed("getReal", status, 0)
-        time_s = ctypes.c_double
-        for k in range(road.shape[0]):
+            raise failed(getter, status, 0)
+        for k in range(n):
             if pending():
                 raise interrupts.Interrupted
-            status = set_real(component, in_vr, n_in, byref(road_c, in_row * k))
+            status = set_real(component, in_vr, n_in, byref(road_c, in_row * k), n_in)
             if status > fmi2Warning:
-                raise failed("setReal", status, k)
-            status = do_step(component, time_s(k * step_s), step, 1)
+                raise failed(setter, status, k)
+            status = do_step(
+                component,
+                time_s(k * step_s),
+                step,
+                no_prior_state,
+                event_p,
+                terminate_p,
+                early_p,
+                last_p,
+            )
             if status > fmi2Warning:
                 raise failed("doStep", status, k)
-            status = get_real(component, out_vr, n_out, byref(samples_c, row * (k + 1)))
+            if terminate:
+                raise failed("doStep", status, k, ", asking to terminate the simulation")
+            status = get_real(component, out_vr, n_out, byref(samples_c, row * (k + 1)), n_out)
             if status > fmi2Warning:
-                raise failed("getReal", status, k + 1)
+                raise failed(getter, status, k + 1)
 
 
 def _geometry_columns(geometry, samples: int, crossfall: float) -> tuple[np.ndarray, np.ndarray]:

@@ -28,6 +28,7 @@ from fmpy.model_description import ModelDescription
 from .contract import (
     DIAGNOSTICS,
     LIFTOFF,
+    REAL_TYPES,
     ROAD_INPUTS,
     TYRE_FORCES,
     ContractError,
@@ -394,6 +395,6 @@ GEOMETRY_INPUTS = ("road_crossfall", "road_curvature")
 
 
 def geometry_inputs_of(md: ModelDescription) -> tuple[str, str] | None:
-    """The project's geometry inputs, where the FMU declares both as Real inputs."""
-    inputs = {v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"}
+    """The project's geometry inputs, where the FMU declares both as Real (Float64) inputs."""
+    inputs = {v.name for v in md.modelVariables if v.causality == "input" and v.type in REAL_TYPES}
     return GEOMETRY_INPUTS if set(GEOMETRY_INPUTS) <= inputs else None

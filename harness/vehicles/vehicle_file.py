@@ -25,6 +25,7 @@ from pathlib import Path
 
 from fmpy.model_description import ModelDescription
 
+from .contract import REAL_TYPES
 from .layout import (
     CROSSFALL_UNITS,
     DIMENSIONS,
@@ -262,8 +263,10 @@ class _Checker:
             raise self.fail(
                 key, f"'{name}' is {_a(variable.causality)} of the FMU, not {_a(causality)}"
             )
-        if variable.type != "Real":
-            raise self.fail(key, f"'{name}' is {variable.type}, the harness needs Real")
+        if variable.type not in REAL_TYPES:
+            raise self.fail(
+                key, f"'{name}' is {variable.type}, the harness needs Real (Float64 in FMI 3.0)"
+            )
         return name
 
     def _claim_input(self, name, key: str) -> str:
