@@ -73,7 +73,7 @@ MECHANICAL_C = ("mechanical_native.c", "mechanical_model.h")
 #: Headers every native FMU ships under sources/, and those the vehicles add.
 NATIVE_HEADERS = (
     *("fmi2_common.h", "fmi2_states.h", "fmi2_unsupported.h", "linalg.h", "live_instances.h"),
-    "uri.h",
+    *("fmi2_log_categories.h", "uri.h"),
 )
 VEHICLE_HEADERS = ("delay_line.h", "linear_vehicle.h", "two_axle_vehicle.h", "vehicle_face.h")
 #: The FMI 2.0 headers (fmpy's copy) a native FMU's sources/ ship beside its own.
@@ -445,7 +445,7 @@ def build_fmi3(name: str, dest: Path, fmi2: Path | None = None) -> Path:
         for entry in [e for e in fmu if e.startswith(f"binaries/{fmi2_folder}/")]:
             fmu[entry.replace(f"/{fmi2_folder}/", f"/{fmi3_folder}/", 1)] = fmu.pop(entry)
     (dest / FMI3_FOLDER).mkdir(parents=True, exist_ok=True)
-    return write_fixed_zip(dest / FMI3_FOLDER / f"{name}.fmu", fmu)
+    return add_reference_result(write_fixed_zip(dest / FMI3_FOLDER / f"{name}.fmu", fmu), name)
 
 
 def _native_model_description(model: str, identifier: str, guid: str) -> bytes:
@@ -521,22 +521,21 @@ def main(argv: list[str] | None = None) -> int:
         except BuildError as error:
             print(f"build.py: {error}", file=sys.stderr)
             return 1
-        print(
-            f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
-            f"  sha256 {sha256(path)[:16]}"
-        )
-        built[name] = path
+        built[name] = _said_built(path)
     for name in fmi3:  # derived from the FMI 2.0 build of this run, if there is one
         try:
-            path = build_fmi3(name, args.dest, built.get(name))
+            _said_built(build_fmi3(name, args.dest, built.get(name)))
         except BuildError as error:
             print(f"build.py: {error}", file=sys.stderr)
             return 1
-        print(
-            f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}"
-            f"  sha256 {sha256(path)[:16]}"
-        )
     return 0
+
+
+def _said_built(path: Path) -> Path:
+    """Print what was built, with the sha256 results are keyed by."""
+    shown = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+    print(f"built {shown}  sha256 {sha256(path)[:16]}")
+    return path
 
 
 if __name__ == "__main__":

@@ -17,6 +17,17 @@ SPEED_80 = 80 / 3.6
 STEP_80 = 0.01 / SPEED_80  # one 10 mm road sample per step at 80 km/h
 
 
+#: The log categories every FMU of the project declares, in order: one per status, fmi2OK's
+#: being logEvents (issue 16; docs/fmi.md, "The state machine and the log").
+CATEGORIES = [
+    "logEvents",
+    "logStatusWarning",
+    "logStatusDiscard",
+    "logStatusError",
+    "logStatusFatal",
+]
+
+
 def appendix_e(table: str) -> pd.DataFrame:
     """Published values of one Appendix E table, long form."""
     data = pd.read_csv(ROOT / "reference_data" / "appendix_e.csv")

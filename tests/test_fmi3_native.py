@@ -11,11 +11,13 @@ FMI3_BUILD names another build folder to check (FMUs in <it>/ and <it>/fmi3/).
 from __future__ import annotations
 
 import ctypes
+import importlib.util
 import os
 import re
 import shutil
 import zipfile
 from pathlib import Path
+from xml.etree.ElementTree import Element, fromstring
 
 import numpy as np
 import pytest
@@ -35,7 +37,7 @@ NATIVES = sorted(
     for p in BUILD.glob("*.fmu")
     if p.stem in (*build.NATIVE_FMUS, build.ROAD_FMU) or p.stem.endswith("Native")
 )
-OK, DISCARD, ERROR = 0, 2, 3
+OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 STEP = 4.5e-4  # one 10 mm road sample at 80 km/h
 #: The short case: 700 steps, a 15 cm kerb of 30 samples under the left wheels at 5 % crossfall.
 KERB = np.where((np.arange(700) > 100) & (np.arange(700) < 130), 0.15, 0.0)
@@ -86,12 +88,13 @@ class Driven:
             self.slave.instantiate(callbacks=self.callbacks, loggingOn=True)
 
     def call(self, name: str, *args):
-        """The status of slave.name(*args) (fmpy raises for statuses above warning)."""
+        """The status of slave.name(*args) (fmpy raises for statuses above warning; a call that
+        returns its status, as the fmi2*/fmi3* functions do, gives a warning back)."""
         try:
-            getattr(self.slave, name)(*args)
+            result = getattr(self.slave, name)(*args)
         except FMICallException as error:
             return error.status
-        return OK
+        return WARNING if type(result) is int and result == WARNING else OK
 
     def initialise(self, **parameters: float) -> int:
         if self.fmi3:
@@ -254,3 +257,98 @@ def test_the_state_machine_in_fmi3_words(pair, tmp_path):
         assert fmu.initialise() == OK, fmu.log()
     finally:
         fmu.free()
+
+
+def test_the_road_warns_of_a_stop_time_past_its_end_in_fmi3_words(pair, tmp_path):
+    """FMI 3.0 takes the experiment with fmi3EnterInitializationMode: the same warning at
+    fmi3ExitInitializationMode as FMI 2.0's, under logStatusWarning, and the same refused step."""
+    if pair[0].stem != build.ROAD_FMU:
+        pytest.skip("only the road has a stop time to warn of")
+    logs = []
+    for k, path in enumerate(pair):
+        fmu = Driven(path, tmp_path / str(k))
+        try:
+            speed = float(next(v for v in fmu.md.modelVariables if v.name == "speed").start)
+            stop = float(fmu.md.defaultExperiment.stopTime) + 1.0  # a second past the road
+            if fmu.fmi3:
+                fmu.slave.enterInitializationMode(startTime=0.0, stopTime=stop)
+            else:
+                fmu.slave.setupExperiment(startTime=0.0, stopTime=stop)
+                fmu.slave.enterInitializationMode()
+            exit = f"fmi{3 if fmu.fmi3 else 2}ExitInitializationMode"  # returns the status
+            assert fmu.call(exit, fmu.slave.component) == WARNING
+            assert fmu.step(0.0) == OK
+            assert fmu.step(stop - 1.0) == ERROR  # the step past the end
+            logs.append(fmu.log())
+        finally:
+            fmu.free()
+    two, three = logs
+    assert [(s, c) for s, c, _ in three if s] == [
+        (WARNING, "logStatusWarning"),
+        (ERROR, "logStatusError"),
+    ]
+    assert f"the experiment's stop time {stop!r} s is past the end of the road" in three[-2][2]
+    assert f"at speed = {speed!r} m/s; steps beyond it are refused" in three[-2][2]
+    assert three[-1][2].startswith("fmi3DoStep: the step to t = ")
+    assert [(s, c, re.sub(r"\bfmi2", "fmi3", m)) for s, c, m in two] == three
+
+
+def _fmi3_description():
+    """fmu_src/native/fmi3_description.py, as build.py loads it (a module of its own)."""
+    path = ROOT / "fmu_src" / "native" / "fmi3_description.py"
+    spec = importlib.util.spec_from_file_location("fmi3_description_checked", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class _NoTruthValue(Element):
+    """An Element whose truth value may not be asked: an Element without children is falsy,
+    and testing its truth is deprecated (Python 3.12 warns, later versions change it)."""
+
+    def __bool__(self):
+        raise AssertionError("the truth value of an Element was tested")
+
+
+#: A co-simulation FMI 2.0 modelDescription.xml of one output, with the UnitDefinitions given.
+SMALL_FMI2 = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Small" guid="{{0}}">
+  <CoSimulation modelIdentifier="Small"/>{units}
+  <ModelVariables>
+    <ScalarVariable name="y" valueReference="0" causality="output" variability="continuous"
+      initial="calculated"><Real unit="m"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1" dependencies=""/></Outputs>
+    <InitialUnknowns><Unknown index="1"/></InitialUnknowns></ModelStructure>
+</fmiModelDescription>
+"""
+UNIT_DEFINITIONS = {
+    "none": "",
+    "empty": "<UnitDefinitions/>",
+    "m": '<UnitDefinitions><Unit name="m"><BaseUnit m="1"/></Unit></UnitDefinitions>',
+}
+
+
+@pytest.mark.parametrize("units", UNIT_DEFINITIONS)
+def test_the_fmi3_description_never_asks_an_elements_truth(units, monkeypatch):
+    """`_copy(...) or Element("UnitDefinitions")` took a copy without children for false."""
+    description = _fmi3_description()
+    monkeypatch.setattr(description, "Element", _NoTruthValue)
+    fmi2 = SMALL_FMI2.format(units=UNIT_DEFINITIONS[units]).encode()
+    converted = fromstring(description.fmi3_model_description(fmi2))
+    declared = [u.get("name") for u in converted.iterfind("UnitDefinitions/Unit")]
+    assert declared == (["m", "s"] if units == "m" else ["s"])
+
+
+def test_the_fmi3_description_of_each_native_fmu_asks_no_truth(pair, monkeypatch):
+    description = _fmi3_description()
+    monkeypatch.setattr(description, "Element", _NoTruthValue)
+    with zipfile.ZipFile(pair[0]) as archive:
+        fmi2 = archive.read("modelDescription.xml")
+    converted = fromstring(description.fmi3_model_description(fmi2))
+    with zipfile.ZipFile(pair[1]) as archive:
+        built = fromstring(archive.read("modelDescription.xml"))
+    names = [
+        [u.get("name") for u in x.iterfind("UnitDefinitions/Unit")] for x in (converted, built)
+    ]
+    assert names[0] == names[1] and "s" in names[0]

@@ -10,6 +10,11 @@ are their authors'), each driven call by call through fmpy with a logger that ke
 - the log categories declared in order, each message under its status's (a discarded step:
   fmi2Discard under logStatusDiscard), warnings and worse sent with logging off;
 - fmi2SetDebugLogging honouring its list and refusing an unknown category, the setting unchanged;
+  a list that is no list of declared names (a NULL array, a NULL or empty name) refused the same
+  way, a name given twice taken; the one C table of categories (fmi2_log_categories.h) what every
+  FMU declares, and its answer to a status that is none;
+- fmi2Reset leaving nothing of the old run (the last successful time, the start time);
+- the speed range, the same on every FMU, and the road's warning of a stop time past its end;
 - the info messages (logEvents): static wheel loads at initialisation, lift-off and landing, the
   road's length; sent with logging on, silent with it off.
 
@@ -20,7 +25,9 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -33,23 +40,21 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
     fmi2False,
+    fmi2LastSuccessfulTime,
     fmi2String,
     fmi2True,
 )
 from fmpy.logging import addLoggerProxy
+from helpers import CATEGORIES
 
 import build
 
 BUILD = Path(os.environ.get("FMI_CONFORMANCE_BUILD", ROOT / "build"))
 FMUS = sorted(p for p in BUILD.glob("*.fmu") if p.stem not in build.EXAMPLE_FMUS)
-CATEGORIES = [
-    "logEvents",
-    "logStatusWarning",
-    "logStatusDiscard",
-    "logStatusError",
-    "logStatusFatal",
-]
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
+#: The one C table of log categories both C faces use (the natives' and the Python bridge's).
+LOG_HEADER = ROOT / "fmu_src" / "native" / "fmi2_log_categories.h"
+DECLARED = "; this FMU declares " + ", ".join(CATEGORIES)
 STEP = 4.5e-4  # one 10 mm road sample at 80 km/h
 STATES = ("instantiated", "initialization mode", "step complete", "terminated")
 
@@ -108,10 +113,12 @@ class Instance:
 
     def call(self, name: str, *args) -> int:
         try:
-            getattr(self.slave, name)(*args)
+            result = getattr(self.slave, name)(*args)
         except FMICallException as error:
             return error.status
-        return OK
+        # fmpy raises for the statuses above fmi2Warning; a call that returns its status (the
+        # life cycle, doStep, the setters) gives fmi2Warning back
+        return WARNING if type(result) is int and result == WARNING else OK
 
     def messages(self) -> list[tuple[int, str, str]]:
         taken = list(_RECORDS)
@@ -268,8 +275,51 @@ def test_the_life_cycle_and_the_final_values(instance, fmu):
 # ----- categories and statuses ----------------------------------------------------------------
 
 
+def _c_categories() -> list[str]:
+    """The names of the C table LOG_CATEGORIES in fmi2_log_categories.h, in order."""
+    table = re.search(
+        r"LOG_CATEGORIES\[N_LOG_CATEGORIES\] = \{(.*?)\};", LOG_HEADER.read_text(), re.S
+    )
+    return re.findall(r'"(\w+)"', table.group(1))
+
+
 def test_declares_the_log_categories_in_order(fmu):
-    assert [c.name for c in fmu.md.logCategories] == CATEGORIES
+    """...and they are the C table's: the natives check a list against it, and every FMU's
+    messages go under its names."""
+    assert [c.name for c in fmu.md.logCategories] == CATEGORIES == _c_categories()
+
+
+def test_the_c_table_is_the_declared_categories_of_every_model():
+    from vehicle_fmi.fmi_xml import LOG_CATEGORIES as VEHICLES
+
+    from harness.toolchain.road_fmu import LOG_CATEGORIES as ROAD
+
+    assert _c_categories() == list(VEHICLES) == list(ROAD) == CATEGORIES
+
+
+LOG_HEADER_CHECK = r"""
+#include "fmi2_log_categories.h"
+int main(void)
+{
+    for (int status = -1; status <= 6; status++)
+        printf("%s %d\n", log_category(status), log_status(status));
+    return 0;
+}
+"""
+
+
+def test_a_status_that_is_none_goes_under_logStatusError(tmp_path):
+    """Both faces took the category of a status from their own table, and differed for a number
+    that is no status of a message (a slave's, fmi2Pending): logStatusFatal in the natives,
+    logStatusError in the bridge. One table now, and such a message is an error, never fatal."""
+    source = tmp_path / "check.c"
+    source.write_text(LOG_HEADER_CHECK)
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    command = [compiler, "-std=c11", "-Wall", "-Wextra", "-Werror", f"-I{LOG_HEADER.parent}"]
+    subprocess.run([*command, str(source), "-o", str(tmp_path / "check")], check=True)
+    lines = subprocess.run([tmp_path / "check"], capture_output=True, text=True, check=True)
+    expected = [f"{CATEGORIES[s]} {s}" if 0 <= s <= 4 else "logStatusError 3" for s in range(-1, 7)]
+    assert lines.stdout.splitlines() == expected
 
 
 def test_an_error_goes_under_logStatusError(instance, fmu):
@@ -344,6 +394,157 @@ def test_set_debug_logging_refuses_an_unknown_category(instance, fmu):
     instance.to_state("initialization mode")
     assert instance.call("exitInitializationMode") == OK
     assert _info(instance.messages()) == []  # still logStatusError alone: logEvents was not taken
+
+
+def _debug_logging(instance: Instance, n: int, names: list[str | None] | None) -> int:
+    """fmi2SetDebugLogging(c, fmi2True, n, names) as given: names None is a NULL array, a None
+    in it a NULL name."""
+    array = None
+    if names is not None:
+        array = (fmi2String * len(names))(*(None if c is None else c.encode() for c in names))
+    return instance.call("fmi2SetDebugLogging", instance.slave.component, fmi2True, n, array)
+
+
+#: Lists that are no list of names the FMU declares: (nCategories, categories, the refusal).
+NO_LIST = {
+    "a NULL array": (
+        1,
+        None,
+        "fmi2SetDebugLogging: nCategories = 1 but categories is NULL, no list of names"
+        " (nCategories = 0 sets every category)" + DECLARED,
+    ),
+    "a NULL name": (
+        2,
+        ["logEvents", None],
+        "fmi2SetDebugLogging: categories[1] is NULL, not the name of a log category" + DECLARED,
+    ),
+    "an empty name": (
+        2,
+        ["logEvents", ""],
+        "fmi2SetDebugLogging: unknown log category ''" + DECLARED,
+    ),
+}
+
+
+@pytest.mark.parametrize("case", NO_LIST)
+def test_set_debug_logging_refuses_what_is_no_list_of_declared_names(instance, case):
+    """fmi2SetDebugLogging(c, fmi2True, 1, NULL) was fmi2OK (every category on) in the
+    pythonfmu FMUs and fmi2Error in the natives: an invalid argument, refused by both now, and
+    the setting stays as it was."""
+    n, names, words = NO_LIST[case]
+    assert instance.set_debug_logging(True, ["logStatusError"]) == OK
+    assert _debug_logging(instance, n, names) == ERROR
+    assert instance.messages() == [(ERROR, "logStatusError", words)]
+    instance.to_state("initialization mode")
+    assert instance.call("exitInitializationMode") == OK
+    assert _info(instance.messages()) == []  # still logStatusError alone: logEvents not taken
+
+
+def test_set_debug_logging_takes_a_name_twice_and_no_list_as_every_category(fmu):
+    made = Instance(fmu, logging_on=False)
+    try:
+        for n, names in ((2, ["logEvents", "logEvents"]), (0, None)):
+            assert made.set_debug_logging(True, ["logStatusError"]) == OK
+            assert _debug_logging(made, n, names) == OK, made.messages()
+            made.to_state("initialization mode")
+            assert made.call("exitInitializationMode") == OK
+            assert len(_info(made.messages())) == 1, (n, names)  # logEvents on
+    finally:
+        made.free()
+
+
+# ----- reset, the speed range, the experiment -------------------------------------------------
+
+
+def test_reset_leaves_nothing_of_the_old_run(instance, fmu):
+    """fmi2GetRealStatus(fmi2LastSuccessfulTime) gave the old run's time after fmi2Reset, and
+    the road kept the old start time (its front axle then started behind the road)."""
+    start = 5.0
+    assert instance.call("setupExperiment", None, start) == OK
+    assert instance.call("enterInitializationMode") == OK
+    assert instance.call("exitInitializationMode") == OK
+    assert instance.call("doStep", start, STEP) == OK
+    assert instance.slave.getRealStatus(fmi2LastSuccessfulTime) == start + STEP
+    assert instance.call("reset") == OK
+    assert instance.slave.getRealStatus(fmi2LastSuccessfulTime) == 0.0
+    assert instance.call("enterInitializationMode") == OK  # no experiment: from t = 0
+    assert instance.call("exitInitializationMode") == OK
+    x0 = instance.get("x_front")[0] if fmu.is_road else None
+    assert instance.call("doStep", 0.0, STEP) == OK, instance.messages()
+    assert instance.slave.getRealStatus(fmi2LastSuccessfulTime) == STEP
+    if fmu.is_road:
+        speed = float(fmu.variable("speed").start)
+        assert instance.get("x_front") == [pytest.approx(x0 + speed * STEP, rel=1e-12)]
+
+
+def test_every_fmu_refuses_a_speed_outside_the_same_range_in_the_same_words(instance, fmu):
+    """The road refused only a speed <= 0 (its min the smallest double); the vehicles refuse
+    one outside 0.1 to 100 m/s. The road has their range and words now (harness/toolchain/
+    road_fmu.py), both bounds declared and kept."""
+    speed = fmu.variable("speed")
+    assert (float(speed.min), float(speed.max)) == (0.1, 100.0)
+    for value, accepted in ((0.1, True), (100.0, True), (0.0999, False), (100.5, False)):
+        instance.to_state("initialization mode")
+        assert instance.set(speed=value) == OK
+        status, log = instance.call("exitInitializationMode"), instance.messages()
+        if accepted:
+            assert status == OK and not [m for m in log if m[0] >= WARNING], (value, log)
+        else:
+            assert status == ERROR
+            (message,) = [m for s, _, m in log if s == ERROR]
+            assert message.startswith("fmi2ExitInitializationMode: ParameterError: ")
+            assert (
+                f"parameter 'speed' = {value!r} m/s is outside 0.1 to 100 m/s, the range the model"
+                " admits for speeds"
+            ) in message
+
+
+def _road_end(fmu: Unzipped) -> tuple[float, float]:
+    """(the time the front axle reaches the end of the shipped road at the default speed, it)."""
+    shipped = Path(fmu.folder) / "resources" / "profile.csv"
+    x = np.loadtxt(shipped, delimiter=",", skiprows=1, usecols=0)
+    speed = float(fmu.variable("speed").start)
+    return float((x[-1] - x[0]) / speed), speed
+
+
+def test_a_stop_time_past_the_end_of_the_road_is_warned_of(instance, fmu):
+    """logStatusWarning was declared and never sent. The road has a warning to give: an
+    experiment to stop after its end, where every step is refused; known once the speed is, at
+    fmi2ExitInitializationMode. A vehicle takes any stop time."""
+    if not fmu.is_road:
+        assert instance.call("setupExperiment", None, 0.0, 1e6) == OK
+        assert instance.call("enterInitializationMode") == OK
+        assert instance.call("exitInitializationMode") == OK
+        assert [m for m in instance.messages() if m[0] >= WARNING] == []
+        return
+    end, speed = _road_end(fmu)
+    past = (
+        "past the end of the road, which the front axle reaches at"
+        f" t = {end!r} s at speed = {speed!r} m/s"
+    )
+    assert instance.call("setupExperiment", None, 0.0, end + 1.0) == OK
+    assert instance.call("enterInitializationMode") == OK
+    assert instance.call("exitInitializationMode") == WARNING
+    assert instance.messages()[-1] == (
+        WARNING,
+        "logStatusWarning",
+        f"fmi2ExitInitializationMode: the experiment's stop time {end + 1.0!r} s is {past}; steps"
+        " beyond it are refused",
+    )
+    assert instance.call("doStep", 0.0, STEP) == OK  # in step complete all the same
+    assert instance.call("doStep", end - STEP / 2, STEP) == ERROR  # in the words of the warning
+    ((status, category, message),) = instance.messages()
+    assert (status, category) == (ERROR, "logStatusError")
+    assert message.startswith(
+        f"fmi2DoStep: the step to t = {end - STEP / 2 + STEP!r} s is {past} ("
+    )
+    assert message.endswith("); the step is refused, outputs hold their last values")
+    for stop in (end, None):  # at the end itself, or no stop time: no warning
+        instance.call("reset")
+        assert instance.call("setupExperiment", None, 0.0, stop) == OK
+        assert instance.call("enterInitializationMode") == OK
+        assert instance.call("exitInitializationMode") == OK
+        assert [m for m in instance.messages() if m[0] >= WARNING] == []
 
 
 # ----- the info messages ----------------------------------------------------------------------

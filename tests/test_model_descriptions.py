@@ -18,16 +18,9 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
+from helpers import CATEGORIES
 
 from harness.toolchain.road_fmu import DEFAULT_SPEED_M_S
-
-CATEGORIES = [
-    "logEvents",
-    "logStatusWarning",
-    "logStatusDiscard",
-    "logStatusError",
-    "logStatusFatal",
-]
 
 
 @pytest.fixture(scope="module")

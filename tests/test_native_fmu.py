@@ -317,13 +317,8 @@ def test_runs_in_the_ecos_command_line_tool_without_python(native_fmu, pair, tmp
 
 
 @pytest.mark.slow
-def test_validate_and_the_quick_reproduction_pass_with_it(native_fmu, tmp_path):
+def test_validate_passes_with_it(native_fmu, tmp_path):
+    """(reproduce --quick runs on it in tests/test_reproduce.py: the command's default.)"""
     done = run_harness("validate", "--fmu", native_fmu, "--out", tmp_path / "v", timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
-    done = run_harness(
-        "reproduce", "--quick", "--fmu", native_fmu, "--out", tmp_path / "r", "--no-progress"
-    )
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    comparison = pd.read_csv(tmp_path / "r" / "comparison.csv")
-    assert len(comparison) >= 900 and comparison.within.all()
     assert os.environ.get("LD_PRELOAD") is None

@@ -22,7 +22,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import build
+from conftest import ROOT, build
 
 from harness.toolchain import reference_case, ssp_check
 from harness.toolchain.ssp import SystemPackage
@@ -100,6 +100,32 @@ def test_it_ships_its_reference_result_with_every_output_in_repr_numbers(name, f
     if case(fmu).steps_input:  # the step reaches the tyres: the case is not a flat road
         force = result.values[:, 0]
         assert force[reference_case.STEP_AT] == force[0] != force[reference_case.STEP_AT + 1]
+
+
+@pytest.mark.parametrize("native", list(build.NATIVE_FMUS))
+def test_a_native_build_s_reference_is_its_python_twin_s(native, native_fmus, vehicle_fmus):
+    """Each reference is the build's own run; the twins are built from one model, so theirs
+    agree as the models do (within 1e-9 of each output's size): a change of either face or
+    equations that the other does not follow shows here."""
+    twin = build.NATIVE_FMUS[native]
+    ours = reference_case.read_csv(shipped(native_fmus[native], native))
+    python = reference_case.read_csv(shipped(vehicle_fmus[twin], twin))
+    assert ours.outputs == python.outputs
+    assert_within(python, ours.values, 1e-9)
+
+
+FMI3_BUILDS = sorted((ROOT / "build" / "fmi3").glob("*.fmu"))
+
+
+@pytest.mark.parametrize("fmi3", FMI3_BUILDS, ids=[p.stem for p in FMI3_BUILDS])
+def test_an_fmi3_build_ships_the_reference_of_its_fmi2_build(fmi3):
+    """The same C behind another face: the same numbers (build/fmi3 as make test builds it)."""
+    fmi2 = fmi3.parent.parent / fmi3.name
+    ours = reference_case.read_csv(shipped(fmi3, fmi3.stem))
+    assert (
+        ours.values.tobytes() == reference_case.read_csv(shipped(fmi2, fmi3.stem)).values.tobytes()
+    )
+    assert np.array_equal(reference_case.simulate(fmi3).values, ours.values)
 
 
 @pytest.mark.parametrize("name", FMUS)

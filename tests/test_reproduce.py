@@ -20,10 +20,12 @@ from harness.vehicles.fmu_runner import FmuRunner
 
 
 @pytest.fixture(scope="module")
-def quick(truck_fmu, tmp_path_factory):
+def quick(native_fmu, tmp_path_factory):
+    """reproduce --quick with its default, the native truck (the fast build; the pythonfmu
+    Truck9DoF equals it within 1e-11 on every reference case, tests/test_native_fmu.py)."""
     out = tmp_path_factory.mktemp("reproduce")
     done = harness(
-        "reproduce", "--quick", "--fmu", str(truck_fmu), "--out", str(out), "--no-progress"
+        "reproduce", "--quick", "--fmu", str(native_fmu), "--out", str(out), "--no-progress"
     )
     return out, done
 
@@ -60,23 +62,23 @@ def test_quick_reproduction_writes_tables_figures_and_results(quick):
 
 
 @pytest.mark.slow
-def test_rerun_is_resumed_from_the_stored_runs(quick, truck_fmu):
+def test_rerun_is_resumed_from_the_stored_runs(quick, native_fmu):
     out, _ = quick
     start = time.perf_counter()
     done = harness(
-        "reproduce", "--quick", "--fmu", str(truck_fmu), "--out", str(out), "--no-progress"
+        "reproduce", "--quick", "--fmu", str(native_fmu), "--out", str(out), "--no-progress"
     )
     assert done.returncode == 0
     assert time.perf_counter() - start < 90
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_reproduce_at_once_and_what_it_stored_is_right(quick, truck_fmu, tmp_path):
+def test_ctrl_c_stops_reproduce_at_once_and_what_it_stored_is_right(quick, native_fmu, tmp_path):
     """It used to run on for 60 s after SIGINT and twice stored a run 1e-4 N off."""
     reference, _ = quick
     out = tmp_path / "interrupted"
     command = harness_command(
-        "reproduce", "--quick", "--workers", 1, "--fmu", truck_fmu, "--out", out, "--no-progress"
+        "reproduce", "--quick", "--workers", 1, "--fmu", native_fmu, "--out", out, "--no-progress"
     )
     code, stderr, seconds, _ = interrupt(command, out / "runs", whole_group=False, after_runs=3)
     assert code == 130 and seconds < 5.0, stderr

@@ -118,11 +118,18 @@ def test_the_test_driver_leaves_no_unpacked_copy_behind(road_fmu, tmp_path, monk
 
 def test_past_the_end_of_the_road_it_fails_instead_of_playing_zeros(road_fmu, profile, tmp_path):
     path = write_profile(profile, tmp_path / "road.csv")
-    samples = read_profile(path).x.size
+    x = read_profile(path).x
+    samples = x.size
     rows, status, log = play(road_fmu, samples + 5, path)
     assert status == 3  # fmi2Error
     assert len(rows) == samples  # every sample played, then the error
-    assert any("past the end of the profile" in line for line in log), log
+    end, step = float(x[-1] - x[0]) / SPEED, 0.01 / SPEED
+    refused = (samples - 1) * step + step  # the end of the step play() took from sample `samples`
+    assert log[-1].startswith(
+        f"[error] fmi2DoStep: the step to t = {refused!r} s is past the end of the"
+        f" road, which the front axle reaches at t = {end!r} s at speed = {SPEED!r} m/s (x_front ="
+    ), log
+    assert log[-1].endswith("); the step is refused, outputs hold their last values")
 
 
 @pytest.mark.parametrize(
@@ -204,6 +211,37 @@ def test_a_missing_file_and_a_bad_speed_are_named(road_fmu, tmp_path):
     assert status == 3 and any("none.csv: no such file" in line for line in log), log
     _, status, log = play(road_fmu, 1, None, speed=0.0, step=1e-3)
     assert status == 3 and any("'speed' must be > 0 m/s, got 0.0" in line for line in log), log
+
+
+def test_its_speed_range_is_the_vehicles_and_both_bounds_are_kept(road_fmu):
+    """The road took any speed > 0 (its min the smallest double); now the vehicles' range, from
+    one place (road_fmu.SPEED_RANGE_M_S: the C header and modelDescription.xml), refused in the
+    vehicles' words."""
+    from fmpy import read_model_description
+    from truck9dof_lib.parameters import SPEED as VEHICLE_SPEEDS
+
+    from harness.toolchain.road_fmu import SPEED_KIND, SPEED_RANGE_M_S, c_header
+
+    assert (VEHICLE_SPEEDS.low, VEHICLE_SPEEDS.high) == SPEED_RANGE_M_S
+    assert VEHICLE_SPEEDS.kind == SPEED_KIND
+    assert "#define MIN_SPEED 0.1\n#define MAX_SPEED 100.0\n" in c_header()
+    speed = next(
+        v for v in read_model_description(str(road_fmu)).modelVariables if v.name == "speed"
+    )
+    assert (float(speed.min), float(speed.max)) == SPEED_RANGE_M_S
+    for value in SPEED_RANGE_M_S:
+        _, status, log = play(road_fmu, 1, None, speed=value, step=1e-3)
+        assert status == 0, log
+    for value in (0.09999999999999999, 100.00000000000001, math.inf, math.nan):
+        _, status, log = play(road_fmu, 1, None, speed=value, step=1e-3)
+        assert status == 3
+        words = (
+            f"parameter 'speed' = {value!r} m/s is outside 0.1 to 100 m/s, the range the model"
+            " admits for speeds"
+            if math.isfinite(value)
+            else f"parameter 'speed' must be finite, got {value!r}"
+        )
+        assert log[-1] == f"[error] fmi2ExitInitializationMode: ParameterError: {words}"
 
 
 @pytest.mark.parametrize("step", [math.inf, math.nan, 0.0, -1e-3])

@@ -191,7 +191,7 @@ def test_every_default_study_and_reference_set_up_is_inside_the_plausible_ranges
         ("m_s", 1.25e7, "12500000.0 kg is outside 1 to 100000 kg"),  # t typed as kg: 1000 x
         ("h_s", 2000.0, "2000.0 m is outside 0.01 to 20 m"),  # mm typed as m
         ("I_sp", 1e-9, "1e-09 kg.m2 is outside 1 to 1e+06 kg.m2"),
-        ("speed", 80.0 * 3.6, "288.0 m/s is outside 0 to 100 m/s"),  # km/h converted twice
+        ("speed", 80.0 * 3.6, "288.0 m/s is outside 0.1 to 100 m/s"),  # km/h converted twice
         ("eccentricity", 1e300, "1e+300 m is outside -1000 to 1000 m"),  # numpy overflowed
         ("g", 981.0, "981.0 m/s2 is outside 1 to 30 m/s2"),  # cm/s2
     ],
@@ -249,3 +249,16 @@ def test_the_other_vehicles_refuse_the_same_parameters_and_step_sizes(vehicle_fm
     assert "communication step must be a finite number > 0 s, got inf" in vehicle.log[-1]
     assert vehicle.status("doStep", 0.0, 1e-3) == OK
     vehicle.free()
+
+
+@pytest.mark.parametrize("which", ["python", "native"])
+def test_a_refused_step_quotes_why_not_the_events_the_fmu_reports(truck_fmu, native_fmu, which):
+    """With logging on an FMU reports events (the static loads, a lift-off) as fmi2OK
+    messages; the run's error quotes what made the step fail, not those."""
+    from harness.vehicles.fmu_runner import FmuRunError, FmuRunner
+
+    runner = FmuRunner(truck_fmu if which == "python" else native_fmu)
+    with pytest.raises(FmuRunError) as failure:
+        runner.run(np.zeros(3), np.zeros(3), 11.0)  # beyond the longest step taken, 10 s
+    assert "10" in str(failure.value) and "[discard]" in str(failure.value)
+    assert "static wheel loads" not in str(failure.value) and "[ok]" not in str(failure.value)

@@ -15,7 +15,8 @@
  *    table): a call out of state is fmi2Error with a CallOrderError naming the call and state.
  *  - Each message goes under the category of its status (logEvents for fmi2OK, then
  *    logStatusWarning, ...Discard, ...Error, ...Fatal); fmi2SetDebugLogging enables only the
- *    categories it lists and refuses one the slave does not declare (its log_categories).
+ *    categories it lists and refuses one the slave does not declare (its log_categories): the
+ *    table and the reading of the list are the native FMUs' (fmu_src/native/fmi2_log_categories.h).
  *  - No global C++ objects: pythonfmu's global shared_ptr is released twice at process exit
  *    (its static destructor, then its library destructor), the "corrupted double-linked list"
  *    abort seen at exit. Nothing here runs at unload.
@@ -40,6 +41,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi2_log_categories.h"
 #include "fmi2_states.h"
 #include "uri.h"
 
@@ -50,8 +52,9 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
     char *instance_name;
     int logging_on;
-    char **categories; /* debug-logging categories; NULL = all */
-    size_t n_categories;
+    char **declared; /* the log categories the slave declares (its log_categories) */
+    size_t n_declared;
+    unsigned enabled; /* bit k: declared[k] enabled (fmi2_log_categories.h) */
     double last_successful_time;
     Phase phase;
     PyObject *strings; /* keeps fmi2GetString results alive until the next call */
@@ -61,33 +64,19 @@ typedef struct {
 
 /* ----- logging ------------------------------------------------------------------------------ */
 
-static int category_enabled(const Instance *in, const char *category)
-{
-    if (!in->logging_on) return 0;
-    if (in->categories == NULL) return 1;
-    for (size_t i = 0; i < in->n_categories; i++) {
-        if (category != NULL && strcmp(in->categories[i], category) == 0) return 1;
-    }
-    return 0;
-}
-
-/* The category of each status (fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal). */
-static const char *const STATUS_CATEGORIES[] = {
-    "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"};
-
-static const char *status_category(fmi2Status status)
-{
-    return status <= fmi2Fatal ? STATUS_CATEGORIES[status] : "logStatusError";
-}
-
-/* Send one message under its status's category. Warnings and worse always reach the host (they
- * say why a call failed); others only with debug logging on and their category enabled. '%' is
+/* Send one message under its status's category (fmi2_log_categories.h: a number that is no
+ * status of a message is sent as fmi2Error). Warnings and worse always reach the host (they say
+ * why a call failed); others only with debug logging on and their category enabled. '%' is
  * doubled: the logger takes a printf format. */
 static void emit(const Instance *in, fmi2Status status, const char *text)
 {
-    const char *category = status_category(status);
+    status = (fmi2Status)log_status((int)status);
+    const char *category = log_category((int)status);
     if (in->callbacks.logger == NULL) return;
-    if (status < fmi2Warning && !category_enabled(in, category)) return;
+    if (status < fmi2Warning
+        && !log_category_enabled(in->logging_on, in->enabled, (const char *const *)in->declared, in->n_declared,
+            category))
+        return;
     size_t n = strlen(text), extra = 0;
     for (size_t i = 0; i < n; i++) extra += text[i] == '%';
     char *format = malloc(n + extra + 1);
@@ -273,11 +262,38 @@ static void release_python(Instance *in)
     Py_CLEAR(in->arguments);
 }
 
+static void free_declared(Instance *in)
+{
+    for (size_t i = 0; i < in->n_declared; i++) free(in->declared[i]);
+    free(in->declared);
+    in->declared = NULL;
+    in->n_declared = 0;
+}
+
+/* The log categories the slave declares (its log_categories, modelDescription.xml's
+ * LogCategories), at most MAX_LOG_CATEGORIES, in declared. GIL held. */
+static void read_declared(Instance *in)
+{
+    free_declared(in);
+    PyObject *categories = PyObject_GetAttrString(in->slave, "log_categories");
+    PyObject *names = categories ? PyMapping_Keys(categories) : NULL;
+    Py_ssize_t n = names != NULL ? PyList_Size(names) : 0;
+    if (n > MAX_LOG_CATEGORIES) n = MAX_LOG_CATEGORIES;
+    in->declared = n > 0 ? calloc((size_t)n, sizeof(char *)) : NULL;
+    for (Py_ssize_t i = 0; in->declared != NULL && i < n; i++) {
+        const char *name = PyUnicode_AsUTF8AndSize(PyList_GetItem(names, i), NULL);
+        in->declared[in->n_declared] = strdup(name ? name : "");
+        if (in->declared[in->n_declared] != NULL) in->n_declared++;
+    }
+    Py_XDECREF(names);
+    Py_XDECREF(categories);
+    PyErr_Clear();
+}
+
 static void free_instance(Instance *in)
 {
     free(in->instance_name);
-    for (size_t i = 0; i < in->n_categories; i++) free(in->categories[i]);
-    free(in->categories);
+    free_declared(in);
     free(in);
 }
 
@@ -353,6 +369,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                     fail(in, "fmi2Instantiate");
                     ok = 0;
                 } else {
+                    read_declared(in);
+                    in->enabled = log_all_categories(in->n_declared); /* loggingOn: every category */
                     flush_log(in);
                 }
             }
@@ -387,52 +405,21 @@ void fmi2FreeInstance(fmi2Component c)
     free_instance(in);
 }
 
-/* The categories the slave declares (its log_categories, modelDescription.xml's LogCategories):
- * 1 if `name` is one, else 0 with the declared names, ", "-separated, in declared. GIL held. */
-static int declared_category(const Instance *in, const char *name, char *declared, size_t size)
-{
-    declared[0] = '\0';
-    PyObject *categories = PyObject_GetAttrString(in->slave, "log_categories");
-    PyObject *names = categories ? PyMapping_Keys(categories) : NULL;
-    int found = 0;
-    for (Py_ssize_t i = 0; names != NULL && i < PyList_Size(names); i++) {
-        const char *known = PyUnicode_AsUTF8AndSize(PyList_GetItem(names, i), NULL);
-        if (known == NULL) break;
-        found = found || strcmp(known, name) == 0;
-        if (declared[0]) strncat(declared, ", ", size - strlen(declared) - 1);
-        strncat(declared, known, size - strlen(declared) - 1);
-    }
-    Py_XDECREF(names);
-    Py_XDECREF(categories);
-    PyErr_Clear();
-    return found;
-}
-
+/* The list read by log_categories_parse (fmi2_log_categories.h), against the categories the slave
+ * declares; a list refused (fmi2Error, logged) leaves the setting as it was. */
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
     const fmi2String categories[])
 {
     INSTANCE(c);
-    for (size_t i = 0; i < nCategories && categories != NULL; i++) {
-        char declared[1024];
-        int known = 0;
-        WITH_GIL(known = categories[i] != NULL && declared_category(in, categories[i], declared, sizeof declared));
-        if (!known) {
-            emitf(in, fmi2Error, "fmi2SetDebugLogging: unknown log category '%s'; this FMU declares %s",
-                categories[i] ? categories[i] : "(null)", declared);
-            return fmi2Error;
-        }
+    char message[2048];
+    unsigned wanted;
+    if (log_categories_parse("fmi2SetDebugLogging", (const char *const *)in->declared, in->n_declared, nCategories,
+            categories, &wanted, message, sizeof message)) {
+        emit(in, fmi2Error, message);
+        return fmi2Error;
     }
-    for (size_t i = 0; i < in->n_categories; i++) free(in->categories[i]);
-    free(in->categories);
-    in->categories = NULL;
-    in->n_categories = 0;
     in->logging_on = loggingOn == fmi2True;
-    if (nCategories > 0 && categories != NULL) {
-        in->categories = calloc(nCategories, sizeof(char *));
-        if (in->categories == NULL) return fmi2Error;
-        for (size_t i = 0; i < nCategories; i++) in->categories[i] = strdup(categories[i]);
-        in->n_categories = nCategories;
-    }
+    in->enabled = wanted;
     return fmi2OK;
 }
 
@@ -499,7 +486,9 @@ fmi2Status fmi2Reset(fmi2Component c)
             PyObject *old = in->slave;
             in->slave = fresh;
             in->phase = INSTANTIATED;
+            in->last_successful_time = 0.0; /* nothing of the old run is left: no step made yet */
             Py_XDECREF(old);
+            read_declared(in); /* the debug-logging setting is kept */
             flush_log(in);
         }
     });

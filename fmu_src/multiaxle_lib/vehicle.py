@@ -26,7 +26,7 @@ from vehicle_fmi.parameters import ParameterSpec, Plausible
 
 VEHICLES = Path(__file__).resolve().parent / "vehicles"
 
-SPEED = Plausible("speeds", 0.0, 100.0)
+SPEED = Plausible("speeds", 0.1, 100.0)
 MASS = Plausible("masses", 1.0, 1.0e5)
 PAYLOAD_MASS = Plausible("payload masses", 0.0, 1.0e5)
 INERTIA = Plausible("moments of inertia", 1.0, 1.0e7)
@@ -36,7 +36,9 @@ STATION = Plausible("stations (m behind the first axle)", -5.0, 30.0)
 STIFFNESS = Plausible("stiffnesses", 100.0, 1.0e8)
 DAMPING = Plausible("damping coefficients", 0.0, 1.0e6)
 ROLL_STIFFNESS = Plausible("roll stiffnesses", 0.0, 1.0e9)
-CORNERING = Plausible("cornering coefficients", 0.0, 100.0)
+#: A fifth wheel must couple the bodies in roll (> 0): from 1 N m/rad, far below any real one.
+COUPLING_ROLL_STIFFNESS = Plausible("fifth-wheel roll stiffnesses", 1.0, 1.0e9)
+CORNERING = Plausible("cornering coefficients", 0.01, 100.0)
 GRAVITY = Plausible("gravitational accelerations", 1.0, 30.0)
 OFFSET = Plausible("load offsets", -1.0e3, 1.0e3)
 SHARE = Plausible("load-sharing coefficients", 0.0, 1.0)
@@ -68,7 +70,12 @@ PAYLOAD_FIELDS = {
 COUPLING_FIELDS = {
     "x": ("m", "fifth-wheel (kingpin) station, behind the first axle", False, STATION),
     "h": ("m", "fifth-wheel height above the road", True, LENGTH),
-    "k_roll": ("N.m/rad", "fifth-wheel roll stiffness between the bodies", True, ROLL_STIFFNESS),
+    "k_roll": (
+        "N.m/rad",
+        "fifth-wheel roll stiffness between the bodies",
+        True,
+        COUPLING_ROLL_STIFFNESS,
+    ),
 }
 AXLE_FIELDS = {
     "m": ("kg", "axle {part} mass (axle, hubs, wheels, tyres)", True, MASS),

@@ -6,8 +6,10 @@
  * model_prepare (check the set-up and compute the initial outputs; called on leaving
  * initialisation mode), model_defaults (the state of a fresh instance; called by fmi2Reset) and
  * model_initialised (its info message once initialisation has ended: vehicle_face.h for every
- * vehicle). model_guid.h, which build.py generates into the FMU's sources/ beside this file,
- * defines MODEL_GUID, the GUID fmi2Instantiate checks: the sources compile with no definitions
+ * vehicle) and model_warning (1, with the message, when the set-up taken at the end of
+ * initialisation deserves a warning: the road's stop time past its end; 0 for every vehicle).
+ * model_guid.h, which build.py generates into the FMU's sources/ beside this file, defines
+ * MODEL_GUID, the GUID fmi2Instantiate checks: the sources compile with no definitions
  * from outside.
  *
  * Two faces share everything here. By default this is the FMI 2.0 face; a file that defines
@@ -44,6 +46,7 @@ typedef fmi2CallbackLogger FmuHostLogger;
 #include "model_guid.h"
 
 #include "fmi2_states.h"
+#include "fmi2_log_categories.h"
 
 /* The statuses of both standards (fmi2Status and fmi3Status have these numbers). */
 typedef enum { FMU_OK, FMU_WARNING, FMU_DISCARD, FMU_ERROR, FMU_FATAL } FmuStatus;
@@ -59,6 +62,8 @@ typedef struct {
     unsigned categories; /* bit k: LOG_CATEGORIES[k] enabled */
     Phase phase;
     double start_time, last_successful_time;
+    int stop_time_defined; /* the experiment's stop time (SetupExperiment; FMI 3.0: Enter...) */
+    double stop_time;
     /* vehicles (vehicle_face.h): the place of liftoff_time in the outputs (-1: none), and
      * whether it grew in the last step */
     int liftoff_output, lifted;
@@ -67,6 +72,7 @@ typedef struct {
 static int model_prepare(fmi2Component c, char *error, size_t size);
 static void model_defaults(fmi2Component c);
 static void model_initialised(fmi2Component c);
+static int model_warning(fmi2Component c, char *message, size_t size);
 
 #include "live_instances.h"
 
@@ -82,12 +88,9 @@ typedef struct {
 
 /* ----- logging ------------------------------------------------------------------------------- */
 
-/* The log categories every FMU declares, in this order; a message goes under its status's:
- * FMU_OK under logEvents, FMU_WARNING .. FMU_FATAL under logStatus<status>. */
-#define N_LOG_CATEGORIES 5
-#define ALL_LOG_CATEGORIES ((1u << N_LOG_CATEGORIES) - 1)
-static const char *const LOG_CATEGORIES[N_LOG_CATEGORIES] = {
-    "logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"};
+/* The log categories every FMU declares and the category of each status: fmi2_log_categories.h
+ * (LOG_CATEGORIES, log_category), shared with the Python bridge. */
+#define ALL_LOG_CATEGORIES log_all_categories(N_LOG_CATEGORIES)
 
 static void fmu_base_init(FmuBase *b, const FmuSetup *s)
 {
@@ -101,7 +104,8 @@ static void fmu_base_init(FmuBase *b, const FmuSetup *s)
 /* 1 when an info message (logEvents) would be sent: logging on and logEvents enabled. */
 static int fmu_logs_events(const FmuBase *b)
 {
-    return b->logger != NULL && b->logging_on && (b->categories & 1u);
+    return b->logger != NULL
+        && log_category_enabled(b->logging_on, b->categories, LOG_CATEGORIES, N_LOG_CATEGORIES, log_category(FMU_OK));
 }
 
 /* The face's: hand one message to the host's logger. */
@@ -117,26 +121,20 @@ static void fmu_log(const FmuBase *b, FmuStatus status, const char *format, ...)
     va_start(args, format);
     vsnprintf(text, sizeof text, format, args);
     va_end(args);
-    fmu_send(b, status, LOG_CATEGORIES[status <= FMU_FATAL ? status : FMU_FATAL], text);
+    status = (FmuStatus)log_status((int)status);
+    fmu_send(b, status, log_category((int)status), text);
 }
 
-/* SetDebugLogging: with no categories loggingOn applies to all; with some, only those are
- * enabled. An unknown category is refused (FMU_ERROR, logged) and the setting left as it was. */
+/* SetDebugLogging: the list read by log_categories_parse (fmi2_log_categories.h: no categories
+ * is all of them; a list enables only its names); a list refused (FMU_ERROR, logged) leaves the
+ * setting as it was. */
 static FmuStatus fmu_set_debug_logging(FmuBase *b, const char *call, int on, size_t n, const char *const names[])
 {
-    unsigned wanted = n ? 0u : ALL_LOG_CATEGORIES;
-    for (size_t i = 0; i < n; i++) {
-        const char *name = names != NULL ? names[i] : NULL;
-        int k = 0;
-        while (k < N_LOG_CATEGORIES && !(name && strcmp(name, LOG_CATEGORIES[k]) == 0)) k++;
-        if (k == N_LOG_CATEGORIES) {
-            fmu_log(b, FMU_ERROR,
-                "%s: unknown log category '%s'; this FMU declares logEvents, logStatusWarning,"
-                " logStatusDiscard, logStatusError, logStatusFatal",
-                call, name ? name : "(null)");
-            return FMU_ERROR;
-        }
-        wanted |= 1u << k;
+    char message[2048];
+    unsigned wanted;
+    if (log_categories_parse(call, LOG_CATEGORIES, N_LOG_CATEGORIES, n, names, &wanted, message, sizeof message)) {
+        fmu_log(b, FMU_ERROR, "%s", message);
+        return FMU_ERROR;
     }
     b->logging_on = on;
     b->categories = wanted;
@@ -229,7 +227,8 @@ static FmuStatus fmu_enter_initialization(FmuBase *b, const char *call)
 }
 
 /* Prepare the model (an error logged, the instance staying in initialisation mode), then step
- * mode and the model's info message. */
+ * mode, the model's info message and its warning if it has one (FMU_WARNING: the set-up is
+ * taken, the instance is in step mode all the same). */
 static FmuStatus fmu_exit_initialization(fmi2Component c, const char *call)
 {
     FmuBase *b = c;
@@ -241,6 +240,10 @@ static FmuStatus fmu_exit_initialization(fmi2Component c, const char *call)
     }
     b->phase = STEPPING;
     if (fmu_logs_events(b)) model_initialised(c);
+    if (model_warning(c, error, sizeof error)) {
+        fmu_log(b, FMU_WARNING, "%s: %s", call, error);
+        return FMU_WARNING;
+    }
     return FMU_OK;
 }
 
@@ -251,13 +254,31 @@ static FmuStatus fmu_terminate(FmuBase *b, const char *call)
     return FMU_OK;
 }
 
-/* A fresh instance (model_defaults puts it in "instantiated"), from any state. */
+/* The experiment of a fresh instance: from t = 0, no stop time. */
+static void fmu_no_experiment(FmuBase *b)
+{
+    b->start_time = b->last_successful_time = 0.0;
+    b->stop_time_defined = 0;
+    b->stop_time = 0.0;
+}
+
+/* The experiment of SetupExperiment (FMI 3.0: EnterInitializationMode). */
+static void fmu_experiment(FmuBase *b, double start_time, int stop_time_defined, double stop_time)
+{
+    b->start_time = b->last_successful_time = start_time;
+    b->stop_time_defined = stop_time_defined;
+    b->stop_time = stop_time_defined ? stop_time : 0.0;
+}
+
+/* A fresh instance (model_defaults puts it in "instantiated"), from any state: nothing of the
+ * old run is left (its time, its experiment, its lift-off), only the logging setting. */
 static FmuStatus fmu_reset(fmi2Component c)
 {
     FmuBase *b = c;
     model_defaults(c);
     b->phase = INSTANTIATED;
     b->lifted = 0;
+    fmu_no_experiment(b);
     return FMU_OK;
 }
 
@@ -323,10 +344,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n,
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
     fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
-    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
+    (void)toleranceDefined, (void)tolerance;
     BASE(c);
     if (fmu_out_of_state(base, CALL_SETUP_EXPERIMENT, "fmi2SetupExperiment")) return fmi2Error;
-    base->start_time = base->last_successful_time = startTime;
+    fmu_experiment(base, startTime, stopTimeDefined == fmi2True, stopTime);
     return fmi2OK;
 }
 

@@ -92,10 +92,10 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
     fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
-    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
+    (void)toleranceDefined, (void)tolerance;
     BASE3(c);
     FmuStatus status = fmu_enter_initialization(base, "fmi3EnterInitializationMode");
-    if (status == FMU_OK) base->start_time = base->last_successful_time = startTime;
+    if (status == FMU_OK) fmu_experiment(base, startTime, stopTimeDefined, stopTime);
     return (fmi3Status)status;
 }
 

@@ -103,7 +103,9 @@ def fmi3_model_description(fmi2: bytes, token: str | None = None) -> bytes:
         "CoSimulation",
         {CO_SIMULATION[k]: v for k, v in co_simulation.attrib.items() if k in CO_SIMULATION},
     )
-    units = _copy(source.find("UnitDefinitions")) or Element("UnitDefinitions")
+    units = _copy(source.find("UnitDefinitions"))
+    if units is None:  # an Element without children is falsy: test for None, never its truth
+        units = Element("UnitDefinitions")
     if not any(u.get("name") == "s" for u in units):
         SubElement(SubElement(units, "Unit", name="s"), "BaseUnit", s="1")
     root.append(units)

@@ -19,7 +19,8 @@
  * (tests/test_road_fmu.py holds the two readers to the same values and words): refused from its
  * file system entry when it is no regular file or too big, then read a line at a time and refused
  * at a NUL byte or a line too long for a text profile. Past the profile's end the step returns
- * fmi2Error, never silent zeros.
+ * fmi2Error, never silent zeros; an experiment whose stop time lies past it is warned of when
+ * initialisation ends (fmi2Warning), when the speed is known.
  */
 
 #define FMU_HAS_STRINGS
@@ -622,13 +623,42 @@ static int load(Road *r, char *error, size_t size)
     return status;
 }
 
+/* The station of the front axle at time_s. */
+static double front_station(const Road *r, double time_s)
+{
+    return r->x[0] + r->speed * (time_s - r->base.start_time);
+}
+
+/* 1 when the front axle at station x is past the end of the profile (beyond its last station by
+ * more than a millionth of a sample's spacing, so that a time rounded to the last station is not). */
+static int past_the_end(const Road *r, double x)
+{
+    double spacing = (r->x[r->n - 1] - r->x[0]) / (double)(r->n - 1);
+    return x > r->x[r->n - 1] + 1e-6 * spacing;
+}
+
+/* The time the front axle reaches the end of the profile [s]. */
+static double end_time(const Road *r)
+{
+    return r->base.start_time + (r->x[r->n - 1] - r->x[0]) / r->speed;
+}
+
+/* "past the end of the road, which the front axle reaches at t = T s at speed = V m/s": the words
+ * of the warning of a stop time beyond it and of the refused step. */
+static void past_the_end_words(const Road *r, char *out, size_t size)
+{
+    char t[64], v[64];
+    snprintf(out, size, "past the end of the road, which the front axle reaches at t = %s s at speed = %s m/s",
+        repr(t, sizeof t, end_time(r)), repr(v, sizeof v, r->speed));
+}
+
 /* The heights and the geometry at time_s; -1 when the front axle is past the end of the
  * profile. */
 static int heights_at(Road *r, double time_s)
 {
-    double x = r->x[0] + r->speed * (time_s - r->base.start_time);
+    double x = front_station(r, time_s);
     double spacing = (r->x[r->n - 1] - r->x[0]) / (double)(r->n - 1);
-    if (x > r->x[r->n - 1] + 1e-6 * spacing) return -1;
+    if (past_the_end(r, x)) return -1;
     double position = (x - r->x[0]) / spacing;
     size_t i = position <= 0 ? 0 : (size_t)position;
     if (i >= r->n - 1) i = r->n - 2;
@@ -651,9 +681,22 @@ static int model_prepare(fmi2Component c, char *error, size_t size)
     Road *r = c;
     if (r->loaded) return 0;
     char value[64];
-    if (!(isfinite(r->speed) && r->speed > 0)) {
+    /* the vehicles' checks and words (vehicle_face.h, range_problems), the range of
+     * road_variables.h (harness/toolchain/road_fmu.py: the vehicles' speeds) */
+    if (!isfinite(r->speed)) {
+        snprintf(error, size, "ParameterError: parameter 'speed' must be finite, got %s",
+            repr(value, sizeof value, r->speed));
+        return -1;
+    }
+    if (r->speed <= 0.0) {
         snprintf(error, size, "ParameterError: parameter 'speed' must be > 0 m/s, got %s",
             repr(value, sizeof value, r->speed));
+        return -1;
+    }
+    if (!(MIN_SPEED <= r->speed && r->speed <= MAX_SPEED)) {
+        snprintf(error, size,
+            "ParameterError: parameter 'speed' = %s m/s is outside %g to %g m/s, the range the model admits for %s",
+            repr(value, sizeof value, r->speed), MIN_SPEED, MAX_SPEED, SPEED_KIND);
         return -1;
     }
     strcpy(error, "ProfileFileError: ");
@@ -696,7 +739,20 @@ static void model_initialised(fmi2Component c)
         r->profile && r->profile[0] ? "profile " : "the shipped profile resources/profile.csv",
         r->profile && r->profile[0] ? path : "", r->n, repr(x0, sizeof x0, r->x[0]),
         repr(x1, sizeof x1, r->x[r->n - 1]), repr(speed, sizeof speed, r->speed),
-        repr(end, sizeof end, r->base.start_time + (r->x[r->n - 1] - r->x[0]) / r->speed));
+        repr(end, sizeof end, end_time(r)));
+}
+
+/* Once initialisation has ended: an experiment whose stop time is past the end of the road,
+ * where every step would be refused (road_do_step), is warned of, now that the speed is known. */
+static int model_warning(fmi2Component c, char *message, size_t size)
+{
+    Road *r = c;
+    if (!r->base.stop_time_defined || !past_the_end(r, front_station(r, r->base.stop_time))) return 0;
+    char stop[64], words[256];
+    past_the_end_words(r, words, sizeof words);
+    snprintf(message, size, "the experiment's stop time %s s is %s; steps beyond it are refused",
+        repr(stop, sizeof stop, r->base.stop_time), words);
+    return 1;
 }
 
 /* resources: the FMU's resources folder as a path (NULL: none; "." is looked in). */
@@ -844,7 +900,7 @@ static FmuStatus road_get_string(Road *r, const char *call, const FmuRef vr[], s
 
 static FmuStatus road_do_step(Road *r, const char *call, double time, double h)
 {
-    char a[64], b[64], t[64];
+    char a[64], b[64], t[64], words[256];
     if (fmu_out_of_state(&r->base, CALL_DO_STEP, call)) return FMU_ERROR;
     if (!(isfinite(h) && h > 0.0)) { /* docs/fmi.md */
         fmu_log(&r->base, FMU_ERROR, "%s: ValueError: communication step must be a finite number > 0 s, got %s", call,
@@ -853,10 +909,12 @@ static FmuStatus road_do_step(Road *r, const char *call, double time, double h)
     }
     double end = time + h;
     if (heights_at(r, end) != 0) {
-        double x = r->x[0] + r->speed * (end - r->base.start_time);
+        past_the_end_words(r, words, sizeof words);
         fmu_log(&r->base, FMU_ERROR,
-            "the front axle has run past the end of the profile: x_front = %s m > %s m at t = %s s",
-            repr(a, sizeof a, x), repr(b, sizeof b, r->x[r->n - 1]), repr(t, sizeof t, end));
+            "%s: the step to t = %s s is %s (x_front = %s m, beyond the last station %s m); the step is"
+            " refused, outputs hold their last values",
+            call, repr(t, sizeof t, end), words, repr(a, sizeof a, front_station(r, end)),
+            repr(b, sizeof b, r->x[r->n - 1]));
         return FMU_ERROR;
     }
     r->base.last_successful_time = end;

@@ -178,6 +178,14 @@ static void model_initialised(fmi2Component c)
     fmu_log(&v->base, FMU_OK, "%s", text);
 }
 
+/* No vehicle warns at the end of initialisation: a set-up it cannot run is refused (fmi2Error),
+ * and it takes any stop time, steps being limited by nothing but their inputs. */
+static int model_warning(fmi2Component c, char *message, size_t size)
+{
+    (void)c, (void)message, (void)size;
+    return 0;
+}
+
 static VEHICLE *vehicle_instantiate(const FmuSetup *s)
 {
     VEHICLE *v = calloc(1, sizeof *v);

@@ -28,14 +28,14 @@ CORNERING_COEFFICIENT_PER_RAD = 1104.3 / 7358.0 * 180.0 / math.pi
 
 # What a two-axle road vehicle can have, with room to spare (docs/fmi.md, "Parameters a set-up
 # may have"); the Table C.1 defaults sit well inside each range.
-SPEED = Plausible("speeds", 0.0, 100.0)  # 360 km/h
+SPEED = Plausible("speeds", 0.1, 100.0)  # 360 km/h
 MASS = Plausible("masses", 1.0, 1.0e5)  # 100 t on one body or axle
 INERTIA = Plausible("moments of inertia", 1.0, 1.0e6)
 LENGTH = Plausible("lengths", 0.01, 20.0)
 STIFFNESS = Plausible("stiffnesses", 100.0, 1.0e8)  # 100 times a truck tyre
 DAMPING = Plausible("damping coefficients", 0.0, 1.0e6)
 ROLL_STIFFNESS = Plausible("anti-roll bar stiffnesses", 0.0, 1.0e8)
-CORNERING = Plausible("cornering coefficients", 0.0, 100.0)
+CORNERING = Plausible("cornering coefficients", 0.01, 100.0)
 GRAVITY = Plausible("gravitational accelerations", 1.0, 30.0)  # the Moon's to Jupiter's
 #: Beyond about half the track a load offset tips the truck, which is refused as a set-up that
 #: cannot stand (naming the remedy); this range only keeps the numbers finite, with room for

@@ -19,7 +19,7 @@ LOG_CATEGORIES: dict[str, str] = {
         "events, sent with debug logging on: the static wheel loads at initialisation, a wheel"
         " leaving the road and every wheel back on it"
     ),
-    "logStatusWarning": "messages with status fmi2Warning",
+    "logStatusWarning": "messages with status fmi2Warning (a vehicle FMU has none to send)",
     "logStatusDiscard": (
         "steps discarded (fmi2Discard): road input or geometry out of range, a result beyond any"
         " tyre's force; the outputs hold their last values"
@@ -28,7 +28,9 @@ LOG_CATEGORIES: dict[str, str] = {
         "calls refused (fmi2Error): parameters or set-up refused, calls out of state, unknown"
         " variables"
     ),
-    "logStatusFatal": "messages with status fmi2Fatal",
+    "logStatusFatal": (
+        "messages with status fmi2Fatal: never sent, every failure leaves the instance usable"
+    ),
 }
 #: SI base-unit exponents of every unit the project's FMUs use.
 UNIT_EXPONENTS: dict[str, dict[str, int]] = {

@@ -33,6 +33,12 @@ class ParameterSpec:
     must_be_positive: bool = False
     plausible: Plausible | None = None
 
+    def __post_init__(self) -> None:
+        # modelDescription's min is the plausible low, and FMI's min is inclusive: a value that
+        # must be > 0 needs a low above 0, or the FMU would declare a value it refuses.
+        if self.must_be_positive and self.plausible is not None and self.plausible.low <= 0.0:
+            raise ValueError(f"parameter '{self.name}' must be > 0: its plausible low must be too")
+
 
 #: Crossfall a vehicle model takes, its parameter and the road's together [1]: the
 #: dissertation's range is 0-5 %; beyond 15 % the small-angle models are not credible.

@@ -26,8 +26,6 @@ from .road_geometry import MAX_ABS_CURVATURE_1_M
 from .stepper import MAX_ROAD_HEIGHT_M, ExactStepper, StepError
 
 TYRE_OUTPUTS = ("Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr")
-#: The smallest double > 0: the min of a value that must be > 0 (FMI's min is inclusive).
-SMALLEST_POSITIVE = math.ulp(0.0)
 #: The road heights under the first axle, the inputs of every vehicle.
 ROAD_INPUTS = ("road_left", "road_right")
 DIAGNOSTIC_OUTPUTS = (
@@ -166,16 +164,9 @@ class VehicleSlave(Fmi2Slave):
     def _ranges(self) -> dict[str, tuple[float, float]]:
         """The values each range-checked variable takes (modelDescription's min and max): a
         parameter's plausible range, the crossfall's small-angle limit, the road heights and
-        curvature a step takes. FMI's min is inclusive: where > 0 is required of a range that
-        starts at 0, min is the smallest positive double."""
-        ranges = {
-            s.name: (
-                max(s.plausible.low, SMALLEST_POSITIVE) if s.must_be_positive else s.plausible.low,
-                s.plausible.high,
-            )
-            for s in self.parameters
-            if s.plausible
-        }
+        curvature a step takes."""
+        specs = self.parameters
+        ranges = {s.name: (s.plausible.low, s.plausible.high) for s in specs if s.plausible}
         ranges["crossfall"] = (-MAX_ABS_CROSSFALL, MAX_ABS_CROSSFALL)
         ranges.update({name: (-MAX_ROAD_HEIGHT_M, MAX_ROAD_HEIGHT_M) for name in ROAD_INPUTS})
         ranges["road_curvature"] = (-MAX_ABS_CURVATURE_1_M, MAX_ABS_CURVATURE_1_M)

@@ -82,10 +82,12 @@ def _filed(status: int, message: bytes) -> bool:
     return True
 
 
-def _problems(log: list[str]) -> str:
-    """The messages of a run's log that say why a call failed: its warnings and worse, not the
-    events an FMU reports with logging on (the static loads, a lift-off)."""
-    return " ".join(line for line in log if not line.startswith("[ok]"))
+def _problems(log: list[str], last: int | None = None) -> str:
+    """The messages of a run's log that say why a call failed (the last `last` of them): its
+    warnings and worse, not the events an FMU reports with logging on (the static loads, a
+    lift-off)."""
+    problems = [line for line in log if not line.startswith("[ok]")]
+    return " ".join(problems[-last:] if last else problems)
 
 
 def _log_to_current_run(environment, instance, status, category, message) -> None:
@@ -489,7 +491,7 @@ class FmuRunner:
             label = _STATUS[status] if 0 <= status < 6 else status
             return FmuRunError(
                 f"{self.path.name} {call} at t = {k * step_s:.6g} s returned {label}{why}:"
-                f" {' '.join(log[-3:])}"
+                f" {_problems(log, last=3)}"
             )
 
         n_in, n_out, step = ctypes.c_size_t(width), ctypes.c_size_t(m), ctypes.c_double(step_s)
