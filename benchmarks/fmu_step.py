@@ -65,12 +65,13 @@ def main() -> int:
     args = parser.parse_args()
     best = measure(args.steps, args.repeats)
     print(f"per-step cost through fmpy, best of {args.repeats} x {args.steps} steps [us]")
+    width = max(len(name) for name in MODELS)
     for what in ("all outputs", "tyre forces"):
         null = best["null", what]
         print(f"  reading {what}: empty FMU {null:.2f}")
         for name in MODELS:
             value = best[name, what]
-            print(f"    {name:24s} {value:6.2f}   {value / null:.2f}x the empty FMU")
+            print(f"    {name:{width}s} {value:6.2f}   {value / null:.2f}x the empty FMU")
     print("  (targets: Truck9DoF 1.5x, limit 2.5x; Truck9DoFNative below 0.5x)")
     return 0
 
