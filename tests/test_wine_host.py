@@ -1,12 +1,14 @@
-"""The native FMUs' win64 DLLs, run: a small FMI 2.0 host in C (tests/hosts/fmi2_win_host.c),
-compiled with MinGW, loads each DLL under wine and runs a reference case; fmpy runs the same
-case on the FMU's linux64 binary. Outputs, statuses and log messages must agree.
+"""The native FMUs' win64 DLLs, run: a small FMI 2.0 and 3.0 host in C
+(tests/hosts/fmi_win_host.c), compiled with MinGW, loads each DLL under wine and runs a
+reference case; fmpy runs the same case on the FMU's linux64 binary. Outputs, statuses and log
+messages must agree.
 
-Every native FMU in build/ is covered (`build/*Native.fmu` and RoadProfile.fmu), and all of
-them run in one wine process: wine's start-up (seconds, more when it creates its prefix) is paid
-once. The prefix is kept in the user's cache folder between runs. Skipped only where wine or
-MinGW cannot be installed (not Linux x86-64 with apt-get); where `make` could install them, a
-missing one fails the test.
+Every native FMU in build/ is covered (`build/*Native.fmu` and RoadProfile.fmu), and so is
+every FMI 3.0 build in build/fmi3/ (its x86_64-windows DLL against its x86_64-linux binary,
+through fmpy's FMU3Slave). All of them run in one wine process: wine's start-up (seconds, more
+when it creates its prefix) is paid once. The prefix is kept in the user's cache folder between
+runs. Skipped only where wine or MinGW cannot be installed (not Linux x86-64 with apt-get);
+where `make` could install them, a missing one fails the test.
 """
 
 from __future__ import annotations
@@ -41,12 +43,13 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     free,
 )
+from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 import build
 
 BUILD = ROOT / "build"
-HOST_SOURCE = ROOT / "tests" / "hosts" / "fmi2_win_host.c"
+HOST_SOURCE = ROOT / "tests" / "hosts" / "fmi_win_host.c"
 DISCARD = 2
 #: Largest output difference allowed between the DLL under wine and the linux64 binary, relative
 #: to the output's largest magnitude over the run (at least 1, for angles). Both binaries are the
@@ -67,6 +70,24 @@ def _native_fmus() -> list[Path]:
 
 FMUS = _native_fmus()
 FMU_PARAMS = [pytest.param(p, id=p.stem) for p in FMUS] or [pytest.param(None, id="none-built")]
+#: The FMI 3.0 builds: build/fmi3/<Name>.fmu, x86_64-windows DLL and x86_64-linux binary.
+FMI3_FMUS = sorted((BUILD / "fmi3").glob("*.fmu"))
+FMI3_PARAMS = [pytest.param(p, id=f"fmi3-{p.stem}") for p in FMI3_FMUS] or [
+    pytest.param(None, id="fmi3-none-built")
+]
+
+
+def _fmi(fmu: Path) -> int:
+    """2 for build/<Name>.fmu, 3 for build/fmi3/<Name>.fmu."""
+    return 3 if fmu.parent.name == "fmi3" else 2
+
+
+def _label(fmu: Path, what: str) -> str:
+    return f"{'fmi3/' if _fmi(fmu) == 3 else ''}{fmu.stem}:{what}"
+
+
+def _dll(folder: Path, fmi: int, identifier: str) -> Path:
+    return folder / "binaries" / ("x86_64-windows" if fmi == 3 else "win64") / f"{identifier}.dll"
 
 
 # --- the tools ------------------------------------------------------------------------------
@@ -128,6 +149,7 @@ class Case:
     label: str
     fmu: Path
     folder: Path
+    fmi: int
     step: float
     steps: int
     set: list[tuple[str, float]]
@@ -154,21 +176,23 @@ def _cases(fmu: Path, folder: Path) -> list[Case]:
     md = read_model_description(str(folder), validate=False)
     names = {v.name: v for v in md.modelVariables}
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    common = {"fmu": fmu, "folder": folder, "step": 1e-3, "steps": 2000, "outputs": outputs}
+    real = ("Real", "Float64")
+    outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type in real]
+    common = {"fmu": fmu, "folder": folder, "fmi": _fmi(fmu), "step": 1e-3, "steps": 2000}
+    common["outputs"] = outputs
     if not inputs:  # RoadProfile: a source
         speed = float(names["speed"].start)
         return [
-            Case(f"{fmu.stem}:reference", set=[("speed", speed)], at=[], **common),
-            Case(f"{fmu.stem}:nan speed", set=[("speed", math.nan)], at=[], **common),
+            Case(_label(fmu, "reference"), set=[("speed", speed)], at=[], **common),
+            Case(_label(fmu, "nan speed"), set=[("speed", math.nan)], at=[], **common),
         ]
     change = [(500, "road_left", 0.01)]
     if "road_curvature" in inputs:
         change.append((1000, "road_curvature", 1 / 250))
     set_up = [("crossfall", 0.02), ("road_left", 0.0), ("road_right", 0.0)]
     return [
-        Case(f"{fmu.stem}:reference", set=set_up, at=change, **common),
-        Case(f"{fmu.stem}:nan road", set=set_up, at=[(1000, "road_left", math.nan)], **common),
+        Case(_label(fmu, "reference"), set=set_up, at=change, **common),
+        Case(_label(fmu, "nan road"), set=set_up, at=[(1000, "road_left", math.nan)], **common),
     ]
 
 
@@ -178,10 +202,16 @@ def _cases_file(cases: list[Case]) -> str:
         md = read_model_description(str(case.folder), validate=False)
         vr = {v.name: v.valueReference for v in md.modelVariables}
         identifier = md.coSimulation.modelIdentifier
-        resources = "file:///Z:" + urllib.parse.quote(str((case.folder / "resources").resolve()))
+        if case.fmi == 3:  # a path, ending in a separator
+            resources = _windows_path(case.folder / "resources") + "\\"
+        else:
+            resources = "file:///Z:" + urllib.parse.quote(
+                str((case.folder / "resources").resolve())
+            )
         lines += [
             f"case {case.label}",
-            f"dll {_windows_path(case.folder / 'binaries' / 'win64' / f'{identifier}.dll')}",
+            f"fmi {case.fmi}",
+            f"dll {_windows_path(_dll(case.folder, case.fmi, identifier))}",
             f"guid {md.guid}",
             f"resources {resources}",
             f"instance {identifier}",
@@ -235,8 +265,15 @@ def _collect(environment, instance, status, category, message) -> None:
 _LOGGER = fmi2CallbackLoggerTYPE(_collect)
 
 
+def _collect3(environment, status, category, message) -> None:
+    """The FMI 3.0 logger: no instance name, the message formatted."""
+    _collect(environment, None, status, category, message)
+
+
 def run_linux64(case: Case) -> Answer:
     """The host's sequence of calls, through fmpy on the linux64 binary."""
+    if case.fmi == 3:
+        return run_linux64_fmi3(case)
     global _LINES
     md = read_model_description(str(case.folder), validate=False)
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -303,6 +340,69 @@ def run_linux64(case: Case) -> Answer:
     return answer
 
 
+def run_linux64_fmi3(case: Case) -> Answer:
+    """The host's FMI 3.0 sequence of calls, through fmpy's FMU3Slave on the x86_64-linux
+    binary: no setupExperiment (enterInitializationMode takes the start time), setFloat64,
+    getFloat64."""
+    global _LINES
+    md = read_model_description(str(case.folder), validate=False)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    out = [vr[name] for name in case.outputs]
+    identifier = md.coSimulation.modelIdentifier
+    answer = Answer()
+    _LINES = answer.log
+    try:
+        fmu = FMU3Slave(
+            guid=md.guid,
+            unzipDirectory=str(case.folder),
+            modelIdentifier=identifier,
+            instanceName=identifier,
+        )
+        try:
+            fmu.instantiate(loggingOn=True, logMessage=_collect3)  # fmpy keeps the callback
+        except Exception:
+            fmu.freeLibrary()
+            answer.status = ("fmi3InstantiateCoSimulation", 0, -1)
+            return answer
+        initialised, k, where = False, 0, 0
+        try:
+            where = ("fmi3EnterInitializationMode", 0)
+            fmu.enterInitializationMode(startTime=0.0)
+            for name, value in case.set:
+                where = ("fmi3SetFloat64", 0)
+                fmu.setFloat64([vr[name]], [value])
+            where = ("fmi3ExitInitializationMode", 0)
+            fmu.exitInitializationMode()
+            initialised = True
+            where = ("fmi3GetFloat64", 0)
+            answer.time.append(0.0)
+            answer.rows.append(fmu.getFloat64(out))
+            changes = sorted(case.at)
+            for k in range(case.steps):
+                while changes and changes[0][0] == k:
+                    _, name, value = changes.pop(0)
+                    where = ("fmi3SetFloat64", k)
+                    fmu.setFloat64([vr[name]], [value])
+                where = ("fmi3DoStep", k)
+                fmu.doStep(k * case.step, case.step)
+                where = ("fmi3GetFloat64", k + 1)
+                values = fmu.getFloat64(out)
+                answer.time.append((k + 1) * case.step)
+                answer.rows.append(values)
+        except FMICallException as failure:
+            answer.status = (*where, failure.status)
+        if initialised:
+            try:
+                fmu.terminate()
+            except FMICallException as failure:
+                answer.status = answer.status or ("fmi3Terminate", k, failure.status)
+        fmu.freeInstance()
+    finally:
+        _LINES = None
+    answer.status = answer.status or ("done", case.steps, 0)
+    return answer
+
+
 @dataclass
 class WineRun:
     answers: dict[str, Answer]
@@ -324,23 +424,25 @@ def _locked(path: Path):
 
 @pytest.fixture(scope="module")
 def wine_run(tmp_path_factory) -> WineRun:
-    """Every case of every native FMU in build/, through the host under one wine process."""
+    """Every case of every native FMU in build/ and of every FMI 3.0 build in build/fmi3/,
+    through the host under one wine process."""
     compiler = _need(shutil.which(build.WINDOWS_COMPILER), "MinGW", "gcc-mingw-w64-x86-64-win32")
     wine = _need(_wine(), "wine", "wine64")
     if not FMUS:
         pytest.fail("build/ holds no native FMU: run `python build.py` (make test does)")
     work = tmp_path_factory.mktemp("wine")
     cases = []
-    for fmu in FMUS:
-        folder = work / fmu.stem
+    for fmu in FMUS + FMI3_FMUS:
+        fmi = _fmi(fmu)
+        folder = work / (f"fmi3-{fmu.stem}" if fmi == 3 else fmu.stem)
         with zipfile.ZipFile(fmu) as archive:
             archive.extractall(folder)
         md = read_model_description(str(folder), validate=False)
-        dll = folder / "binaries" / "win64" / f"{md.coSimulation.modelIdentifier}.dll"
-        assert dll.is_file(), f"{fmu.name} has no win64 DLL: rebuild it (python build.py)"
+        dll = _dll(folder, fmi, md.coSimulation.modelIdentifier)
+        assert dll.is_file(), f"{fmu} has no {dll.parent.name} DLL: rebuild it (python build.py)"
         cases += _cases(fmu, folder)
     (work / "cases.txt").write_text(_cases_file(cases))
-    host = work / "fmi2_win_host.exe"
+    host = work / "fmi_win_host.exe"
     headers = Path(build._fmi_headers())
     subprocess.run(
         [compiler, "-std=gnu11", "-O2", "-Wall", "-Wextra", "-Werror"]
@@ -425,5 +527,41 @@ def test_bad_input_under_wine_gets_the_linux64_answer(wine_run, fmu):
 def test_one_wine_process_runs_every_fmu_quickly(wine_run):
     """Start-up included (the prefix created once per machine: several seconds more then)."""
     print(f"wine ran {len(wine_run.cases)} cases in {wine_run.seconds:.2f} s")
-    assert {c.fmu for c in wine_run.cases.values()} == set(FMUS)
+    assert {c.fmu for c in wine_run.cases.values()} == set(FMUS) | set(FMI3_FMUS)
     assert wine_run.seconds < 120
+
+
+def _fmi3_build(fmu: Path | None) -> Path:
+    if fmu is None:
+        pytest.fail("build/fmi3 holds no FMI 3.0 build: run `python build.py` (make test does)")
+    return fmu
+
+
+@pytest.mark.parametrize("fmu", FMI3_PARAMS)
+def test_the_fmi3_x86_64_windows_dll_under_wine_gives_what_x86_64_linux_gives(wine_run, fmu):
+    """The FMI 3.0 build's reference case, through the host's FMI 3.0 calls under wine and
+    fmpy's FMU3Slave on linux: every output at every step, the log and the statuses."""
+    case = wine_run.cases[_label(_fmi3_build(fmu), "reference")]
+    wine, linux = wine_run.answers[case.label], run_linux64(case)
+    assert linux.status == ("done", case.steps, 0), linux.log
+    gaps = _compare(wine, linux, case)
+    assert np.ptp(np.array(linux.rows), axis=0).max() > 0, "the case moved nothing"
+    forces = [name for name in case.outputs if name.startswith("Fz_")]
+    assert bool(forces) == (fmu.stem != "RoadProfile")
+    print(f"fmi3/{fmu.stem}: largest difference {max(gaps.values()):.3g}", end=" ")
+    print(f"(forces {max((gaps[f] for f in forces), default=0.0):.3g} N)")
+
+
+@pytest.mark.parametrize("fmu", FMI3_PARAMS)
+def test_fmi3_bad_input_under_wine_gets_the_x86_64_linux_answer(wine_run, fmu):
+    """A NaN road height is discarded by fmi3DoStep (the step and the words of linux); the road
+    refuses a NaN speed as it does on linux."""
+    fmu = _fmi3_build(fmu)
+    label = _label(fmu, "nan speed" if fmu.stem == "RoadProfile" else "nan road")
+    case = wine_run.cases[label]
+    wine, linux = wine_run.answers[label], run_linux64(case)
+    _compare(wine, linux, case)
+    assert linux.status[0] != "done" and linux.log, linux
+    if fmu.stem != "RoadProfile":
+        assert linux.status == ("fmi3DoStep", 1000, DISCARD)
+        assert "not a road height" in linux.log[-1][2]

@@ -1,23 +1,27 @@
 /*
- * A small FMI 2.0 co-simulation host for Windows: it loads an FMU's win64 DLL with
- * LoadLibrary/GetProcAddress, runs the cases of one input file and prints what the FMU gives as
- * CSV on stdout. Compiled with MinGW (x86_64-w64-mingw32-gcc) and run under wine by
- * tests/test_wine_host.py, which runs the same cases through fmpy on the FMUs' linux64 binaries.
+ * A small FMI 2.0 and FMI 3.0 co-simulation host for Windows: it loads an FMU's win64 DLL
+ * (FMI 3.0: x86_64-windows) with LoadLibrary/GetProcAddress, runs the cases of one input file
+ * and prints what the FMU gives as CSV on stdout. Compiled with MinGW (x86_64-w64-mingw32-gcc)
+ * and run under wine by tests/test_wine_host.py, which runs the same cases through fmpy on the
+ * FMUs' linux64 (x86_64-linux) binaries.
  * One process runs every case: wine starts once.
  *
- * Usage: fmi2_win_host CASES_FILE
+ * Usage: fmi_win_host CASES_FILE
  *
  * The cases file holds one directive a line, tokens separated by single spaces. Numbers are the
  * 16 hex digits of an IEEE-754 double's bits, so that no C runtime's number parsing enters:
  *   case LABEL           start a case (the directives below belong to it)
+ *   fmi VERSION          2 (the default) or 3: the FMI version of the DLL's functions
  *   dll PATH             the DLL, a Windows path (the rest of the line)
- *   guid GUID
- *   resources URI        fmuResourceLocation (the rest of the line)
+ *   guid GUID            FMI 3.0: the instantiationToken
+ *   resources URI        fmuResourceLocation (the rest of the line); FMI 3.0: resourcePath, a
+ *                        Windows path ending in a backslash
  *   instance NAME
  *   step BITS            communication step [s]
  *   steps N              number of steps
- *   set VR BITS          fmi2SetReal in initialisation mode, in the order given
- *   at K VR BITS         fmi2SetReal before the step from K * step (0 <= K < N), in step order
+ *   set VR BITS          fmi2SetReal (fmi3SetFloat64) in initialisation mode, in the order given
+ *   at K VR BITS         fmi2SetReal (fmi3SetFloat64) before the step from K * step
+ *                        (0 <= K < N), in step order
  *   output VR NAME       a Real read at t = 0 and after every step
  *   run                  run the case
  *
@@ -25,12 +29,16 @@
  *   case,LABEL
  *   time,NAME,...        the header, then one row at t = 0 and one after each step (%.17g)
  *   log,STATUS,CATEGORY,MESSAGE   each message the FMU logs, formatted, newlines as \n
- *   status,CALL,K,STATUS the first call that returned neither fmi2OK nor fmi2Warning (K: the
+ *   status,CALL,K,STATUS the first call that returned neither OK nor Warning (K: the
  *                        step it was in, 0 before stepping; STATUS -1: a NULL instance, a
  *                        library or function that did not load), or status,done,N,0
  *   end,LABEL
  * Every call's status is checked; after a failure the host terminates (when initialised),
- * frees the instance and the library, and goes on with the next case. The exit code is 0 when
+ * frees the instance and the library, and goes on with the next case. FMI 3.0 makes the FMI 2.0
+ * calls by their FMI 3.0 names: fmi3InstantiateCoSimulation (no event mode, no early return, no
+ * intermediate update), fmi3EnterInitializationMode with the start time (no SetupExperiment),
+ * fmi3SetFloat64/fmi3GetFloat64 for fmi2SetReal/fmi2GetReal, and fmi3DoStep, whose event,
+ * terminate, early-return and last-time answers are not printed. The exit code is 0 when
  * the cases file was read, whatever the FMUs answered, 2 when it was not.
  */
 #include <stdarg.h>
@@ -41,6 +49,10 @@
 #include <windows.h>
 
 #include "fmi2FunctionTypes.h"
+#include "fmi3FunctionTypes.h"
+
+/* The value references are read once and passed to either version's functions. */
+_Static_assert(sizeof(fmi2ValueReference) == sizeof(fmi3ValueReference), "value references");
 
 typedef struct {
     unsigned k;
@@ -50,6 +62,7 @@ typedef struct {
 
 typedef struct {
     char label[256], dll[4096], guid[256], resources[4096], instance[256];
+    int fmi;
     double step;
     unsigned steps;
     size_t n_set, n_at, n_out;
@@ -58,6 +71,16 @@ typedef struct {
     Event *at;
     char **out_name;
 } Case;
+
+static void print_log(int status, const char *category, const char *text)
+{
+    printf("log,%d,%s,", status, category ? category : "");
+    for (const char *p = text; *p; p++) {
+        if (*p == '\n') fputs("\\n", stdout);
+        else if (*p != '\r') putchar(*p);
+    }
+    putchar('\n');
+}
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
     fmi2String category, fmi2String message, ...)
@@ -69,12 +92,14 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     va_start(args, message);
     vsnprintf(text, sizeof text, message ? message : "", args);
     va_end(args);
-    printf("log,%d,%s,", (int)status, category ? category : "");
-    for (const char *p = text; *p; p++) {
-        if (*p == '\n') fputs("\\n", stdout);
-        else if (*p != '\r') putchar(*p);
-    }
-    putchar('\n');
+    print_log((int)status, category, text);
+}
+
+/* The FMI 3.0 logger: the message comes formatted. */
+static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
+{
+    (void)env;
+    print_log((int)status, category, message ? message : "");
 }
 
 static void *host_calloc(size_t n, size_t size) { return calloc(n, size); }
@@ -116,18 +141,20 @@ static void print_row(double t, const double *values, size_t n)
     putchar('\n');
 }
 
-#define LOAD(name)                                                                             \
-    fmi2##name##TYPE *name = (fmi2##name##TYPE *)(void (*)(void))GetProcAddress(lib, "fmi2" #name); \
+#define LOAD_AS(v, name)                                                                       \
+    fmi##v##name##TYPE *name = (fmi##v##name##TYPE *)(void (*)(void))GetProcAddress(lib, "fmi" #v #name); \
     if (name == NULL) {                                                                         \
-        printf("status,GetProcAddress fmi2" #name ",0,-1\n");                                  \
+        printf("status,GetProcAddress fmi" #v #name ",0,-1\n");                                \
         FreeLibrary(lib);                                                                       \
         return;                                                                                 \
     }
+#define LOAD(name) LOAD_AS(2, name)
+#define LOAD3(name) LOAD_AS(3, name)
 
 /* Stop the case at the first failing call: remember it, and skip to the clean-up. */
 #define CALL(call, name, k)                                                                    \
     do {                                                                                        \
-        fmi2Status s_ = (call);                                                                 \
+        int s_ = (int)(call); /* OK 0 and Warning 1 in both versions */                          \
         if (s_ != fmi2OK && s_ != fmi2Warning) {                                                \
             printf("status,%s,%u,%d\n", name, (unsigned)(k), (int)s_);                          \
             failed = 1;                                                                         \
@@ -135,16 +162,8 @@ static void print_row(double t, const double *values, size_t n)
         }                                                                                       \
     } while (0)
 
-static void run_case(const Case *c)
+static void run_fmi2(const Case *c, HMODULE lib)
 {
-    printf("case,%s\ntime", c->label);
-    for (size_t i = 0; i < c->n_out; i++) printf(",%s", c->out_name[i]);
-    putchar('\n');
-    HMODULE lib = LoadLibraryA(c->dll);
-    if (lib == NULL) {
-        printf("status,LoadLibrary %lu,0,-1\n", (unsigned long)GetLastError());
-        return;
-    }
     LOAD(Instantiate)
     LOAD(FreeInstance)
     LOAD(SetupExperiment)
@@ -195,6 +214,77 @@ finish:
     if (!failed) printf("status,done,%u,0\n", c->steps);
 }
 
+static void run_fmi3(const Case *c, HMODULE lib)
+{
+    LOAD3(InstantiateCoSimulation)
+    LOAD3(FreeInstance)
+    LOAD3(EnterInitializationMode)
+    LOAD3(ExitInitializationMode)
+    LOAD3(Terminate)
+    LOAD3(SetFloat64)
+    LOAD3(GetFloat64)
+    LOAD3(DoStep)
+    fmi3Instance fmu = InstantiateCoSimulation(c->instance, c->guid, c->resources, fmi3False, fmi3True, fmi3False,
+        fmi3False, NULL, 0, NULL, logger3, NULL);
+    if (fmu == NULL) {
+        printf("status,fmi3InstantiateCoSimulation,0,-1\n");
+        FreeLibrary(lib);
+        return;
+    }
+    const fmi3ValueReference *set_vr = c->set_vr, *out_vr = c->out_vr;
+    double *values = calloc(c->n_out ? c->n_out : 1, sizeof *values);
+    int initialised = 0, failed = 0;
+    unsigned k = 0;
+    size_t next = 0;
+    fmi3Boolean event, terminate, early;
+    fmi3Float64 last;
+    CALL(EnterInitializationMode(fmu, fmi3False, 0.0, 0.0, fmi3False, 0.0), "fmi3EnterInitializationMode", 0);
+    for (size_t i = 0; i < c->n_set; i++)
+        CALL(SetFloat64(fmu, &set_vr[i], 1, &c->set_value[i], 1), "fmi3SetFloat64", 0);
+    CALL(ExitInitializationMode(fmu), "fmi3ExitInitializationMode", 0);
+    initialised = 1;
+    CALL(GetFloat64(fmu, out_vr, c->n_out, values, c->n_out), "fmi3GetFloat64", 0);
+    print_row(0.0, values, c->n_out);
+    for (k = 0; k < c->steps; k++) {
+        for (; next < c->n_at && c->at[next].k == k; next++)
+            CALL(SetFloat64(fmu, &c->at[next].vr, 1, &c->at[next].value, 1), "fmi3SetFloat64", k);
+        double t = k * c->step;
+        CALL(DoStep(fmu, t, c->step, fmi3True, &event, &terminate, &early, &last), "fmi3DoStep", k);
+        CALL(GetFloat64(fmu, out_vr, c->n_out, values, c->n_out), "fmi3GetFloat64", k + 1);
+        print_row((k + 1) * c->step, values, c->n_out);
+    }
+finish:
+    if (initialised) {
+        fmi3Status s = Terminate(fmu);
+        if (!failed && s != fmi3OK && s != fmi3Warning) {
+            printf("status,fmi3Terminate,%u,%d\n", k, (int)s);
+            failed = 1;
+        }
+    }
+    FreeInstance(fmu);
+    FreeLibrary(lib);
+    free(values);
+    if (!failed) printf("status,done,%u,0\n", c->steps);
+}
+
+static void run_case(const Case *c)
+{
+    printf("case,%s\ntime", c->label);
+    for (size_t i = 0; i < c->n_out; i++) printf(",%s", c->out_name[i]);
+    putchar('\n');
+    if (c->fmi != 2 && c->fmi != 3) {
+        printf("status,fmi %d,0,-1\n", c->fmi);
+        return;
+    }
+    HMODULE lib = LoadLibraryA(c->dll);
+    if (lib == NULL) {
+        printf("status,LoadLibrary %lu,0,-1\n", (unsigned long)GetLastError());
+        return;
+    }
+    if (c->fmi == 3) run_fmi3(c, lib);
+    else run_fmi2(c, lib);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -222,7 +312,10 @@ int main(int argc, char **argv)
         char a[64], b[64], d[64];
         if (strcmp(line, "case") == 0) {
             clear(&c);
+            c.fmi = 2;
             snprintf(c.label, sizeof c.label, "%s", rest);
+        } else if (strcmp(line, "fmi") == 0) {
+            c.fmi = (int)strtol(rest, NULL, 10);
         } else if (strcmp(line, "dll") == 0) {
             snprintf(c.dll, sizeof c.dll, "%s", rest);
         } else if (strcmp(line, "guid") == 0) {
