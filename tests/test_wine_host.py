@@ -270,123 +270,113 @@ def _collect3(environment, status, category, message) -> None:
     _collect(environment, None, status, category, message)
 
 
-def run_linux64(case: Case) -> Answer:
-    """The host's sequence of calls, through fmpy on the linux64 binary."""
+@dataclass(frozen=True)
+class _Calls:
+    """The host's calls in one FMI version: (FMI name, fmpy method, keyword arguments) into
+    initialisation mode, and the FMI and fmpy names of the instantiate, set, get and terminate
+    calls."""
+
+    instantiate: str
+    enter: tuple[tuple[str, str, dict], ...]
+    set: tuple[str, str]
+    get: tuple[str, str]
+    prefix: str
+
+
+_CALLS = {
+    2: _Calls(
+        "fmi2Instantiate",
+        (
+            ("fmi2SetupExperiment", "setupExperiment", {"startTime": 0.0}),
+            ("fmi2EnterInitializationMode", "enterInitializationMode", {}),
+        ),
+        ("fmi2SetReal", "setReal"),
+        ("fmi2GetReal", "getReal"),
+        "fmi2",
+    ),
+    # FMI 3.0 has no setupExperiment: enterInitializationMode takes the start time.
+    3: _Calls(
+        "fmi3InstantiateCoSimulation",
+        (("fmi3EnterInitializationMode", "enterInitializationMode", {"startTime": 0.0}),),
+        ("fmi3SetFloat64", "setFloat64"),
+        ("fmi3GetFloat64", "getFloat64"),
+        "fmi3",
+    ),
+}
+
+
+def _instantiated(case: Case, md, identifier: str):
+    """fmpy's instance of the case's FMU with the collecting logger, or None if refused."""
     if case.fmi == 3:
-        return run_linux64_fmi3(case)
-    global _LINES
-    md = read_model_description(str(case.folder), validate=False)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    out = [vr[name] for name in case.outputs]
-    identifier = md.coSimulation.modelIdentifier
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
-    answer = Answer()
-    _LINES = answer.log
-    try:
-        fmu = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=str(case.folder),
-            modelIdentifier=identifier,
-            instanceName=identifier,
-        )
-        try:
-            fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        except Exception:
-            fmu.freeLibrary()
-            answer.status = ("fmi2Instantiate", 0, -1)
-            return answer
-        initialised, k, where = False, 0, 0
-        try:
-            where = ("fmi2SetupExperiment", 0)
-            fmu.setupExperiment(startTime=0.0)
-            where = ("fmi2EnterInitializationMode", 0)
-            fmu.enterInitializationMode()
-            for name, value in case.set:
-                where = ("fmi2SetReal", 0)
-                fmu.setReal([vr[name]], [value])
-            where = ("fmi2ExitInitializationMode", 0)
-            fmu.exitInitializationMode()
-            initialised = True
-            where = ("fmi2GetReal", 0)
-            answer.time.append(0.0)
-            answer.rows.append(fmu.getReal(out))
-            changes = sorted(case.at)
-            for k in range(case.steps):
-                while changes and changes[0][0] == k:
-                    _, name, value = changes.pop(0)
-                    where = ("fmi2SetReal", k)
-                    fmu.setReal([vr[name]], [value])
-                where = ("fmi2DoStep", k)
-                fmu.doStep(k * case.step, case.step)
-                where = ("fmi2GetReal", k + 1)
-                values = fmu.getReal(out)
-                answer.time.append((k + 1) * case.step)
-                answer.rows.append(values)
-        except FMICallException as failure:
-            answer.status = (*where, failure.status)
-        if initialised:
-            try:
-                fmu.terminate()
-            except FMICallException as failure:
-                answer.status = answer.status or ("fmi2Terminate", k, failure.status)
-        fmu.freeInstance()
-    finally:
-        _LINES = None
-    answer.status = answer.status or ("done", case.steps, 0)
-    return answer
-
-
-def run_linux64_fmi3(case: Case) -> Answer:
-    """The host's FMI 3.0 sequence of calls, through fmpy's FMU3Slave on the x86_64-linux
-    binary: no setupExperiment (enterInitializationMode takes the start time), setFloat64,
-    getFloat64."""
-    global _LINES
-    md = read_model_description(str(case.folder), validate=False)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    out = [vr[name] for name in case.outputs]
-    identifier = md.coSimulation.modelIdentifier
-    answer = Answer()
-    _LINES = answer.log
-    try:
         fmu = FMU3Slave(
             guid=md.guid,
             unzipDirectory=str(case.folder),
             modelIdentifier=identifier,
             instanceName=identifier,
         )
-        try:
-            fmu.instantiate(loggingOn=True, logMessage=_collect3)  # fmpy keeps the callback
-        except Exception:
-            fmu.freeLibrary()
-            answer.status = ("fmi3InstantiateCoSimulation", 0, -1)
+        arguments = {"loggingOn": True, "logMessage": _collect3}  # fmpy keeps the callback
+    else:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = _LOGGER
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(callbacks))
+        fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=str(case.folder),
+            modelIdentifier=identifier,
+            instanceName=identifier,
+        )
+        arguments = {"callbacks": callbacks, "loggingOn": True}  # fmpy keeps the callbacks
+    try:
+        fmu.instantiate(**arguments)
+    except Exception:
+        fmu.freeLibrary()
+        return None
+    return fmu
+
+
+def run_linux64(case: Case) -> Answer:
+    """The host's sequence of calls, through fmpy on the linux binary (FMU2Slave on linux64,
+    FMU3Slave on x86_64-linux)."""
+    global _LINES
+    calls = _CALLS[case.fmi]
+    md = read_model_description(str(case.folder), validate=False)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    out = [vr[name] for name in case.outputs]
+    identifier = md.coSimulation.modelIdentifier
+    answer = Answer()
+    _LINES = answer.log
+    try:
+        fmu = _instantiated(case, md, identifier)
+        if fmu is None:
+            answer.status = (calls.instantiate, 0, -1)
             return answer
+        set_reals, get_reals = getattr(fmu, calls.set[1]), getattr(fmu, calls.get[1])
         initialised, k, where = False, 0, 0
         try:
-            where = ("fmi3EnterInitializationMode", 0)
-            fmu.enterInitializationMode(startTime=0.0)
+            for name, method, arguments in calls.enter:
+                where = (name, 0)
+                getattr(fmu, method)(**arguments)
             for name, value in case.set:
-                where = ("fmi3SetFloat64", 0)
-                fmu.setFloat64([vr[name]], [value])
-            where = ("fmi3ExitInitializationMode", 0)
+                where = (calls.set[0], 0)
+                set_reals([vr[name]], [value])
+            where = (f"{calls.prefix}ExitInitializationMode", 0)
             fmu.exitInitializationMode()
             initialised = True
-            where = ("fmi3GetFloat64", 0)
+            where = (calls.get[0], 0)
             answer.time.append(0.0)
-            answer.rows.append(fmu.getFloat64(out))
+            answer.rows.append(get_reals(out))
             changes = sorted(case.at)
             for k in range(case.steps):
                 while changes and changes[0][0] == k:
                     _, name, value = changes.pop(0)
-                    where = ("fmi3SetFloat64", k)
-                    fmu.setFloat64([vr[name]], [value])
-                where = ("fmi3DoStep", k)
+                    where = (calls.set[0], k)
+                    set_reals([vr[name]], [value])
+                where = (f"{calls.prefix}DoStep", k)
                 fmu.doStep(k * case.step, case.step)
-                where = ("fmi3GetFloat64", k + 1)
-                values = fmu.getFloat64(out)
+                where = (calls.get[0], k + 1)
+                values = get_reals(out)
                 answer.time.append((k + 1) * case.step)
                 answer.rows.append(values)
         except FMICallException as failure:
@@ -395,7 +385,7 @@ def run_linux64_fmi3(case: Case) -> Answer:
             try:
                 fmu.terminate()
             except FMICallException as failure:
-                answer.status = answer.status or ("fmi3Terminate", k, failure.status)
+                answer.status = answer.status or (f"{calls.prefix}Terminate", k, failure.status)
         fmu.freeInstance()
     finally:
         _LINES = None
