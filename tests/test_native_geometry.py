@@ -603,18 +603,21 @@ def test_a_mechanical_model_whose_python_changed_stops_the_generation(monkeypatc
     import pitchplane_lib.model as pitch_plane
 
     stages = generate.MechanicalStages("PitchPlane")
-    values = generate._disturbed()
-    generate.check_against_python(stages, values)  # as it is: passes
-    response = generate.static_tyre_response
+    truck_loads = generate._disturbed(stages.specs)
+    rigid_loads = dict(truck_loads, static_loads=2.0)  # a closed-form source
+    response = generate.static_load_response
 
-    def lighter(values):
-        loads, per_geometry = response(values)
+    def lighter(values, specs):
+        loads, per_geometry = response(values, specs)
         return 0.999 * loads, per_geometry
 
-    monkeypatch.setattr(generate, "static_tyre_response", lighter)
-    with pytest.raises(ValueError, match="generated loads of PitchPlane differs"):
-        generate.check_against_python(stages, values)
-    monkeypatch.undo()
+    for values in (truck_loads, rigid_loads):
+        generate.check_against_python(stages, values)  # as it is: passes
+        monkeypatch.setattr(generate, "static_load_response", lighter)
+        with pytest.raises(ValueError, match="generated loads of PitchPlane differs"):
+            generate.check_against_python(stages, values)
+        monkeypatch.undo()
+    values = truck_loads
     composition = pitch_plane.mechanical_model
 
     def mixed_otherwise(*arguments):

@@ -54,14 +54,15 @@ def _amplitude(signal: np.ndarray, time_s: np.ndarray, frequency_hz: float) -> c
     return complex(cos, -sin)
 
 
-def _sinusoid_response(runner, frequency_hz: float, amplitude_m: float = 0.002):
+def _sinusoid_response(runner, frequency_hz: float, parameters=None, amplitude_m: float = 0.002):
     """Drive the left track with a sinusoid; the steady-state complex amplitudes of Fz_fl and
-    Fz_rl, the road read at the start of each step (FMI holds it over the step)."""
+    Fz_rl, the road read at the start of each step (FMI holds it over the step); parameters:
+    the FMU's, beside its defaults."""
     seconds = 20.0
     n = int(round(seconds / STEP))
     time_s = np.arange(n) * STEP
     left = amplitude_m * np.sin(2 * np.pi * frequency_hz * time_s)
-    out = runner.run(left, np.zeros(n), STEP).outputs
+    out = runner.run(left, np.zeros(n), STEP, parameters).outputs
     t = np.arange(n + 1) * STEP
     keep = t > 14.0  # past the transient: the body mode (1.3 Hz, damping ratio 0.1) decays in 1 s
     # A sin(w t) has the complex amplitude -i A; held over each step it lags half a step.
@@ -110,14 +111,18 @@ def _quarter_car_rear(p, s):
 
 
 @pytest.mark.parametrize("frequency_hz", [1.2, 3.0, 10.5])
-def test_pitch_plane_tyre_forces_match_the_half_car_frequency_response(runners, frequency_hz):
-    """The left path as a 4-DoF half-car (bounce, pitch about the pitch axis with the
-    gravity term of docs/model.md section 10, two axle halves), its rear input delayed by L/V:
-    (K - w^2 M + i w C) q = f, solved at one frequency."""
+@pytest.mark.parametrize("half_car", ["project", "textbook"])
+def test_pitch_plane_tyre_forces_match_the_half_car_frequency_response(
+    runners, frequency_hz, half_car
+):
+    """The left path as a 4-DoF half-car (bounce, pitch, two axle halves), its rear input
+    delayed by L/V: (K - w^2 M + i w C) q = f, solved at one frequency. The project's pitches
+    about the pitch axis with the gravity term of docs/model.md section 10; the textbook one
+    (half_car = 1) about the CoG with I_sp/2 and no gravity term."""
     p = runners["PitchPlane"].defaults()
     a, b = p["a"], p["b"]
     h_pitch = (b * p["h_rc_f"] + a * p["h_rc_r"]) / (a + b)
-    arm = p["h_s"] - h_pitch
+    arm = p["h_s"] - h_pitch if half_car == "project" else 0.0
     mass = np.diag(
         [p["m_s"] / 2, (p["I_sp"] + p["m_s"] * arm**2) / 2, p["m_uf"] / 2, p["m_ur"] / 2]
     )
@@ -139,7 +144,9 @@ def test_pitch_plane_tyre_forces_match_the_half_car_frequency_response(runners, 
     q = np.linalg.solve(stiffness + s * damping + s**2 * mass, force)
     direct = road * _end_of_step(s)
     expected = {"Fz_fl": p["k_t_f"] * (direct[0] - q[2]), "Fz_rl": p["k_t_r"] * (direct[1] - q[3])}
-    response = _sinusoid_response(runners["PitchPlane"], frequency_hz)
+    response = _sinusoid_response(
+        runners["PitchPlane"], frequency_hz, {"half_car": float(half_car == "textbook")}
+    )
     for name in expected:
         assert abs(response[name]) == pytest.approx(abs(expected[name]), rel=2e-3), name
         assert np.angle(response[name] / expected[name]) == pytest.approx(0.0, abs=0.01), name
@@ -186,10 +193,11 @@ def test_fmi_validators_and_the_contract(vehicle_fmus, model):
     check = check_contract(read_model_description(str(fmu)), fmu.name)
     assert check.has_liftoff and len(check.diagnostics) == 8
     md = read_model_description(str(fmu))
-    assert {v.name for v in md.modelVariables if v.causality == "parameter"} == {
-        v.name
-        for v in read_model_description(str(vehicle_fmus["Truck9DoF"])).modelVariables
-        if v.causality == "parameter"
+    truck = read_model_description(str(vehicle_fmus["Truck9DoF"])).modelVariables
+    own = {"static_loads", "Fz_given_fl", "Fz_given_fr", "Fz_given_rl", "Fz_given_rr"}
+    own |= {"half_car"} if model == "PitchPlane" else set()
+    assert {v.name for v in md.modelVariables if v.causality == "parameter"} == own | {
+        v.name for v in truck if v.causality == "parameter"
     }
     absent = {v.name: v.description for v in md.modelVariables}["roll_s"]
     assert absent.startswith("0: ")  # a diagnostic without physics says so

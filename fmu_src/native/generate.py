@@ -250,7 +250,8 @@ def parameter_tables(specs, non_negative=()) -> str:
     """The C parameter table (names, defaults, units, sign checks) and range table."""
     table = ",\n".join(
         f"    {{{_c_string(s.name)}, {_c_double(s.default)}, {_c_string(s.unit)},"
-        f" {int(s.must_be_positive)}, {int(s.name in non_negative)}}}"
+        f" {int(s.must_be_positive)}, {int(s.name in non_negative)}, {len(s.choices)},"
+        f" {_choices(s)}}}"
         for s in specs
     )
     ranges = ",\n".join(
@@ -266,6 +267,8 @@ def parameter_tables(specs, non_negative=()) -> str:
     const char *unit;
     int must_be_positive;
     int non_negative;
+    int n_choices; /* a parameter picking a variant: its codes 0 .. n_choices - 1, named */
+    const char *choices;
 }} ParameterInfo;
 
 static const ParameterInfo PARAMETER_TABLE[N_PARAMETERS] = {{
@@ -281,6 +284,13 @@ typedef struct {{
 static const ParameterRange PARAMETER_RANGE[N_PARAMETERS] = {{
 {ranges}
 }};"""
+
+
+def _choices(spec) -> str:
+    """The C string naming a parameter's codes as ParameterSpec.code_problem does, or NULL."""
+    if not spec.choices:
+        return "NULL"
+    return _c_string(", ".join(f"{k} ({name})" for k, name in enumerate(spec.choices)))
 
 
 def stepping_constants(max_abs_crossfall: float, tyre_force_slots: list[int]) -> str:
@@ -431,16 +441,21 @@ def truck_functions() -> dict:
     return generated
 
 
-def two_axle_defines(model: str, shapes: dict[str, tuple[int, int]]) -> str:
+def two_axle_defines(
+    model: str, shapes: dict[str, tuple[int, int]], specs: tuple = PARAMETERS
+) -> str:
     """The sizes, value references, parameter indices, stepping constants, parameter tables and
-    output names of a two-axle vehicle on Truck9DoF's parameter table and outputs (the Python
-    FMU fmu_src/<model>.py; C: two_axle_vehicle.h); shapes: its blocks' (BLOCKS' layout)."""
+    output names of a two-axle vehicle on Truck9DoF's outputs and parameter table (specs: the
+    model's, which starts with Truck9DoF's) (the Python FMU fmu_src/<model>.py; C:
+    two_axle_vehicle.h); shapes: its blocks' (BLOCKS' layout)."""
+    if tuple(specs[: len(PARAMETERS)]) != PARAMETERS:
+        raise ValueError(f"{model}'s parameter table does not start with Truck9DoF's")
     refs = value_references(model)
-    names = [spec.name for spec in PARAMETERS]
+    names = [spec.name for spec in specs]
     outputs = ["Fz_fl", "Fz_fr", "Fz_rl", "Fz_rr", *equations.DIAGNOSTICS, "liftoff_time"]
     first_parameter, first_output = first_references(refs, names, outputs)
     vr_crossfall, vr_curvature = geometry_references(refs, outputs)
-    return f"""#define N_PARAMETERS {len(PARAMETERS)}
+    return f"""#define N_PARAMETERS {len(specs)}
 #define N_STATES {shapes["K"][1]}
 #define N_POS {shapes["K"][0]}
 #define N_VEL {shapes["M"][0]}
@@ -467,7 +482,7 @@ def two_axle_defines(model: str, shapes: dict[str, tuple[int, int]]) -> str:
 
 {stepping_constants(MAX_ABS_CROSSFALL, list(TYRE_FORCE_SLOTS.values()))}
 
-{parameter_tables(PARAMETERS, NON_NEGATIVE)}
+{parameter_tables(specs, NON_NEGATIVE)}
 
 static const char *const OUTPUT_NAMES[N_OUTPUTS] = {{{_names(outputs)}}};"""
 

@@ -58,7 +58,14 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import generate  # noqa: E402  (it puts fmu_src on sys.path)
-from truck9dof_lib.model import static_tyre_response  # noqa: E402
+from truck9dof_lib import load_sources  # noqa: E402
+from truck9dof_lib.load_sources import (  # noqa: E402
+    QUASI_STATIC_UNSTABLE,
+    SOURCES,
+    closed_form_response,
+    roll_denominator,
+    static_load_response,
+)
 from vehicle_fmi.mechanical import first_order_blocks, second_order_builder  # noqa: E402
 
 #: The blocks of the model (BLOCKS but the truck's roll margins, which only its statics check).
@@ -114,6 +121,69 @@ typedef struct {{
         return StaticTyreResponse(tyres[:, 0] + truck["fz0"], tyres[:, 1:] + truck["Dz_geo"])
 
 
+class ClosedFormStatics:
+    """The other sources of the static loads (truck9dof_lib.load_sources, closed_form_response):
+    for each, a C function <source>_loads(p, loads, per_geometry) generated from the closed form
+    on sympy symbols, and the quasi-static roll model's net roll stiffness (roll_denominator),
+    whose sign decides whether it has a rest state."""
+
+    where = "truck9dof_lib/load_sources.py, closed_form_response"
+
+    def __init__(self, p: list, values: dict) -> None:
+        self.sources = [k for k in range(len(SOURCES)) if k != load_sources.TRUCK]
+        self.entries = {}
+        for source in self.sources:
+            loads, per_geometry = closed_form_response(values, source, functions=sympy)
+            entries = [(f"loads[{i}]", sympy.sympify(e)) for i, e in enumerate(loads)]
+            entries += [
+                (f"per_geometry[{i * generate.N_GEO + k}]", sympy.sympify(e))
+                for i, row in enumerate(per_geometry)
+                for k, e in enumerate(row)
+            ]
+            self.entries[source] = entries
+        self.denominator = [("*out", sympy.sympify(roll_denominator(values)))]
+        self.reduced = {k: generate._cse(e for _, e in v) for k, v in self.entries.items()}
+        self.reduced_denominator = generate._cse([self.denominator[0][1]])
+
+    def c_text(self) -> str:
+        functions = [
+            generate.c_function(
+                f"static void {SOURCES[k]}_loads(const double *p, double *loads, double"
+                " *per_geometry)",
+                self.entries[k],
+                ["(void)p;"],
+                self.reduced[k],
+            )
+            for k in self.sources
+        ]
+        denominator = generate.c_function(
+            "static void quasi_static_roll_denominator(const double *p, double *out)",
+            self.denominator,
+            [],
+            self.reduced_denominator,
+        )
+        codes = "\n".join(f"#define SOURCE_{name.upper()} {k}" for k, name in enumerate(SOURCES))
+        return f"""/* ----- the other sources of the static loads ---------------------------------
+ * truck9dof_lib/load_sources.py's closed forms (static_loads = code): fl, fr, rl, rr [N] and their
+ * change per unit road geometry (N_WHEELS x N_GEO, row-major). */
+{codes}
+#define STATIC_LOADS {[spec.name for spec in load_sources.MODEL_PARAMETERS].index("static_loads")}
+static const char QUASI_STATIC_UNSTABLE[] = {generate._c_string(QUASI_STATIC_UNSTABLE)};
+
+{chr(10).join(functions)}
+
+/* The quasi-static roll model's net roll stiffness [N m/rad]: a rest state only where > 0. */
+{denominator}"""
+
+    def evaluate(self, p: np.ndarray, source: int) -> StaticTyreResponse:
+        """The loads and their change per unit geometry as <source>_loads computes them."""
+        flat = generate._evaluator("p", self.reduced[source])(p)
+        return StaticTyreResponse(flat[:4], flat[4:].reshape(4, generate.N_GEO))
+
+    def roll_denominator(self, p: np.ndarray) -> float:
+        return float(generate._evaluator("p", self.reduced_denominator)(p)[0])
+
+
 def _matrix(block: np.ndarray) -> sympy.Matrix:
     rows, columns = block.shape
     return sympy.Matrix(rows, columns, [sympy.sympify(e) for e in block.flat])
@@ -130,10 +200,14 @@ class MechanicalStages:
         if builder is None:
             raise ValueError(f"{model} is not built on vehicle_fmi/mechanical.py")
         self.library = builder.__module__
-        if tuple(self.slave.parameters) != tuple(generate.PARAMETERS):
-            raise ValueError(f"{model}'s parameters are not Truck9DoF's: its static loads are")
-        p = generate._symbols("p", len(generate.PARAMETERS))
-        values = {spec.name: symbol for spec, symbol in zip(generate.PARAMETERS, p)}
+        self.specs = tuple(self.slave.parameters)
+        if self.specs[: len(load_sources.MODEL_PARAMETERS)] != load_sources.MODEL_PARAMETERS:
+            raise ValueError(
+                f"{model}'s parameters do not start with Truck9DoF's and the load source's"
+                " (truck9dof_lib.load_sources.MODEL_PARAMETERS): its static loads need them"
+            )
+        p = generate._symbols("p", len(self.specs))
+        values = {spec.name: symbol for spec, symbol in zip(self.specs, p)}
         loads = generate._symbols("loads", 4)
         second = builder(values, functions=sympy)
         blocks = first_order_blocks(second, loads)
@@ -146,6 +220,7 @@ class MechanicalStages:
         self.entries = generate.block_entries(self.blocks)
         self.reduced = generate._cse(e for _, e in self.entries)
         self.statics = TruckStatics()
+        self.closed_forms = ClosedFormStatics(p, values)
 
     def shapes(self) -> dict[str, tuple[int, int]]:
         return {name: matrix.shape for name, matrix in self.blocks.items()}
@@ -154,8 +229,12 @@ class MechanicalStages:
         """The static loads and the first-order model (named as MechanicalModel's attributes,
         and c) as mechanical_native.c's build_model computes them, numpy's solves in place of
         linalg.h's."""
-        p = np.array([values[spec.name] for spec in generate.PARAMETERS])
-        statics = self.statics.evaluate(p)
+        p = np.array([values[spec.name] for spec in self.specs])
+        source = int(values["static_loads"])
+        if source == load_sources.TRUCK:
+            statics = self.statics.evaluate(p[: len(generate.PARAMETERS)])
+        else:
+            statics = self.closed_forms.evaluate(p, source)
         blocks = generate._evaluate(
             self.entries, self.reduced, self.shapes(), "p, loads", p, statics.loads
         )
@@ -172,10 +251,17 @@ def check_against_python(stages: MechanicalStages, values: dict) -> None:
     """The static loads and the first-order model as the C computes them, against
     static_tyre_response and the Python model's MechanicalModel, to 1e-9 of each matrix."""
     statics, ours = stages.evaluate(values)
-    generate._compare(
-        vars(statics), StaticTyreResponse(*static_tyre_response(values)), stages.model,
-        stages.statics.where,
-    )  # fmt: skip
+    source = int(values["static_loads"])
+    where = stages.statics.where if source == load_sources.TRUCK else stages.closed_forms.where
+    expected = StaticTyreResponse(*static_load_response(values, stages.specs))
+    generate._compare(vars(statics), expected, stages.model, where)
+    if source == load_sources.QUASI_STATIC:
+        p = np.array([values[spec.name] for spec in stages.specs])
+        denominator = roll_denominator(values)
+        if abs(stages.closed_forms.roll_denominator(p) - denominator) > 1e-9 * abs(denominator):
+            raise ValueError(
+                f"the generated roll_denominator of {stages.model} differs from Python"
+            )
     if np.any(ours.pop("c") != 0.0):
         raise ValueError(
             f"the generated model of {stages.model} has a constant rate c, which MechanicalModel"
@@ -185,19 +271,37 @@ def check_against_python(stages: MechanicalStages, values: dict) -> None:
     generate._compare(ours, model, stages.model, "vehicle_fmi/mechanical.py, mechanical_model")
 
 
-def _disturbed() -> dict:
+def _disturbed(specs: tuple) -> dict:
     """Defaults disturbed otherwise than generate._truck_disturbed: the other crossfall and load
     offset, another wheelbase split, CoG and roll centres (PitchPlane's pitch arm)."""
-    values = {spec.name: spec.default for spec in generate.PARAMETERS}
+    values = {spec.name: spec.default for spec in specs}
     values.update(crossfall=-0.03, eccentricity=-0.05, a=2.3, b=1.4, h_s=1.7, h_rc_f=0.7)
     return values
+
+
+def checked_set_ups(specs: tuple) -> list[dict]:
+    """The set-ups each build checks: the defaults and two disturbed ones, each on every load
+    source (the given loads uneven), and the other codes of any further variant parameter
+    (PitchPlane's half_car) on the disturbed ones."""
+    defaults = {spec.name: spec.default for spec in specs}
+    bases = [defaults, {**defaults, **generate._truck_disturbed()}, _disturbed(specs)]
+    given = {name: 2.0e4 + 3.0e3 * k for k, name in enumerate(load_sources.GIVEN_LOADS)}
+    set_ups = [
+        {**base, **given, "static_loads": float(source)}
+        for base in bases
+        for source in range(len(SOURCES))
+    ]
+    for spec in specs[len(load_sources.MODEL_PARAMETERS) :]:
+        set_ups += [
+            {**base, spec.name: float(k)} for base in bases[1:] for k in range(1, len(spec.choices))
+        ]
+    return set_ups
 
 
 def mechanical_header(model: str) -> str:
     """mechanical_model.h of the Python FMU fmu_src/<model>.py (QuarterCar, PitchPlane)."""
     stages = MechanicalStages(model)
-    defaults = {spec.name: spec.default for spec in generate.PARAMETERS}
-    for values in (defaults, generate._truck_disturbed(), _disturbed()):
+    for values in checked_set_ups(stages.specs):
         check_against_python(stages, values)
     signature = "static void model_blocks(const double *p, const double *loads, ModelBlocks *out)"
     blocks = generate.c_function(
@@ -216,7 +320,7 @@ def mechanical_header(model: str) -> str:
 #include <string.h>
 
 #define VEHICLE_NAME {generate._c_string(model)}
-{generate.two_axle_defines(model, stages.shapes())}
+{generate.two_axle_defines(model, stages.shapes(), stages.specs)}
 
 /* Row-major blocks of the model (vehicle_fmi/mechanical.py, first_order_blocks of
  * {stages.library}.second_order), in the truck's layout (generate.py, BLOCKS). */
@@ -235,6 +339,8 @@ typedef struct {{
 }} GeometryBlocks;
 
 {stages.statics.c_text()}
+
+{stages.closed_forms.c_text()}
 
 #endif
 """

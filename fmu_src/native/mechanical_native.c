@@ -42,7 +42,7 @@ _Static_assert(TRUCK_N_GEO == N_GEO, "the truck's geometry inputs are the model'
  * (A = [K; M^-1 Fx; Rx], c, B_geo), truck_equations' checks (check_roll_stability: the roll
  * margin, the eigenvalue test), then A [x X] = -[c B_geo] and the tyre forces of x and X. 0, or
  * -1 with "<Python exception type>: <message>" in error. */
-static int static_loads(const double *p, double *loads, double *per_geometry, char *error, size_t size)
+static int truck_static_loads(const double *p, double *loads, double *per_geometry, char *error, size_t size)
 {
     enum { NT = TRUCK_N_STATES, NV = TRUCK_N_VEL, W = NT + 1 + TRUCK_N_GEO, R = 1 + TRUCK_N_GEO };
     TruckBlocks *m = malloc(sizeof *m);
@@ -103,6 +103,36 @@ done:
     free(rhs);
     free(rest);
     return status;
+}
+
+/* ----- where the static loads come from: the source static_loads names ----------------------- */
+
+/* The static tyre loads and their change per unit road geometry of the source the parameter
+ * static_loads picks (truck9dof_lib/load_sources.py, static_load_response, after the parameter
+ * checks): the truck's rest state, or a closed form (generated: mechanical_model.h), the
+ * quasi-static roll model only where it has a rest state. 0, or -1 with the message in error. */
+static int static_loads(const double *p, double *loads, double *per_geometry, char *error, size_t size)
+{
+    switch ((int)p[STATIC_LOADS]) {
+    case SOURCE_TRUCK: return truck_static_loads(p, loads, per_geometry, error, size);
+    case SOURCE_QUASI_STATIC: {
+        double denominator;
+        quasi_static_roll_denominator(p, &denominator);
+        if (!(denominator > 0.0)) {
+            size_t used = error_kind(error, PARAMETER_ERROR);
+            snprintf(error + used, size - used, "%s", QUASI_STATIC_UNSTABLE);
+            return -1;
+        }
+        quasi_static_loads(p, loads, per_geometry);
+        return 0;
+    }
+    case SOURCE_RIGID: rigid_loads(p, loads, per_geometry); return 0;
+    case SOURCE_LEVEL: level_loads(p, loads, per_geometry); return 0;
+    case SOURCE_GIVEN: given_loads(p, loads, per_geometry); return 0;
+    default: /* parameter_problems refused any other code */
+        snprintf(error, size, "ValueError: static_loads = %g is no source", p[STATIC_LOADS]);
+        return -1;
+    }
 }
 
 /* ----- the model (vehicle_fmi/mechanical.py) ------------------------------------------------- */

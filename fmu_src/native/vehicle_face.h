@@ -41,8 +41,8 @@ static void append_problem(char *out, size_t size, const char *problem)
     strncat(out, problem, size - strlen(out) - 1);
 }
 
-/* Non-finite values, non-positive ones where > 0 is required, negative ones where >= 0 is, and
- * values beyond their kind's range: one message per parameter at fault, naming it. 1 if any. */
+/* Non-finite values, non-positive ones where > 0 is required, a variant's code that is none,
+ * negative ones where >= 0 is, and values beyond their kind's range: one message per parameter at fault, naming it. 1 if any. */
 static int range_problems(const double *p, char *out, size_t size)
 {
     out[0] = '\0';
@@ -58,6 +58,9 @@ static int range_problems(const double *p, char *out, size_t size)
         else if (spec->must_be_positive && v <= 0.0)
             snprintf(problem, sizeof problem, "parameter '%s' must be > 0 %s, got %s", spec->name,
                 spec->unit, repr(value, sizeof value, v));
+        else if (spec->n_choices && !(v == floor(v) && v >= 0.0 && v < spec->n_choices))
+            snprintf(problem, sizeof problem, "parameter '%s' = %s is not one of %s", spec->name,
+                repr(value, sizeof value, v), spec->choices);
         else if (spec->non_negative && v < 0.0)
             snprintf(problem, sizeof problem, "parameter '%s' must be >= 0 %s, got %s", spec->name,
                 spec->unit, repr(value, sizeof value, v));

@@ -2,9 +2,10 @@
 
 Corner c has a sprung mass (the body's share by the lever rule, halved per side) on its spring
 and damper, an unsprung mass (half the axle) on its tyre; positions are deviations from the
-static equilibrium. Each corner stands on the static load Truck9DoF has at that corner for the
-same parameters, crossfall and eccentricity ("the load on each tyre is known"). No roll, pitch
-or lateral coupling: the diagnostics are 0.
+static equilibrium. Each corner stands on a static load from the source `static_loads` chooses
+(truck9dof_lib.load_sources; by default the load Truck9DoF has at that corner for the same
+parameters, crossfall and eccentricity: "the load on each tyre is known"). No roll, pitch or
+lateral coupling: the diagnostics are 0.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
-from truck9dof_lib.model import static_tyre_response
+from truck9dof_lib.load_sources import MODEL_PARAMETERS, static_load_response
 from vehicle_fmi.mechanical import MechanicalModel, SecondOrder, mechanical_model
 from vehicle_fmi.stepper import ExactStepper
 
@@ -52,8 +53,8 @@ def second_order(values: Mapping[str, float], functions=math) -> SecondOrder:
 
 
 def quarter_car_model(values: Mapping[str, float]) -> MechanicalModel:
-    """The quarter cars on Truck9DoF's static tyre loads (its set-up checks first)."""
-    loads, per_geometry = static_tyre_response(values)
+    """The quarter cars on the static tyre loads of their source (its set-up checks first)."""
+    loads, per_geometry = static_load_response(values, MODEL_PARAMETERS)
     return mechanical_model(values, second_order(values), loads, per_geometry)
 
 

@@ -112,9 +112,12 @@ NON_NEGATIVE = ("c_f", "c_r", "k_arb_f", "k_arb_r")
 DEFAULTS: dict[str, float] = {p.name: p.default for p in PARAMETERS}
 
 
-def parameter_problems(values: Mapping[str, float]) -> list[str]:
-    """Every reason the parameter set is unusable, each naming the parameter at fault."""
-    problems = range_problems(PARAMETERS, values, NON_NEGATIVE)
+def parameter_problems(
+    values: Mapping[str, float], specs: tuple[ParameterSpec, ...] = PARAMETERS
+) -> list[str]:
+    """Every reason the parameter set is unusable, each naming the parameter at fault; specs:
+    the model's table (Truck9DoF's, or one that extends it, as QuarterCar's)."""
+    problems = range_problems(specs, values, NON_NEGATIVE)
     if problems:
         return problems
     if abs(values["crossfall"]) > MAX_ABS_CROSSFALL:

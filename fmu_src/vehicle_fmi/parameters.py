@@ -32,12 +32,43 @@ class ParameterSpec:
     description: str
     must_be_positive: bool = False
     plausible: Plausible | None = None
+    #: A parameter that picks one of several variants: the names of codes 0, 1, ... (FMI 2.0
+    #: has no enumerated parameters in this project's faces, so the code is a Real).
+    choices: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # modelDescription's min is the plausible low, and FMI's min is inclusive: a value that
         # must be > 0 needs a low above 0, or the FMU would declare a value it refuses.
         if self.must_be_positive and self.plausible is not None and self.plausible.low <= 0.0:
             raise ValueError(f"parameter '{self.name}' must be > 0: its plausible low must be too")
+        if self.choices and (
+            self.plausible != coded(self.choices)
+            or codes_text(self.choices) not in self.description
+        ):
+            raise ValueError(
+                f"parameter '{self.name}' picks a variant: its range is its codes, and its"
+                f" description names them: ({codes_text(self.choices)})"
+            )
+
+    def code_problem(self, value: float) -> str:
+        """Why value is not one of the codes of a parameter with choices, or ""."""
+        if not self.choices or (
+            math.isfinite(value) and value == int(value) and 0 <= value < len(self.choices)
+        ):
+            return ""
+        names = ", ".join(f"{k} ({name})" for k, name in enumerate(self.choices))
+        return f"parameter '{self.name}' = {value} is not one of {names}"
+
+
+def codes_text(choices: tuple[str, ...]) -> str:
+    """How the description of a parameter with choices names its codes, so that a master (the
+    harness's --with NAME=VALUE) can set one by name: "codes: 0 truck, 1 quasi_static"."""
+    return "codes: " + ", ".join(f"{k} {name}" for k, name in enumerate(choices))
+
+
+def coded(choices: tuple[str, ...]) -> Plausible:
+    """The range of a parameter whose value is the code of one of choices."""
+    return Plausible("codes", 0.0, float(len(choices) - 1))
 
 
 #: Crossfall a vehicle model takes, its parameter and the road's together [1]: the
@@ -64,6 +95,8 @@ def range_problems(
             problems.append(f"parameter '{spec.name}' must be finite, got {value}")
         elif spec.must_be_positive and value <= 0.0:
             problems.append(f"parameter '{spec.name}' must be > 0 {spec.unit}, got {value}")
+        elif spec.code_problem(value):
+            problems.append(spec.code_problem(value))
         elif spec.name in allowed_zero and value < 0.0:
             problems.append(f"parameter '{spec.name}' must be >= 0 {spec.unit}, got {value}")
         elif span is not None and not span.low <= value <= span.high:
