@@ -8,6 +8,10 @@ station.
 The aggregate criteria are normalised by a static aggregate: the dissertation's base model's
 (STATIC_A1_N, STATIC_A4_N4) in `reproduce`, so that Tables E.1-E.49 compare as published; the
 vehicle's own (`static_aggregates`) everywhere else. The absolute values are reported too.
+
+The damage per pass of other power laws (`power_law_criteria`: exponents EXPONENTS, the
+dissertation's Future Work 8) is always normalised by the vehicle's own static aggregate of
+that power, whatever the run's normalisation of A1/A4.
 """
 
 from __future__ import annotations
@@ -28,6 +32,19 @@ POWERS = (1, 4)
 SIDES = ("L", "R")
 #: Unit of an absolute aggregate of each power, in its column name.
 POWER_UNIT = {1: "N", 4: "N4"}
+#: Exponents n of the power laws of the damage per pass, sum over axles of F^n (Future Work 8:
+#: pavement studies use exponents other than the fourth-power law's 4).
+EXPONENTS = (2, 4, 6, 8, 12)
+#: Statistics over the test section of each wheel path's F^n aggregate.
+POWER_LAW_KEYS = ("mean", "p95")
+#: Per-wheel columns start with one of these (mean_fl, dlc_1r, F4_p95_rl): a vehicle of another
+#: axle layout has others. Every other criterion is per wheel path, common to all vehicles.
+PER_WHEEL_PREFIXES = ("mean_", "dlc_", *(f"F{n}_p95_" for n in EXPONENTS))
+
+
+def per_wheel(column: str) -> bool:
+    """Whether a results column is one wheel's (its name carries the wheel's label)."""
+    return column.startswith(PER_WHEEL_PREFIXES)
 
 
 @dataclass(frozen=True)
@@ -123,13 +140,26 @@ def group_criteria(section: SectionForces, groups: Sequence[Sequence[int]]) -> d
     return out
 
 
-def static_aggregates(static_wheel_loads_n: Sequence[float]) -> tuple[float, float]:
-    """The vehicle's own static aggregates (A1 [N], A4 [N^4]) of one wheel path: the sum over
-    axles of half the axle's static load on a level road, to the power n. Both paths share it,
-    as both share the dissertation's, so that a crossfall shows as L above R."""
+def half_axle_loads(static_wheel_loads_n: Sequence[float]) -> np.ndarray:
+    """Half of each axle's static load [N], front to rear, from the static load per wheel in
+    label order (left then right for each axle: fl, fr, rl, rr)."""
     loads = np.asarray(static_wheel_loads_n, float)
-    half_axle = (loads[0::2] + loads[1::2]) / 2.0
-    return float(np.sum(half_axle)), float(np.sum(half_axle**4))
+    if loads.ndim != 1 or loads.size % 2:
+        raise ValueError(f"static wheel loads come in left/right pairs, got {loads.size}")
+    return (loads[0::2] + loads[1::2]) / 2.0
+
+
+def static_aggregate(static_wheel_loads_n: Sequence[float], power: int) -> float:
+    """The vehicle's own static aggregate of power n of one wheel path [N^n]: the sum over axles
+    of half the axle's static load on a level road, to the power n. Both paths share it, as
+    both share the dissertation's, so that a crossfall shows as L above R."""
+    return float(np.sum(half_axle_loads(static_wheel_loads_n) ** power))
+
+
+def static_aggregates(static_wheel_loads_n: Sequence[float]) -> tuple[float, float]:
+    """The vehicle's own static aggregates (A1 [N], A4 [N^4]) of one wheel path
+    (static_aggregate of powers 1 and 4)."""
+    return static_aggregate(static_wheel_loads_n, 1), static_aggregate(static_wheel_loads_n, 4)
 
 
 def percentage_difference(left: float, right: float) -> float:
@@ -158,13 +188,70 @@ def dafc(a4: np.ndarray, static_a4: float = STATIC_A4_N4) -> float:
     return 1.65 * float(np.std(a4)) / static_a4 + 1.0
 
 
-def criteria(
-    section: SectionForces, static: tuple[float, float] = DISSERTATION_STATIC
+def power_law_columns(labels: Sequence[str] = TYRES) -> list[str]:
+    """The columns power_law_criteria gives for wheels of these labels, in order: per wheel
+    path (F4_L_mean, F4_L_p95, F4_R_mean, ...), per wheel (F4_p95_fl, ...), then the paths'
+    left/right differences (pd_F4_mean, pd_F4_p95)."""
+    paths = [f"F{n}_{s}_{k}" for n in EXPONENTS for s in SIDES for k in POWER_LAW_KEYS]
+    wheels = [f"F{n}_p95_{label}" for n in EXPONENTS for label in labels]
+    differences = [f"pd_F{n}_{k}" for n in EXPONENTS for k in POWER_LAW_KEYS]
+    return paths + wheels + differences
+
+
+def power_law_criteria(
+    section: SectionForces, static_wheel_loads_n: Sequence[float]
 ) -> dict[str, float]:
-    """The results-schema criteria of one run (docs/harness.md, 'Results').
+    """The damage per pass of each wheel path under power laws of the exponents EXPONENTS.
+
+    For each n: F{n}_{L,R}_mean and _p95, the mean and 95th percentile over the test section's
+    stations of the path's aggregate sum over axles of F^n (Eq. 3 with power n; its mean is
+    the damage per pass of that path, the fourth-power law's own quantity for n = 4), divided by
+    the vehicle's own static aggregate of power n (static_aggregate); F{n}_p95_{label}, the
+    95th percentile of one wheel's F^n divided by its half-axle static load to the power n;
+    pd_F{n}_mean and _p95, the paths' left/right differences (Eq. 35), in %.
+
+    Always normalised by the vehicle's own static loads (static_wheel_loads_n, in the section's
+    label order), also in a run whose A1/A4 take the dissertation's normalisation: constant
+    forces at the half-axle static loads give 1 for every n, and F4_*_mean/_p95 equal A4's
+    under the vehicle's own normalisation. The forces are divided by the largest half-axle
+    load before the power, so that F^12 of any plausible load stays far from overflow.
+    """
+    half = half_axle_loads(static_wheel_loads_n)
+    if 2 * half.size != len(section.labels):
+        raise ValueError(
+            f"{len(static_wheel_loads_n)} static wheel loads for the {len(section.labels)}"
+            f" wheels {', '.join(section.labels)}"
+        )
+    scale = float(np.max(half))
+    relative = half / scale
+    out: dict[str, float] = {}
+    for n in EXPONENTS:
+        normaliser = float(aggregate(list(relative), n))  # summed as the traces are
+        stats: dict[str, dict[str, float]] = {}
+        for side in SIDES:
+            a = aggregate([trace / scale for trace in section.side(side)], n) / normaliser
+            stats[side] = {"mean": float(np.mean(a)), "p95": float(np.percentile(a, 95))}
+            for key in POWER_LAW_KEYS:
+                out[f"F{n}_{side}_{key}"] = stats[side][key]
+        for index, label in enumerate(section.labels):
+            wheel = (section.forces[label] / half[index // 2]) ** n
+            out[f"F{n}_p95_{label}"] = float(np.percentile(wheel, 95))
+        for key in POWER_LAW_KEYS:
+            out[f"pd_F{n}_{key}"] = percentage_difference(stats["L"][key], stats["R"][key])
+    return {name: out[name] for name in power_law_columns(section.labels)}
+
+
+def criteria(
+    section: SectionForces,
+    static: tuple[float, float] = DISSERTATION_STATIC,
+    static_wheel_loads_n: Sequence[float] | None = None,
+) -> dict[str, float]:
+    """The results-schema criteria of one run (docs/harness.md, 'Sweeps': the columns).
 
     static: (A1, A4) the aggregates are normalised by; the absolute values are the columns
-    named with their unit (A4_L_p95_N4).
+    named with their unit (A4_L_p95_N4). static_wheel_loads_n: the vehicle's static load per
+    wheel label [N]; given, the power-law columns (power_law_criteria, always normalised by
+    these loads) are added.
     """
     out: dict[str, float] = {}
     for label in section.labels:
@@ -191,4 +278,6 @@ def criteria(
                 stats[f"A{power}_L"][key], stats[f"A{power}_R"][key]
             )
     out["static_A1_N"], out["static_A4_N4"] = static
+    if static_wheel_loads_n is not None:
+        out.update(power_law_criteria(section, static_wheel_loads_n))
     return out

@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
     setup = (args.speed / 3.6, args.crossfall / 100.0, tuple(sorted(overrides.items())))
     runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], overrides))
     start, end = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), str(args.road))
-    static = static_aggregates(static_wheel_loads(runner, setup[0], overrides))  # refuses first
+    loads = static_wheel_loads(runner, setup[0], overrides)  # refuses first
+    static = static_aggregates(loads)
     if geometry is not None:
         geometry.at(profile.x)  # a geometry that does not cover the road is refused first
     section, result = drive_section(
@@ -109,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         "section_start_m": start,
         "section_end_m": end,
         "geometry": "" if geometry is None else geometry.source,
-        **finite_criteria(section, static),
+        **finite_criteria(section, static, loads),
         **group_criteria(section, groups),
         "normalisation": "vehicle",
         "fmu_sha256": runner.sha256,

@@ -31,19 +31,24 @@ from .criteria import (
     axle_groups,
     criteria,
     group_criteria,
+    per_wheel,
+    power_law_columns,
     static_aggregates,
 )
 
 KEYS = ("mean", "p95", "p99")
-#: Columns of results.csv, in order (issue 4's schema, for a two-axle vehicle); a vehicle of
-#: N axles has mean_/dlc_ columns per wheel label of its own (1l, 1r, ...) instead, which
-#: results.csv puts after the provenance columns. Provenance columns follow the schema.
+#: Columns of results.csv, in order (issue 4's schema, for a two-axle vehicle, with the
+#: power-law damage per pass F{n}_* of criteria.power_law_columns after pd_A*); a vehicle of
+#: N axles has per-wheel columns (criteria.per_wheel: mean_, dlc_, F{n}_p95_) of its own
+#: labels (1l, 1r, ...) instead, which results.csv puts after the provenance columns.
+#: Provenance columns follow the schema.
 RESULT_COLUMNS = (
     ["speed_kmh", "iri", "crossfall_pct", "seed", "study", "variant", "overrides"]
     + [f"mean_{t}" for t in TYRES]
     + [f"dlc_{t}" for t in TYRES]
     + [f"A{p}_{s}_{k}" for p in POWERS for s in SIDES for k in KEYS]
     + [f"pd_A{p}_{k}" for p in POWERS for k in KEYS]
+    + power_law_columns(TYRES)
     + ["liftoff_s", "wall_s", "fmu_sha256"]
 )
 #: The aggregates in absolute units, and the static aggregates they were normalised by.
@@ -54,9 +59,7 @@ PROVENANCE_COLUMNS += ["curvature_1_m", "geometry", "ignored", "road_sha256"]
 PROVENANCE_COLUMNS += ["harness_code", "key"]
 #: What every row has, whatever the vehicle's axle count.
 COMMON_COLUMNS = [
-    c
-    for c in RESULT_COLUMNS + ABSOLUTE_COLUMNS + PROVENANCE_COLUMNS
-    if not c.startswith(("mean_", "dlc_"))
+    c for c in RESULT_COLUMNS + ABSOLUTE_COLUMNS + PROVENANCE_COLUMNS if not per_wheel(c)
 ]
 #: How the aggregate criteria are normalised (RunSpec.normalisation).
 NORMALISATIONS = ("vehicle", "dissertation")
@@ -328,11 +331,16 @@ def check_not_rolled_over(forces: dict[str, np.ndarray], x_m: np.ndarray, speed_
             )
 
 
-def finite_criteria(section, static: tuple[float, float] = DISSERTATION_STATIC) -> dict[str, float]:
-    """criteria(section, static), refusing a result that is not a finite number anywhere."""
+def finite_criteria(
+    section,
+    static: tuple[float, float] = DISSERTATION_STATIC,
+    static_wheel_loads_n: tuple[float, ...] | None = None,
+) -> dict[str, float]:
+    """criteria(section, static, static_wheel_loads_n), refusing a result that is not a finite
+    number anywhere."""
     try:
         with np.errstate(all="ignore"):
-            values = criteria(section, static)
+            values = criteria(section, static, static_wheel_loads_n)
     except ZeroDivisionError:  # a mean force of 0 N: DLC and Eq. 35 have no value
         values = {"mean_force": math.nan}
     bad = [name for name, value in values.items() if not math.isfinite(value)]
@@ -382,7 +390,8 @@ def run_one(
         (liftoff,) if liftoff else (),
         spec.geometry(road.x),
     )
-    values = finite_criteria(section, static_normaliser(runner, spec))
+    loads = static_wheel_loads(runner, spec.speed_m_s, spec.overrides)  # the power laws' own
+    values = finite_criteria(section, static_normaliser(runner, spec), loads)
     groups = axle_groups(axle_positions_of(runner, *setup))
     values.update(group_criteria(section, groups))
     row = {

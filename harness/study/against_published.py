@@ -139,7 +139,9 @@ def seed_spread(results: pd.DataFrame) -> pd.DataFrame:
         "normalised": [
             f"A{p}_{s}_{k}" for p in (1, 4) for s in "LR" for k in ("mean", "p95", "p99")
         ],
-        "pd": [c for c in table if c.startswith("pd_")],
+        # the dissertation's left/right differences (not pd_F*, the other exponents' damage,
+        # which it does not publish and which spread more)
+        "pd": [c for c in table if c.startswith("pd_") and not c.startswith("pd_F")],
         "ratio": ["ratio"],
     }
     rows = []
