@@ -49,7 +49,7 @@ run: build
 	$(PY) -m harness trailer-study --out $(OUT)/trailer_study
 	$(PY) -m harness curve-study --quick --out $(OUT)/curve_study
 	$(PY) -m harness real-road --out $(OUT)/real_road
-	$(PY) -m harness compare --out $(OUT)/compare
+	$(PY) -m harness compare --quick --out $(OUT)/compare
 	$(PY) -m harness ssp --iri 2 --seed 0 --length 1000 --speed 80 --crossfall 2 \
 	    --out $(OUT)/toolchain/system.ssp
 	$(PY) -m harness ssp-check $(OUT)/toolchain/system.ssp --out $(OUT)/toolchain/check.csv

@@ -17,32 +17,9 @@ from helpers import run_harness, sweep_command
 
 from harness import cli
 from harness.model_compare import validation
-from harness.model_compare.report import future_work_5
-from harness.model_compare.table import CRITERIA, comparison_table
 
 GRID = ("--speeds", "80", "--iris", "2", "--crossfalls", "0,2", "--length", "100")
 OUTPUTS = ("report.md", "report.html", "comparison.csv")
-
-
-def one_seed_results() -> pd.DataFrame:
-    """A model 1 % off the baseline at 0 % crossfall and 10 % off at 2 %, on one seed."""
-    rows = []
-    for model, gaps in (("model", (1.01, 1.10)), ("base", (1.0, 1.0))):
-        for crossfall, gap in zip((0.0, 2.0), gaps):
-            row = {"model": model, "speed_kmh": 80.0, "iri": 2.0, "crossfall_pct": crossfall}
-            row.update({c: 1.0 for c in CRITERIA}, seed=0, A4_L_p95=2.0 * gap)
-            rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def test_with_one_seed_no_difference_is_significant_and_no_trend_is_claimed():
-    table = comparison_table(one_seed_results(), baseline="base")
-    assert table.significant.isna().all() and table.spread_in_unit.isna().all()
-    paragraph = future_work_5(table, "base")
-    assert "it goes from +1.0 % to +10.0 % (whether beyond the seed spread is unknown" in paragraph
-    assert "grows" not in paragraph and "shrinks" not in paragraph
-    assert "exceed the seed-to-seed spread" not in paragraph
-    assert "with one road seed the seed-to-seed spread is unknown" in paragraph
 
 
 def compare_args(fmus: list[Path], out: Path, *options: str) -> list:
@@ -61,10 +38,10 @@ def test_one_seed_is_said_once_on_stderr_and_in_the_report(vehicle_fmus, tmp_pat
     for name in ("report.md", "report.html"):
         report = (tmp_path / name).read_text()
         assert "Significance: with one road seed the seed-to-seed spread is unknown" in report
-        assert "exceed the seed-to-seed spread" not in report
-        assert "grows" not in report and "shrinks" not in report
-    significant = pd.read_csv(tmp_path / "comparison.csv", keep_default_na=False).significant
-    assert (significant == "").all()
+        assert "cells) differ at 95 %" not in report
+    table = pd.read_csv(tmp_path / "comparison.csv", keep_default_na=False)
+    model = table[table.model == "QuarterCar"]
+    assert (model.differs == "").all() and (model.verdict == "untested (one seed)").all()
 
 
 @pytest.mark.parametrize("name", ["report.md", "report.html", "comparison.csv", "results.csv"])
@@ -124,12 +101,12 @@ class CountedValidations:
         self.calls: list[str] = []
         self.stop_at = stop_at
 
-    def __call__(self, fmu: Path, vehicle_file: Path | None = None):
+    def __call__(self, fmu: Path, vehicle_file: Path | None = None, overrides=None):
         self.calls.append(fmu.stem)
         if fmu.stem == self.stop_at:
             raise KeyboardInterrupt
         if fmu not in EVALUATED:
-            EVALUATED[fmu] = REAL_EVALUATE(fmu, vehicle_file=vehicle_file)
+            EVALUATED[fmu] = REAL_EVALUATE(fmu, vehicle_file=vehicle_file, overrides=overrides)
         return EVALUATED[fmu]
 
 

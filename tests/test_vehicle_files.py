@@ -884,7 +884,7 @@ def test_compare_shows_no_difference_between_the_example_and_truck9dof(compared)
     assert len(criteria) >= 26
     worst = foreign.difference.abs().max()
     assert worst < 1e-6, foreign.loc[foreign.difference.abs().idxmax()].to_dict()
-    assert not foreign.significant.astype(bool).any()
+    assert foreign[["ci_low", "ci_high"]].abs().max().max() < 1e-6  # paired: the same roads
     results = pd.read_csv(out / "results.csv")
     assert results[results.model == "ForeignTruck"].vehicle.str.contains(NO_TILT).all()
 

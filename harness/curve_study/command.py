@@ -31,8 +31,8 @@ from ..cli_common import (
     speed_list,
     take_negative_lists,
 )
-from ..model_compare.command import model_labels
 from ..model_compare.folder import OwnedFolder
+from ..model_compare.models import model_labels
 from ..road.geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M
 from ..runs.run import RunFailure, RunSpec
 from ..runs.sweep import ResultStore

@@ -1,10 +1,11 @@
-"""`python -m harness compare --fmu A.fmu --fmu B.fmu ... --out DIR`: models on one grid.
+"""`python -m harness compare [--fmu A.fmu [--with NAME=VALUE] ...] --out DIR`: models on one grid.
 
-Every FMU runs the same grid through the resumable sweep (one run store in DIR, keyed by each
-FMU's sha256), the last --fmu being the baseline; then each is validated against the multibody
-reference (stored as it finishes, `validation`), and DIR gets results.csv (every run, with a
-`model` column), comparison.csv, report.md, report.html (recorded in compare.json, `folder`),
-figures/ and validation/<model>/.
+Every model runs the same grid through the resumable sweep (one run store in DIR, keyed by each
+FMU's sha256 and the run's parameters), the last model being the baseline; then each is
+validated against the multibody reference (stored as it finishes, `validation`), and DIR gets
+results.csv (every run, with a `model` column), comparison.csv, report.md, report.html
+(recorded in compare.json, `folder`), figures/ and validation/<model>/. A model is an FMU with
+its vehicle file and settings of its own (models.py), so one FMU on two load sources is two.
 """
 
 from __future__ import annotations
@@ -32,45 +33,106 @@ from ..cli_common import (
 )
 from ..runs.sweep import ResultStore
 from ..study.commands import GRID_OPTIONS, check_setups, run_specs
-from ..vehicles.fmu_runner import FmuRunner
+from ..vehicles.fmu_runner import FmuRunner, FmuSetupError, RunInputError
 from .folder import check_folder, write_files
-from .grid import compare_specs, default_grid
-from .report import future_work_5, report_files
+from .grid import (
+    DEFAULT_SEEDS,
+    PRODUCT_DEFAULTS,
+    QUICK_SEEDS,
+    VARIANTS,
+    compare_specs,
+    default_cells,
+    describe_grid,
+    product_cells,
+)
+from .models import Model, ModelAction, ModelArguments, label_models, parse_settings, read_per_cell
+from .report import DEFAULT_TOLERANCE, future_work_5, report_files
 from .table import ONE_SEED, comparison_table
 from .validation import validate_models
 
-#: The models compared when no --fmu is given: the native builds (the fast ones), the 9-DoF
-#: truck last, as the baseline.
-DEFAULT_MODELS = (BUILD / "QuarterCarNative.fmu", BUILD / "PitchPlaneNative.fmu", NATIVE_FMU)
+QUARTER_CAR = BUILD / "QuarterCarNative.fmu"
+PITCH_PLANE = BUILD / "PitchPlaneNative.fmu"
+#: The models compared when no --fmu is given, on the native builds (the fast ones): the
+#: quarter cars on each load source a study could have (docs/model.md, section 12), the
+#: project's and the textbook half car on the truck's loads, and the 9-DoF truck last, as the
+#: baseline.
+DEFAULT_MODELS = (
+    ModelArguments(QUARTER_CAR),
+    ModelArguments(QUARTER_CAR, settings=["static_loads=quasi_static"]),
+    ModelArguments(QUARTER_CAR, settings=["static_loads=rigid"]),
+    ModelArguments(QUARTER_CAR, settings=["static_loads=level"]),
+    ModelArguments(PITCH_PLANE),
+    ModelArguments(PITCH_PLANE, settings=["half_car=textbook"]),
+    ModelArguments(NATIVE_FMU),
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fmu",
         type=Path,
-        action=_FmuAction,
+        action=ModelAction,
         dest="models",
-        help="vehicle FMU, repeated for each model; the last one is the baseline (default: "
-        + ", ".join(str(p) for p in DEFAULT_MODELS)
-        + ", the native builds)",
+        metavar="FMU",
+        help="vehicle FMU of a model, repeated for each model; the last one is the baseline"
+        " (default: QuarterCarNative on the truck's, quasi_static, rigid and level loads,"
+        " PitchPlaneNative as it is and with half_car=textbook, Truck9DoFNative; build/)",
     )
     parser.add_argument(
         "--vehicle",
         type=Path,
-        action=_VehicleAction,
+        action=ModelAction,
         dest="models",
+        metavar="FILE",
         help="vehicle file of the --fmu just before it (default: <FMU name>.toml beside the FMU,"
         " if there is one)",
     )
+    parser.add_argument(
+        "--with",
+        action=ModelAction,
+        dest="models",
+        metavar="NAME=VALUE",
+        help="a parameter of the --fmu just before it, in every run of that model (repeatable;"
+        " a code's name where the FMU names its codes: static_loads=rigid)",
+    )
+    parser.add_argument(
+        "--per-cell",
+        type=Path,
+        action=ModelAction,
+        dest="models",
+        metavar="FILE",
+        help="CSV of parameters of the --fmu just before it per grid cell: columns among"
+        " variant, speed_kmh, iri, crossfall_pct pick the cell, the others are FMU parameters"
+        " (e.g. weigh-in-motion loads Fz_given_fl..Fz_given_rr with --with static_loads=given)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
-    grid = default_grid()
-    for option, values in grid.items():
-        parser.add_argument(
-            f"--{option}",
-            help=f"comma separated (default {','.join(f'{v:g}' for v in values)}"
-            + ("; with the speed slice 40-120 km/h at IRI 2" if option == "speeds" else "")
-            + ")",
-        )
+    parser.add_argument("--speeds", help="comma separated km/h (default: the design, grid.py)")
+    parser.add_argument("--iris", help="comma separated m/km (default: the design, grid.py)")
+    parser.add_argument("--crossfalls", help="comma separated %% (default: the design, grid.py)")
+    parser.add_argument(
+        "--variants",
+        help="comma separated set-ups among " + ", ".join(repr(v) for v in VARIANTS) + " (default"
+        " all in the design, 'base' with --speeds, --iris or --crossfalls; 'base' alone for FMUs"
+        " without Table C.1's k_f, k_r, h_s)",
+    )
+    parser.add_argument(
+        "--seeds",
+        help=f"comma separated road seeds (default {len(DEFAULT_SEEDS)} seeds,"
+        f" {DEFAULT_SEEDS[0]}-{DEFAULT_SEEDS[-1]}; --quick {len(QUICK_SEEDS)})",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smaller design on fewer seeds (make run's): the answer's shape in minutes",
+    )
+    parser.add_argument(
+        "--tolerance",
+        type=float,
+        default=DEFAULT_TOLERANCE,
+        help="how close counts as an answer: a model answers in a cell where the 95 %% interval"
+        " of its difference from the baseline stays within this many %% on A4_L_p95 and points"
+        f" on pd_A4_p95 (default {DEFAULT_TOLERANCE:g})",
+    )
     add_override_argument(parser)
     add_geometry_arguments(parser)
     parser.add_argument("--relation", choices=("source", "calibrated"), default="source")
@@ -86,48 +148,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(handler=run)
 
 
-class _FmuAction(argparse.Action):
-    """--fmu appends a model [FMU, no vehicle file yet]."""
-
-    def __call__(self, parser, namespace, value, option_string=None):
-        models = list(getattr(namespace, self.dest, None) or [])
-        setattr(namespace, self.dest, [*models, [value, None]])
-
-
-class _VehicleAction(argparse.Action):
-    """--vehicle gives the vehicle file of the --fmu just before it."""
-
-    def __call__(self, parser, namespace, value, option_string=None):
-        models = getattr(namespace, self.dest, None) or []
-        if not models or models[-1][1] is not None:
-            parser.error(f"--vehicle {value}: give it right after the --fmu it maps")
-        models[-1][1] = value
-
-
-def model_labels(runners: list[FmuRunner]) -> list[str]:
-    """File stems; where two FMUs share one, the sha256 tells them apart."""
-    stems = [r.path.stem for r in runners]
-    return [
-        stem if stems.count(stem) == 1 else f"{stem} {r.sha256[:8]}"
-        for stem, r in zip(stems, runners)
-    ]
-
-
-def _check_loadable_together(runners: list[FmuRunner]) -> None:
-    """Refuse an FMU given twice, and two FMUs one process cannot hold side by side."""
-    seen: dict[str, Path] = {}
-    for runner in runners:
-        if runner.sha256 in seen:
-            raise UsageError(f"{runner.path} and {seen[runner.sha256]} are the same FMU")
-        seen[runner.sha256] = runner.path
-    by_identifier = defaultdict(list)
-    for runner in runners:
-        by_identifier[runner.md.coSimulation.modelIdentifier].append(runner)
-    for identifier, group in by_identifier.items():
-        plain = [r for r in group if _python_modules_share_names(r)]
-        if len(group) > 1 and plain:
+def _check_loadable_together(models: list[Model]) -> None:
+    """Refuse a model given twice, and two FMUs one process cannot hold side by side."""
+    seen: dict[str, Model] = {}
+    for model in models:
+        if model.identity in seen:
             raise UsageError(
-                f"{', '.join(str(r.path) for r in group)} share the model identifier"
+                f"{model.runner.path} and {seen[model.identity].runner.path} are the same FMU"
+                " with the same settings: give each model once"
+            )
+        seen[model.identity] = model
+    by_identifier = defaultdict(dict)
+    for model in models:
+        runner = model.runner
+        by_identifier[runner.md.coSimulation.modelIdentifier][runner.sha256] = runner
+    for identifier, group in by_identifier.items():
+        runners = list(group.values())
+        plain = [r for r in runners if _python_modules_share_names(r)]
+        if len(runners) > 1 and plain:
+            raise UsageError(
+                f"{', '.join(str(r.path) for r in runners)} share the model identifier"
                 f" {identifier}, and {plain[0].path} is a pythonfmu FMU whose Python module has"
                 " that plain name: one process cannot load both. Rebuild it with build.py,"
                 " which gives each build's modules names of their own"
@@ -142,83 +182,122 @@ def _python_modules_share_names(runner: FmuRunner) -> bool:
     ).is_file()
 
 
-def _grid(args) -> tuple[dict[str, list], bool]:
-    """The grid of the options, and whether the default speed slice is added."""
+def _models(arguments: list[ModelArguments]) -> list[Model]:
+    models = []
+    for given in arguments:
+        runner = FmuRunner(existing_fmu(given.fmu), given.vehicle)
+        try:
+            settings, words = parse_settings(runner, given.settings, GRID_OPTIONS)
+        except RunInputError as error:
+            raise UsageError(f"--with for {given.fmu}: {error}") from None
+        table = None if given.per_cell is None else read_per_cell(given.per_cell, runner)
+        models.append(Model(runner, settings, words, table, given.per_cell))
+    label_models(models)
+    return models
 
-    def parsed(name: str, text: str) -> list:
-        if name == "speeds":
-            return speed_list(text)
-        return number_list(text, f"--{name}", integers=name == "seeds")
 
-    grid = {
-        name: parsed(name, getattr(args, name)) if getattr(args, name) is not None else list(values)
-        for name, values in default_grid().items()
+def _cells(args) -> list:
+    """The grid's cells: the default design, or the product of the options given."""
+    product = any(getattr(args, name) is not None for name in PRODUCT_DEFAULTS)
+    variants = ["base"] if product else list(VARIANTS)
+    if args.variants is not None:
+        variants = [v.strip() for v in args.variants.split(",")]
+        unknown = [v for v in variants if v not in VARIANTS]
+        if unknown or not variants:
+            raise UsageError(
+                f"--variants {args.variants!r}: no set-up {', '.join(map(repr, unknown))}; they"
+                f" are {', '.join(map(repr, VARIANTS))}"
+            )
+    if not product:
+        return default_cells(variants, quick=args.quick)
+    levels = {
+        name: (
+            (speed_list if name == "speeds" else number_list)(getattr(args, name), f"--{name}")
+            if getattr(args, name) is not None
+            else list(PRODUCT_DEFAULTS[name])
+        )
+        for name in PRODUCT_DEFAULTS
     }
-    return grid, args.speeds is None
+    return product_cells(variants, levels["speeds"], levels["iris"], levels["crossfalls"])
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.models:
-        args.models = [(path, None) for path in DEFAULT_MODELS]
-    if len(args.models) < 2:
-        raise UsageError("compare needs two --fmu or more (the last one is the baseline)")
-    # contract (or vehicle file beside the FMU) checked here
-    runners = [FmuRunner(existing_fmu(path), vehicle) for path, vehicle in args.models]
-    _check_loadable_together(runners)
-    labels = model_labels(runners)
+    arguments = args.models or list(DEFAULT_MODELS)
+    if len(arguments) < 2:
+        raise UsageError("compare needs two models or more (the last --fmu is the baseline)")
+    if not args.tolerance > 0:
+        raise UsageError(f"--tolerance {args.tolerance:g}: must be > 0 (% and points)")
+    models = _models(arguments)  # contract (or vehicle file beside the FMU) checked here
+    _check_loadable_together(models)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
-    grid, speed_slice = _grid(args)
+    cells = _cells(args)
+    seeds = number_list(args.seeds, "--seeds", integers=True) if args.seeds else None
+    seeds = seeds or list(QUICK_SEEDS if args.quick else DEFAULT_SEEDS)
     out = output_folder(args.out)
     check_folder(out)
     geometry = stored_geometry(args, out)
     try:
-        specs = compare_specs(
-            grid["speeds"],
-            grid["iris"],
-            grid["crossfalls"],
-            grid["seeds"],
-            overrides,
-            args.relation,
-            args.length,
-            speed_slice,
-            geometry,
-        )
+        grid_specs = compare_specs(cells, seeds, overrides, args.relation, args.length, geometry)
     except ValueError as error:
         raise UsageError(str(error)) from error
-    for runner in runners:
-        runner.check_parameters(overrides)
-        check_setups(runner, specs)
-    if len(grid["seeds"]) < 2:
+    runs = {}
+    for model in models:
+        specs = model.specs(grid_specs)
+        try:
+            model.runner.check_parameters({k: v for spec in specs for k, v in spec.overrides})
+            check_setups(model.runner, specs)
+        except (RunInputError, FmuSetupError) as error:
+            hint = (
+                " (--variants base runs Table C.1's set-up only)" if args.variants is None else ""
+            )
+            raise UsageError(f"{model.label}: {error}{hint}") from None
+        runs[model.label] = specs
+    if len(seeds) < 2:
         print(f"warning: {ONE_SEED}", file=sys.stderr)
     store = ResultStore(out)
     frames, failed = [], 0
-    for label, runner in zip(labels, runners):
-        print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
+    for model in models:
+        specs = runs[model.label]
+        print(f"{model.label}: {len(specs)} runs", file=sys.stderr, flush=True)
         keys, failures = run_specs(
-            args, runner.path, specs, store, results_csv=False, vehicle_file=runner.vehicle_file
+            args,
+            model.runner.path,
+            specs,
+            store,
+            results_csv=False,
+            vehicle_file=model.runner.vehicle_file,
         )
         failed += len(failures)
-        frames.append(store.load(keys).assign(model=label))
+        frames.append(store.load(keys).assign(model=model.label))
     if failed:
         print(
             f"{failed} runs failed: no comparison is written; rerun to retry them", file=sys.stderr
         )
         return 1
     results = pd.concat(frames, ignore_index=True)
-    baseline = labels[-1]
+    baseline = models[-1].label
     table = comparison_table(results, baseline)
-    validations = {} if args.no_validation else validate_models(runners, labels, out)
+    validations = {} if args.no_validation else validate_models(models, out)
     fmus = {
-        label: {"path": str(r.path), "sha256": r.sha256, "vehicle": r.layout.describe()}
-        for label, r in zip(labels, runners)
+        m.label: {
+            "path": str(m.runner.path),
+            "sha256": m.runner.sha256,
+            "vehicle": m.runner.layout.describe(),
+            "settings": ", ".join(f"{k}={v}" for k, v in m.setting_words.items()) or "-",
+        }
+        for m in models
     }
+    grid_text = describe_grid(cells, seeds)
     texts = {
         "results.csv": results.to_csv(index=False),
         "comparison.csv": table.to_csv(index=False),
-        **report_files(table, baseline, fmus, validations, out, _geometry_note(args, geometry)),
-    }
+        **report_files(
+            table, baseline, fmus, validations, out, _geometry_note(args, geometry), grid_text,
+            args.tolerance,
+        ),
+    }  # fmt: skip
     write_files(out, texts)
-    print(future_work_5(table, baseline))
+    print(future_work_5(table, baseline, validations, grid_text, args.tolerance))
     print(f"wrote {out / 'report.md'}, {out / 'report.html'} and {out / 'comparison.csv'}")
     return 0
 

@@ -1,5 +1,6 @@
-"""The comparison report: Future Work 5 answered in numbers, the validation of each model, the
-key cells, and figures of every criterion over crossfall with seed-spread bands."""
+"""The comparison report: Future Work 5 answered yes or no with its conditions, beside each
+model's validation; the models against the baseline at 2 and 5 % crossfall; damage per pass,
+per axle and per exponent; where the models differ; figures with the paired intervals."""
 
 from __future__ import annotations
 
@@ -15,15 +16,22 @@ import pandas as pd  # noqa: E402
 
 from ..atomic_file import save_figure_atomically  # noqa: E402
 from ..markdown import markdown_table, markdown_to_html  # noqa: E402
-from .table import ONE_SEED, spread_known  # noqa: E402
+from ..runs.criteria import EXPONENTS  # noqa: E402
+from .grid import VARIANTS  # noqa: E402
+from .table import CELL, ONE_SEED, spread_known  # noqa: E402
 
 #: The two criteria Future Work 5 is about: the low side's damage, and the left/right split.
 DAMAGE, SPLIT = "A4_L_p95", "pd_A4_p95"
-KEY_CRITERIA = (DAMAGE, SPLIT, "A4_R_p95", "dlc_fl", "mean_fl")
+#: Damage per pass of the low side's path (the fourth-power law's own quantity), and per axle.
+PER_PASS, FRONT_AXLE, REAR_AXLE = "F4_L_mean", "F4_p95_fl", "F4_p95_rl"
+KEY_CRITERIA = (DAMAGE, SPLIT, "A4_R_p95", PER_PASS, FRONT_AXLE, REAR_AXLE, "dlc_fl")
 NAMES = {
     DAMAGE: "left-side p95 fourth-power aggregate force",
     SPLIT: "left/right difference of the p95 fourth-power aggregate force",
 }
+#: How close counts as an answer, in % (A4_L_p95) and points (pd_A4_p95): a choice of the
+#: reader's (--tolerance), stated in the report; every difference is in comparison.csv.
+DEFAULT_TOLERANCE = 2.0
 
 
 @dataclass(frozen=True)
@@ -39,21 +47,25 @@ class ModelValidation:
 
 @dataclass(frozen=True)
 class Headline:
-    """The cells the first paragraph speaks of."""
+    """The cells the key tables speak of: Table C.1's set-up, 80 km/h, IRI 2, 2 and 5 %."""
 
+    variant: str
     speed_kmh: float
     iri: float
     crossfalls: tuple[float, ...]
 
 
 def headline(table: pd.DataFrame) -> Headline:
-    """80 km/h, IRI 2 and crossfalls 2 and 5 % where the grid has them, else the nearest."""
-    speed = nearest_level(table.speed_kmh, 80.0)
-    at_speed = table[table.speed_kmh == speed]
+    """The base set-up at 80 km/h, IRI 2, crossfalls 2 and 5 % where the grid has them, else the
+    nearest levels."""
+    variant = "base" if "base" in set(table.variant) else table.variant.iloc[0]
+    rows = table[table.variant == variant]
+    speed = nearest_level(rows.speed_kmh, 80.0)
+    at_speed = rows[rows.speed_kmh == speed]
     iri = nearest_level(at_speed.iri, 2.0)
     crossfalls = sorted(at_speed[at_speed.iri == iri].crossfall_pct.unique())
     wanted = [c for c in (2.0, 5.0) if c in crossfalls] or crossfalls[-2:]
-    return Headline(speed, iri, tuple(wanted))
+    return Headline(variant, speed, iri, tuple(wanted))
 
 
 def nearest_level(values, target: float) -> float:
@@ -62,39 +74,22 @@ def nearest_level(values, target: float) -> float:
     return float(levels[np.argmin(np.abs(levels - target))])
 
 
-def _cell(table: pd.DataFrame, model: str, criterion: str, speed, iri, crossfall) -> pd.Series:
-    row = table[
-        (table.model == model)
-        & (table.criterion == criterion)
-        & (table.speed_kmh == speed)
-        & (table.iri == iri)
-        & (table.crossfall_pct == crossfall)
-    ]
-    return row.iloc[0]
-
-
 def _signed(value: float, unit: str) -> str:
     return f"{value:+.1f} {'points' if unit == 'points' else '%'}"
 
 
-def _trend(start: pd.Series, end: pd.Series) -> str:
-    """Whether the gap's size grows from one cell to another, against the seed spread."""
-    margin = max(start.spread_in_unit, end.spread_in_unit)
-    change = f"{_signed(start.difference, start.unit)} to {_signed(end.difference, end.unit)}"
-    if np.isnan(margin):  # one seed: no spread to tell a change from a new road
-        return f"goes from {change} (whether beyond the seed spread is unknown with one seed)"
-    if abs(end.difference) > abs(start.difference) + margin:
-        verdict = "grows"
-    elif abs(end.difference) < abs(start.difference) - margin:
-        verdict = "shrinks"
-    else:
-        verdict = "does not change beyond the seed spread"
-    return f"{verdict} ({change})"
+def _interval(row: pd.Series) -> str:
+    """'-8.0 % [-8.4, -7.6]': the difference and its 95 % interval (none with one seed)."""
+    if np.isnan(row.ci_low):
+        return _signed(row.difference, row.unit)
+    return f"{_signed(row.difference, row.unit)} [{row.ci_low:+.1f}, {row.ci_high:+.1f}]"
 
 
-def same_wheels(table: pd.DataFrame) -> bool:
-    """Whether every model has the baseline's wheels (the per-wheel criteria are compared)."""
-    return any(c.startswith("mean_") for c in table.criterion.unique())
+def _bound(rows: pd.DataFrame) -> pd.Series:
+    """How far each difference may be at 95 %: the larger end of its interval in magnitude (the
+    difference itself with one seed)."""
+    ends = np.maximum(rows.ci_low.abs(), rows.ci_high.abs())
+    return ends.where(ends.notna(), rows.difference.abs())
 
 
 def four_wheels(table: pd.DataFrame) -> bool:
@@ -102,208 +97,317 @@ def four_wheels(table: pd.DataFrame) -> bool:
     return "mean_fl" in set(table.criterion)
 
 
-def future_work_5(table: pd.DataFrame, baseline: str) -> str:
-    """The report's first paragraph: the source's Future Work 5, answered with this run; for
-    models of different axle counts, their per-path damage against the baseline's."""
-    head = headline(table)
-    speed, iri = head.speed_kmh, head.iri
+@dataclass(frozen=True)
+class Answer:
+    """Whether one model answers Future Work 5 on the grid. A cell answers where the 95 %
+    interval of the difference lies within the tolerance on both criteria; it fails where, on
+    either, the whole interval lies beyond the tolerance (the model is off by more, at 95 %);
+    otherwise it is undecided (the interval is wider than the tolerance allows to tell: more
+    seeds would)."""
+
+    model: str
+    cells: int
+    failing: pd.DataFrame  # CELL rows where it is off by more than the tolerance
+    undecided: pd.DataFrame  # CELL rows where the interval straddles the tolerance
+    worst: dict  # criterion -> its row with the largest bound
+
+    @property
+    def yes(self) -> bool:
+        return self.failing.empty and self.undecided.empty
+
+    @property
+    def answering(self) -> int:
+        return self.cells - len(self.failing) - len(self.undecided)
+
+
+def answer(table: pd.DataFrame, model: str, tolerance: float) -> Answer:
+    rows = table[(table.model == model) & table.criterion.isin([DAMAGE, SPLIT])].copy()
+    rows["bound"] = _bound(rows)
+    near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
+    straddles_zero = (rows.ci_low <= 0) & (rows.ci_high >= 0)
+    near = near.where(~straddles_zero, 0.0).where(rows.ci_low.notna(), rows.difference.abs())
+    rows["beyond"] = near > tolerance  # the whole interval is beyond the tolerance
+    rows["outside"] = rows.bound > tolerance
+    cells = rows.groupby(CELL, sort=False).agg(beyond=("beyond", "any"), outside=("outside", "any"))
+    worst = {c: rows.loc[rows[rows.criterion == c].bound.idxmax()] for c in (DAMAGE, SPLIT)}
+    failing = cells[cells.beyond].index.to_frame(index=False)
+    undecided = cells[cells.outside & ~cells.beyond].index.to_frame(index=False)
+    return Answer(model, len(cells), failing, undecided, worst)
+
+
+#: The grid's factors, in the order a failing region is explained by them.
+FACTORS = (("iri", "IRI", "m/km"), ("crossfall_pct", "crossfall", "%"),
+           ("speed_kmh", "speed", "km/h"), ("variant", "set-up", ""))  # fmt: skip
+
+
+def _levels(column: str, values) -> str:
+    name, unit = next((n, u) for c, n, u in FACTORS if c == column)
+    words = [v if column == "variant" else f"{v:g}" for v in sorted(values)]
+    return f"{name} {', '.join(words)}{' ' + unit if unit else ''}"
+
+
+def region(cells_of: pd.DataFrame, table: pd.DataFrame, short: bool = False) -> str:
+    """Cells in words: the levels of the one factor that holds most of them (levels where at
+    least three quarters of the grid's cells are among them), with how many of the cells there
+    they are, then the others one by one (the first three); short: the levels, and how many
+    others."""
+    if cells_of.empty:
+        return "nowhere"
+    cells = table[CELL].drop_duplicates()
+    best = None
+    for column, _, _ in FACTORS:
+        share = cells_of[column].value_counts() / cells[column].value_counts()
+        levels = set(share[share >= 0.75].index)
+        if not levels or len(levels) == cells[column].nunique():
+            continue
+        covered = int(cells_of[column].isin(levels).sum())
+        if best is None or covered > best[2]:
+            best = (column, levels, covered)
+    parts, rest = [], cells_of
+    if best is not None:
+        column, levels, covered = best
+        total = int(cells[column].isin(levels).sum())
+        count = "" if short else f" ({covered} of the {total} cells there)"
+        parts.append(f"{_levels(column, levels)}{count}")
+        rest = cells_of[~cells_of[column].isin(levels)]
+    if short:
+        others = f"{len(rest)} other cell{'s' if len(rest) > 1 else ''}" if len(rest) else ""
+        return " and ".join(p for p in (*parts, others) if p) or "nowhere"
+    listed = [
+        f"{r.variant} {r.speed_kmh:g} km/h IRI {r.iri:g} {r.crossfall_pct:g} %"
+        for r in rest.itertuples()
+    ]
+    if listed:
+        more = f" and {len(listed) - 3} more" if len(listed) > 3 else ""
+        parts.append(f"{'; '.join(listed[:3])}{more}")
+    return ", and ".join(parts)
+
+
+def _validation_words(validation: ModelValidation | None) -> str:
+    if validation is None:
+        return "validation not run"
+    if validation.metrics == 0:
+        return f"validation: {validation.worst}"
+    verdict = "passes" if validation.passed else "fails"
+    return (
+        f"validation against the multibody reference {verdict}: {validation.over} of"
+        f" {validation.metrics} metrics over their limits"
+    )
+
+
+def future_work_5(
+    table: pd.DataFrame,
+    baseline: str,
+    validations: dict[str, ModelValidation],
+    grid_text: str,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> str:
+    """The report's first paragraph: Future Work 5 answered yes or no per model, with the
+    conditions (which loads, how close), the region where the answer fails and each model's
+    validation beside it."""
     others = [m for m in dict.fromkeys(table.model) if m != baseline]
-    at = " and ".join(f"{c:g} %" for c in head.crossfalls)
+    answers = [answer(table, model, tolerance) for model in others]
     if four_wheels(table):
         opening = (
             "**Future Work 5** asks whether a simple model can estimate the road damage with"
-            " crossfall if the load on each tyre is known. Here every model stands on the static"
-            f" tyre loads of {baseline}."
+            " crossfall if the load on each tyre is known. Here the models stand on the static"
+            " loads their settings name (`static_loads`: the 9-DoF truck's, a quasi-static roll"
+            " model's, rigid-body or level-road loads; docs/model.md, section 12)."
         )
-    elif same_wheels(table):
-        opening = "The models have the same axles; they are compared per wheel and per path."
     else:
         opening = (
             "The models have different wheels (axle counts), so they are compared per wheel"
             " path: the aggregate criteria sum every axle of a path, each normalised by its own"
             " vehicle's static aggregate."
         )
-    sentences = [f"{opening} At {speed:g} km/h and IRI {iri:g} m/km, at {at} crossfall:"]
-    for model in others:
-        damage = [_cell(table, model, DAMAGE, speed, iri, c) for c in head.crossfalls]
-        split = [_cell(table, model, SPLIT, speed, iri, c) for c in head.crossfalls]
-        sentences.append(
-            f"{model} puts the {NAMES[DAMAGE]} (`{DAMAGE}`) at"
-            f" {' and '.join(_signed(d.difference, d.unit) for d in damage)} from {baseline}'s,"
-            f" and the {NAMES[SPLIT]} (`{SPLIT}`) at"
-            f" {' and '.join(f'{s.value:.1f} %' for s in split)} against"
-            f" {' and '.join(f'{s.baseline:.1f} %' for s in split)}"
-            f" ({' and '.join(_signed(s.difference, s.unit) for s in split)})."
-        )
-    sentences.append(_growth(table, head, others))
-    if four_wheels(table):
-        sentences.append(_verdict(table, others))
+    test = (
+        f"A model answers in a cell where the 95 % interval of its paired difference from"
+        f" {baseline} over the road seeds stays within {tolerance:g} % on the {NAMES[DAMAGE]}"
+        f" (`{DAMAGE}`) and within {tolerance:g} points on the {NAMES[SPLIT]} (`{SPLIT}`); the"
+        f" grid: {grid_text}."
+    )
+    sentences = [opening, test, _summary(answers, table, validations)]
     sentences.append(_significance(table, baseline))
     return " ".join(sentences)
 
 
+def model_answers(
+    table: pd.DataFrame,
+    baseline: str,
+    validations: dict[str, ModelValidation],
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> list[str]:
+    """Each model's numbers beside the answer: within what, or where and by how much not."""
+    others = [m for m in dict.fromkeys(table.model) if m != baseline]
+    return [
+        _model_answer(answer(table, m, tolerance), table, validations.get(m), tolerance)
+        for m in others
+    ]
+
+
+def _summary(
+    answers: list[Answer], table: pd.DataFrame, validations: dict[str, ModelValidation]
+) -> str:
+    """Yes, yes except somewhere, or no, per model, in one sentence, each model with its
+    validation beside it; models with one answer and one region are named together."""
+
+    def named(models: list[str]) -> str:
+        words = [f"{m} ({_validation_short(validations.get(m))})" for m in models]
+        return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} and {words[-1]}"
+
+    groups: dict[tuple[str, str], list[str]] = {}
+    for a in answers:
+        if a.yes:
+            key = ("yes", "")
+        elif a.answering >= a.cells / 2:
+            key = ("except", region(pd.concat([a.failing, a.undecided]), table, short=True))
+        else:
+            key = ("no", region(a.failing, table, short=True))
+        groups.setdefault(key, []).append(a.model)
+    parts = []
+    for (kind, where), models in groups.items():
+        if kind == "yes":
+            parts.append(f"**yes** for {named(models)}")
+        elif kind == "except":
+            parts.append(f"**yes, except at {where}**, for {named(models)}")
+        else:
+            parts.append(f"**no** (off at {where}) for {named(models)}")
+    return "The answer: " + "; ".join(parts) + "."
+
+
+def _validation_short(validation: ModelValidation | None) -> str:
+    if validation is None:
+        return "not validated"
+    if validation.metrics == 0:
+        return "no validation"
+    return f"validation: {validation.over} of {validation.metrics} metrics over their limits"
+
+
+def _model_answer(
+    a: Answer, table: pd.DataFrame, validation: ModelValidation | None, tolerance: float
+) -> str:
+    """One model's numbers: within what everywhere, or where it fails and by how much."""
+    damage, split = a.worst[DAMAGE], a.worst[SPLIT]
+    if a.yes:
+        numbers = (
+            f"within {_bound_of(a, DAMAGE):.2g} % on `{DAMAGE}` and {_bound_of(a, SPLIT):.2g}"
+            f" points on `{SPLIT}` in every cell"
+        )
+    else:
+        numbers = (
+            f"answers in {a.answering} of {a.cells} cells; at worst {_interval(damage)} on"
+            f" `{DAMAGE}` ({_where(damage)}) and {_interval(split)} on `{SPLIT}`"
+            f" ({_where(split)})"
+        )
+        if not a.failing.empty:
+            numbers += f"; off by more than {tolerance:g} at {region(a.failing, table)}"
+        if not a.undecided.empty:
+            numbers += (
+                f"; undecided (interval wider than the tolerance) at {region(a.undecided, table)}"
+            )
+    return f"{a.model}: {numbers}; {_validation_words(validation)}."
+
+
+def _bound_of(a: Answer, criterion: str) -> float:
+    row = a.worst[criterion]
+    return float(_bound(row.to_frame().T).iloc[0])
+
+
+def _where(row: pd.Series) -> str:
+    return f"{row.variant}, {row.speed_kmh:g} km/h, IRI {row.iri:g}, {row.crossfall_pct:g} %"
+
+
 def _significance(table: pd.DataFrame, baseline: str) -> str:
-    """How many differences stand out from the seed spread, or why that is unknown."""
+    """How many differences the paired test finds, or why none is tested."""
     if not spread_known(table):
         return (
-            f"Significance: {ONE_SEED}. comparison.csv leaves `significant` empty and calls none"
-            f" of the model-to-{baseline} differences significant."
+            f"Significance: {ONE_SEED}. comparison.csv leaves `differs` empty and tests none"
+            f" of the model-to-{baseline} differences."
         )
     compared = table[table.model != baseline]
+    tested = compared.differs.notna()
     return (
-        f"{int(compared.significant.sum())} of {len(compared)} model-to-{baseline} differences"
-        " (all criteria, all cells) exceed the seed-to-seed spread of their cell"
-        " (comparison.csv)."
+        f"{int(compared.differs.fillna(False).sum())} of {int(tested.sum())} model-to-{baseline}"
+        " differences (all criteria and cells) differ at 95 % (paired t over the seeds;"
+        " comparison.csv)."
     )
 
 
-def _largest(table: pd.DataFrame, model: str, criteria: tuple[str, ...]) -> pd.Series:
-    part = table[(table.model == model) & table.criterion.isin(criteria)]
-    return part.loc[part.difference.abs().idxmax()]
+def _at_headline(table: pd.DataFrame, head: Headline, criteria) -> pd.DataFrame:
+    return table[
+        (table.variant == head.variant)
+        & (table.speed_kmh == head.speed_kmh)
+        & (table.iri == head.iri)
+        & table.criterion.isin(criteria)
+    ]
 
 
-def _verdict(table: pd.DataFrame, others: list[str]) -> str:
-    """Over the whole grid: how far each model's damage estimate and DLC are at worst."""
-    parts = []
-    for model in others:
-        damage = _largest(table, model, (DAMAGE,))
-        split = _largest(table, model, (SPLIT,))
-        wheels = tuple(c for c in table.criterion.unique() if c.startswith("dlc_"))
-        dlc = _largest(table, model, wheels)
-        parts.append(
-            f"{model} stays within {abs(damage.difference):.1f} % on `{DAMAGE}` and"
-            f" {abs(split.difference):.1f} points on `{SPLIT}`, while its tyre-force DLC is off"
-            f" by up to {abs(dlc.difference):.0f} % (`{dlc.criterion}`)"
-        )
-    return "Over the whole grid, on the truck's tyre loads, " + "; ".join(parts) + "."
-
-
-def _growth(table: pd.DataFrame, head: Headline, others: list[str]) -> str:
-    """How the damage gap moves with crossfall, speed and roughness, per model."""
-    parts = []
-    top = max(head.crossfalls)
-    for model in others:
-        rows = table[(table.model == model) & (table.criterion == DAMAGE)]
-        trends = []
-        level = rows[(rows.speed_kmh == head.speed_kmh) & (rows.iri == head.iri)]
-        if level.crossfall_pct.nunique() > 1:
-            lo, hi = level.crossfall_pct.min(), level.crossfall_pct.max()
-            trends.append(
-                f"with crossfall ({lo:g} to {hi:g} %) it "
-                + _trend(*(level[level.crossfall_pct == c].iloc[0] for c in (lo, hi)))
-            )
-        fast = rows[(rows.iri == head.iri) & (rows.crossfall_pct == top)]
-        if fast.speed_kmh.nunique() > 1:
-            lo, hi = fast.speed_kmh.min(), fast.speed_kmh.max()
-            trends.append(
-                f"with speed ({lo:g} to {hi:g} km/h, {top:g} %) it "
-                + _trend(*(fast[fast.speed_kmh == v].iloc[0] for v in (lo, hi)))
-            )
-        rough = rows[(rows.speed_kmh == head.speed_kmh) & (rows.crossfall_pct == top)]
-        if rough.iri.nunique() > 1:
-            lo, hi = rough.iri.min(), rough.iri.max()
-            trends.append(
-                f"with roughness (IRI {lo:g} to {hi:g}, {top:g} %) it "
-                + _trend(*(rough[rough.iri == i].iloc[0] for i in (lo, hi)))
-            )
-        if trends:
-            parts.append(f"For {model}'s `{DAMAGE}` gap: " + "; ".join(trends) + ".")
-        else:
-            parts.append(f"The grid has one level of each variable: no trend for {model}.")
-    return " ".join(parts)
-
-
-def _figure(table: pd.DataFrame, criterion: str, speed: float, baseline: str, out: Path) -> Path:
-    """The criterion over crossfall, one column per IRI: each model's value with its seed-spread
-    band (top), and its difference from the baseline with the significance band (bottom)."""
-    rows = table[(table.criterion == criterion) & (table.speed_kmh == speed)]
-    iris = sorted(rows.iri.unique())
-    fig, axes = plt.subplots(
-        2,
-        len(iris),
-        figsize=(max(7.0, 3.2 * len(iris)), 6.0),
-        sharex=True,
-        sharey="row",
-        squeeze=False,
-    )
-    unit = rows.unit.iloc[0]
-    for column, iri in enumerate(iris):
-        top, bottom = axes[0, column], axes[1, column]
-        for model in dict.fromkeys(rows.model):
-            part = rows[(rows.model == model) & (rows.iri == iri)].sort_values("crossfall_pct")
-            style = {"lw": 2.2, "color": "black"} if model == baseline else {"lw": 1.4}
-            line = top.plot(part.crossfall_pct, part.value, "o-", ms=3, label=model, **style)[0]
-            spread = part.seed_spread.fillna(0.0)
-            top.fill_between(
-                part.crossfall_pct,
-                part.value - spread,
-                part.value + spread,
-                color=line.get_color(),
-                alpha=0.18,
-            )
-            if model != baseline:
-                bottom.plot(part.crossfall_pct, part.difference, "o-", ms=3, color=line.get_color())
-                bottom.fill_between(
-                    part.crossfall_pct,
-                    -part.spread_in_unit,
-                    part.spread_in_unit,
-                    color=line.get_color(),
-                    alpha=0.12,
-                )
-        bottom.axhline(0.0, color="black", lw=1.0)
-        top.set_title(f"IRI {iri:g} m/km")
-        bottom.set_xlabel("crossfall [%]")
-        for ax in (top, bottom):
-            ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel(criterion)
-    axes[1, 0].set_ylabel(f"difference from {baseline} [{unit}]")
-    axes[0, 0].legend(fontsize=8)
-    bands = (
-        "bands: +-1 seed sigma (top), the seed spread a difference must exceed to count (bottom)"
-        if spread_known(rows)
-        else "one road seed: no seed spread, no bands"
-    )
-    fig.suptitle(f"{criterion} at {speed:g} km/h\n{bands}", fontsize=10)
-    fig.tight_layout()
-    path = out / f"fig_{criterion}.png"
-    save_figure_atomically(fig, path, dpi=100)
-    plt.close(fig)
-    return path
-
-
-def _speed_figure(table: pd.DataFrame, head: Headline, baseline: str, out: Path) -> Path | None:
-    rows = table[(table.iri == head.iri) & table.criterion.isin([DAMAGE, SPLIT])]
-    if rows.speed_kmh.nunique() < 2:
-        return None
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    for ax, criterion in zip(axes, (DAMAGE, SPLIT)):
-        for crossfall in sorted(rows.crossfall_pct.unique()):
-            for model in dict.fromkeys(rows.model):
-                part = rows[
+def _headline_table(table: pd.DataFrame, head: Headline, baseline: str, criteria) -> pd.DataFrame:
+    """Per model: each criterion's difference from the baseline with its interval, at the
+    headline crossfalls (the baseline's own value in its row)."""
+    rows = _at_headline(table, head, criteria)
+    rows = rows[rows.crossfall_pct.isin(head.crossfalls)]
+    out = []
+    for model in dict.fromkeys(table.model):
+        line = {"model": model}
+        for criterion in criteria:
+            for crossfall in head.crossfalls:
+                cell = rows[
                     (rows.model == model)
                     & (rows.criterion == criterion)
                     & (rows.crossfall_pct == crossfall)
-                ].sort_values("speed_kmh")
-                if part.speed_kmh.nunique() < 2:
+                ]
+                if cell.empty:
                     continue
-                style = "-" if model == baseline else "--"
-                ax.errorbar(
-                    part.speed_kmh,
-                    part.value,
-                    yerr=part.seed_spread.fillna(0.0),
-                    fmt="o" + style,
-                    ms=3,
-                    capsize=2,
-                    label=f"{model}, {crossfall:g} %",
-                )
-        ax.set(xlabel="speed [km/h]", ylabel=criterion, title=f"{criterion}, IRI {head.iri:g}")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    path = out / "fig_speed.png"
-    save_figure_atomically(fig, path, dpi=100)
-    plt.close(fig)
-    return path
+                row = cell.iloc[0]
+                text = f"{row.value:.4g}" if model == baseline else _interval(row)
+                line[f"`{criterion}` {crossfall:g} %"] = text
+        out.append(line)
+    return pd.DataFrame(out)
+
+
+def _exponent_table(table: pd.DataFrame, head: Headline, baseline: str) -> pd.DataFrame:
+    """Damage per pass of each path (mean of the aggregate F^n) for every exponent, at the
+    steepest headline crossfall: the difference from the baseline, or the baseline's value."""
+    crossfall = max(head.crossfalls)
+    criteria = [f"F{n}_{side}_mean" for n in EXPONENTS for side in ("L", "R")]
+    rows = _at_headline(table, head, criteria)
+    rows = rows[rows.crossfall_pct == crossfall]
+    out = []
+    for model in dict.fromkeys(table.model):
+        line = {"model": model}
+        for criterion in criteria:
+            cell = rows[(rows.model == model) & (rows.criterion == criterion)]
+            if not cell.empty:
+                row = cell.iloc[0]
+                line[f"`{criterion}`"] = f"{row.value:.4g}" if model == baseline else _interval(row)
+        out.append(line)
+    return pd.DataFrame(out)
+
+
+def _where_they_differ(table: pd.DataFrame, baseline: str, tolerance: float) -> pd.DataFrame:
+    """Per model and key criterion: the largest difference over the grid, how many cells differ
+    at 95 %, and how many leave the tolerance."""
+    rows = []
+    compared = table[(table.model != baseline) & table.criterion.isin(KEY_CRITERIA)]
+    for (model, criterion), part in compared.groupby(["model", "criterion"], sort=False):
+        worst = part.loc[part.difference.abs().idxmax()]
+        tested = part.differs.notna()
+        rows.append(
+            {
+                "model": model,
+                "criterion": criterion,
+                "largest difference [95 % interval]": _interval(worst),
+                "at": _where(worst),
+                "cells that differ at 95 %": f"{int(part.differs.fillna(False).sum())} of"
+                f" {int(tested.sum())}"
+                if tested.any()
+                else "untested (one seed)",
+                f"cells beyond {tolerance:g}": f"{int((_bound(part) > tolerance).sum())} of"
+                f" {len(part)}",
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def _validation_table(validations: dict[str, ModelValidation]) -> pd.DataFrame:
@@ -321,49 +425,128 @@ def _validation_table(validations: dict[str, ModelValidation]) -> pd.DataFrame:
     )
 
 
-def _where_they_differ(table: pd.DataFrame, baseline: str) -> pd.DataFrame:
-    """Per model and criterion: the largest difference over the grid, and how many cells
-    differ beyond their seed spread."""
-    rows, known = [], spread_known(table)
-    for (model, criterion), part in table[table.model != baseline].groupby(
-        ["model", "criterion"], sort=False
-    ):
-        worst = part.loc[part.difference.abs().idxmax()]
-        beyond = f"{int(part.significant.sum())} of {len(part)}" if known else "unknown (one seed)"
-        rows.append(
-            {
-                "model": model,
-                "criterion": criterion,
-                "largest difference": _signed(worst.difference, worst.unit),
-                "at (km/h, IRI, crossfall %)": (
-                    f"{worst.speed_kmh:g}, {worst.iri:g}, {worst.crossfall_pct:g}"
-                ),
-                "cells beyond the seed spread": beyond,
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def _key_cells(table: pd.DataFrame, head: Headline) -> pd.DataFrame:
+def _crossfall_figure(
+    table: pd.DataFrame, criterion: str, head: Headline, baseline: str, out: Path
+) -> Path:
+    """The criterion over crossfall on the headline set-up and speed, one column per IRI: each
+    model's value with its seed-spread band (top), its difference from the baseline with its
+    paired 95 % interval (bottom)."""
     rows = table[
-        (table.speed_kmh == head.speed_kmh)
-        & (table.iri == head.iri)
-        & table.criterion.isin(KEY_CRITERIA)
-    ].copy()
-    rows["mark"] = np.where(rows.significant.fillna(False), "*", "")  # NA: one seed, untested
-    rows["cell"] = rows.apply(
-        lambda r: f"{r.value:.4g} ({_signed(r.difference, r.unit)}{r.mark})", axis=1
+        (table.criterion == criterion)
+        & (table.variant == head.variant)
+        & (table.speed_kmh == head.speed_kmh)
+    ]
+    iris = sorted(rows.iri.unique())
+    fig, axes = plt.subplots(
+        2, len(iris), figsize=(max(7.0, 3.2 * len(iris)), 6.5), sharex=True, sharey="row",
+        squeeze=False,
+    )  # fmt: skip
+    unit = rows.unit.iloc[0]
+    for column, iri in enumerate(iris):
+        top, bottom = axes[0, column], axes[1, column]
+        for model in dict.fromkeys(rows.model):
+            part = rows[(rows.model == model) & (rows.iri == iri)].sort_values("crossfall_pct")
+            style = {"lw": 2.2, "color": "black"} if model == baseline else {"lw": 1.2}
+            line = top.plot(part.crossfall_pct, part.value, "o-", ms=3, label=model, **style)[0]
+            spread = part.seed_spread.fillna(0.0)
+            top.fill_between(
+                part.crossfall_pct, part.value - spread, part.value + spread,
+                color=line.get_color(), alpha=0.15,
+            )  # fmt: skip
+            if model != baseline:
+                colour = line.get_color()
+                bottom.plot(part.crossfall_pct, part.difference, "o-", ms=3, color=colour)
+                bottom.fill_between(
+                    part.crossfall_pct, part.ci_low.fillna(part.difference),
+                    part.ci_high.fillna(part.difference), color=colour, alpha=0.2,
+                )  # fmt: skip
+        bottom.axhline(0.0, color="black", lw=1.0)
+        top.set_title(f"IRI {iri:g} m/km")
+        bottom.set_xlabel("crossfall [%]")
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel(criterion)
+    axes[1, 0].set_ylabel(f"difference from {baseline} [{unit}]")
+    axes[0, 0].legend(fontsize=7)
+    bands = (
+        "bands: +-1 seed sigma (top), the paired 95 % interval of the difference (bottom)"
+        if spread_known(rows)
+        else "one road seed: no seed spread, no intervals"
     )
-    wide = rows.pivot_table(
-        index=["criterion", "model"], columns="crossfall_pct", values="cell", aggfunc="first"
+    fig.suptitle(
+        f"{criterion}, {head.variant} set-up at {head.speed_kmh:g} km/h\n{bands}", fontsize=10
     )
-    wide.columns = [f"{c:g} %" for c in wide.columns]
-    wide = wide.reset_index()
-    wide["criterion"] = pd.Categorical(wide.criterion, KEY_CRITERIA)
-    order = {m: k for k, m in enumerate(dict.fromkeys(table.model))}
-    return wide.sort_values(
-        ["criterion", "model"], key=lambda c: c.map(order) if c.name == "model" else c
+    fig.tight_layout()
+    path = out / f"fig_{criterion}.png"
+    save_figure_atomically(fig, path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _exponent_figure(table: pd.DataFrame, head: Headline, baseline: str, out: Path) -> Path | None:
+    """Each model's difference from the baseline in the low side's damage per pass against the
+    pavement-damage exponent, with its interval, at the steepest headline crossfall."""
+    crossfall = max(head.crossfalls)
+    criteria = [f"F{n}_L_mean" for n in EXPONENTS]
+    rows = _at_headline(table, head, criteria)
+    rows = rows[(rows.crossfall_pct == crossfall) & (rows.model != baseline)]
+    if rows.empty:
+        return None
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for model in dict.fromkeys(rows.model):
+        part = rows[rows.model == model].set_index("criterion").loc[criteria]
+        below = (part.difference - part.ci_low).fillna(0.0)
+        above = (part.ci_high - part.difference).fillna(0.0)
+        ax.errorbar(EXPONENTS, part.difference, yerr=[below, above], fmt="o-", ms=3, capsize=3,
+                    label=model)  # fmt: skip
+    ax.axhline(0.0, color="black", lw=1.0)
+    ax.set_xticks(EXPONENTS)
+    ax.set(
+        xlabel="damage exponent n (mean of the left path's aggregate F^n)",
+        ylabel=f"difference from {baseline} [%]",
+        title=f"damage per pass, {head.variant} set-up, {head.speed_kmh:g} km/h, IRI"
+        f" {head.iri:g}, {crossfall:g} % (95 % intervals)",
     )
+    ax.title.set_fontsize(9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "fig_exponents.png"
+    save_figure_atomically(fig, path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _answer_figure(table: pd.DataFrame, baseline: str, tolerance: float, out: Path) -> Path:
+    """Per model, the bound of its A4_L_p95 difference in every cell (sorted by set-up): where
+    it stays inside the tolerance band and where it leaves it."""
+    rows = table[(table.criterion == DAMAGE) & (table.model != baseline)].copy()
+    rows["bound"] = np.where(rows.difference < 0, -1.0, 1.0) * _bound(rows)
+    cells = rows[CELL].drop_duplicates()
+    order = {name: k for k, name in enumerate(VARIANTS)}
+    cells = cells.sort_values(CELL, key=lambda c: c.map(order) if c.name == "variant" else c)
+    cells = cells.reset_index(drop=True)
+    position = {tuple(c): k for k, c in enumerate(cells.itertuples(index=False))}
+    fig, ax = plt.subplots(figsize=(max(8.0, 0.16 * len(cells)), 4.5))
+    for model in dict.fromkeys(rows.model):
+        part = rows[rows.model == model]
+        x = [position[tuple(r)] for r in part[CELL].itertuples(index=False)]
+        ax.plot(x, part.bound, "o", ms=3, label=model)
+    ax.axhspan(-tolerance, tolerance, color="green", alpha=0.12, label=f"+-{tolerance:g} %")
+    starts = cells.groupby("variant", sort=False).head(1)
+    ax.set_xticks(starts.index, starts.variant, rotation=30, fontsize=8)
+    ax.set(
+        ylabel=f"{DAMAGE} difference, far end of the 95 % interval [%]",
+        title=f"Where each model answers (inside the band) against {baseline}, cell by cell",
+    )
+    ax.title.set_fontsize(9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "fig_answer.png"
+    save_figure_atomically(fig, path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def report_files(
@@ -373,6 +556,8 @@ def report_files(
     validations: dict[str, ModelValidation],
     out: Path,
     geometry_note: str = "",
+    grid_text: str = "",
+    tolerance: float = DEFAULT_TOLERANCE,
 ) -> dict[str, str]:
     """Writes figures/ in out and returns the texts of report.md and report.html, which the
     command writes with its other files (folder.write_files). geometry_note says what road
@@ -380,53 +565,63 @@ def report_files(
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     head = headline(table)
-    criteria = list(dict.fromkeys(table.criterion))
-    paths = [_figure(table, c, head.speed_kmh, baseline, figures) for c in criteria]
-    speed_path = _speed_figure(table, head, baseline, figures)
+    criteria = set(table.criterion)
+    drawn = [c for c in KEY_CRITERIA if c in criteria]
+    for criterion in drawn:
+        _crossfall_figure(table, criterion, head, baseline, figures)
+    exponents = _exponent_figure(table, head, baseline, figures)
+    _answer_figure(table, baseline, tolerance, figures)
     provenance = pd.DataFrame(
         [
             {"model": m, "FMU": info["path"], "sha256": info["sha256"][:16]}
-            | {"vehicle": info["vehicle"]}
+            | {"settings": info.get("settings", "-"), "vehicle": info["vehicle"]}
             for m, info in fmus.items()
         ]
     )
+    at = " and ".join(f"{c:g} %" for c in head.crossfalls)
+    where = f"{head.variant} set-up, {head.speed_kmh:g} km/h, IRI {head.iri:g} m/km"
     lines = [
         f"# Vehicle models against {baseline}",
         "",
-        future_work_5(table, baseline),
+        future_work_5(table, baseline, validations, grid_text, tolerance),
+        "",
+        *(f"- {line}" for line in model_answers(table, baseline, validations, tolerance)),
         "",
         *([geometry_note, ""] if geometry_note else []),
+        "![where each model answers](figures/fig_answer.png)",
+        "",
         "## How far each model is from the multibody reference (`harness validate`)",
         "",
         markdown_table(_validation_table(validations))
         if validations
         else "Not run (--no-validation).\n",
-        "## Key cells",
+        f"## The models against {baseline} at {at} crossfall",
         "",
-        f"{head.speed_kmh:g} km/h, IRI {head.iri:g} m/km, mean over the road seeds; in"
-        f" brackets the difference from {baseline} (in points for `pd_*`, in % otherwise), "
-        + (
-            "* where it exceeds the seed-to-seed spread of the cell"
-            if spread_known(table)
-            else "no cell marked (one seed: the seed spread is unknown)"
-        )
-        + ". Every cell and criterion: comparison.csv.",
+        f"{where}: the difference from {baseline} over the road seeds (in points for `pd_*`, in"
+        " % otherwise) with its paired 95 % interval in brackets; the baseline's own value in"
+        " its row. Every cell and criterion: comparison.csv.",
         "",
-        markdown_table(_key_cells(table, head)),
+        markdown_table(_headline_table(table, head, baseline, (DAMAGE, SPLIT))),
+        "### Per axle and per pass",
+        "",
+        f"`{FRONT_AXLE}`, `{REAR_AXLE}`: the 95th percentile of F^4 of the front and rear left"
+        f" tyre (per axle), over its static load^4; `{PER_PASS}`: the mean of the left path's"
+        " aggregate F^4 (damage per pass), over its static aggregate.",
+        "",
+        markdown_table(_headline_table(table, head, baseline, (PER_PASS, FRONT_AXLE, REAR_AXLE))),
+        f"### Other damage exponents ({where}, {max(head.crossfalls):g} %)",
+        "",
+        "Damage per pass of each path, the mean of sum_axles F^n over the static aggregate, for"
+        " the exponents pavement studies use (Future Work 8).",
+        "",
+        markdown_table(_exponent_table(table, head, baseline)),
+        *(["![exponents](figures/fig_exponents.png)", ""] if exponents else []),
         "## Where the models differ",
         "",
-        markdown_table(_where_they_differ(table, baseline)),
+        markdown_table(_where_they_differ(table, baseline, tolerance)),
         "## Figures",
         "",
-    ]
-    for criterion in (DAMAGE, SPLIT, "dlc_fl", "mean_fl"):
-        if criterion in criteria:
-            lines += [f"![{criterion}](figures/fig_{criterion}.png)", ""]
-    if speed_path is not None:
-        lines += ["![speed](figures/fig_speed.png)", ""]
-    lines += [
-        "All criteria: " + ", ".join(f"`figures/{p.name}`" for p in paths),
-        "",
+        *(line for c in drawn for line in (f"![{c}](figures/fig_{c}.png)", "")),
         "## Models",
         "",
         markdown_table(provenance),

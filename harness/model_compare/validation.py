@@ -1,7 +1,9 @@
 """Each model's `harness validate` inside compare, stored as it finishes, so that a rerun after
 Ctrl-C reuses the finished ones instead of starting over.
 
-A validation follows from the FMU (its sha256), the reference traces (their manifest, which
+A validation follows from the model (its FMU's sha256, vehicle file and settings: a model's
+--with settings are set in every case; its --per-cell values, which belong to grid cells, are
+not), the reference traces (their manifest, which
 holds every trace file's sha256), the published Table D values and the harness's code (all of
 it: a change anywhere costs a few seconds per model, a stale verdict would cost more); the
 model's label names its report folder. A stored validation is keyed by the sha256 of all of
@@ -28,7 +30,8 @@ from ..runs.code_version import PACKAGE
 from ..runs.interrupts import BatchInterrupted
 from ..runs.sweep import ResultStore
 from ..vehicles.contract import ContractError
-from ..vehicles.fmu_runner import FmuRunError, FmuRunner, file_sha256
+from ..vehicles.fmu_runner import FmuRunError, file_sha256
+from .models import Model, slug
 from .report import ModelValidation
 
 #: Marks a stored validation: {"format", "key", "row", "sha256" of the row}, as a run file.
@@ -48,9 +51,9 @@ def _inputs_digest() -> str:
     return digest.hexdigest()
 
 
-def validation_key(runner: FmuRunner, label: str) -> str:
+def validation_key(model: Model) -> str:
     """The key of a model's stored validation: it changes with anything its verdict rests on."""
-    text = json.dumps([VALIDATION_FORMAT, runner.identity, label, _inputs_digest()])
+    text = json.dumps([VALIDATION_FORMAT, model.identity, model.label, _inputs_digest()])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
@@ -71,10 +74,13 @@ def _report_sha256(out: Path, report: str) -> str:
     return file_sha256(path) if path.is_file() else ""
 
 
-def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
-    folder = output_folder(out / "validation" / label.replace(" ", "_"))
+def _validate(model: Model, out: Path) -> ModelValidation:
+    runner = model.runner
+    folder = output_folder(out / "validation" / slug(model.label))
     try:
-        table, plots = evaluate(runner.path, vehicle_file=runner.vehicle_file)
+        table, plots = evaluate(
+            runner.path, vehicle_file=runner.vehicle_file, overrides=model.settings or None
+        )
     except (ContractError, FmuRunError, TraceError) as error:  # no reference for it, or it fails
         message = " ".join(str(error).split())
         return ModelValidation(False, 0, 0, f"could not run: {message}", "-")
@@ -91,30 +97,27 @@ def _validate(runner: FmuRunner, label: str, out: Path) -> ModelValidation:
     )
 
 
-def _stored_or_new(
-    store: ValidationStore, runner: FmuRunner, label: str, out: Path
-) -> ModelValidation:
-    key = validation_key(runner, label)
+def _stored_or_new(store: ValidationStore, model: Model, out: Path) -> ModelValidation:
+    label = model.label
+    key = validation_key(model)
     row = store.get(key)
     if row is not None and _report_sha256(out, row["report"]) == row["report_sha256"]:
         print(f"{label}: validation stored earlier, reused", file=sys.stderr)
         return ModelValidation(**{name: row[name] for name in FIELDS})
     print(f"{label}: validation against the multibody reference", file=sys.stderr)
-    validation = _validate(runner, label, out)
+    validation = _validate(model, out)
     report_sha256 = _report_sha256(out, validation.report)
     store.add({"key": key, "report_sha256": report_sha256, **asdict(validation)})
     return validation
 
 
-def validate_models(
-    runners: list[FmuRunner], labels: list[str], out: Path
-) -> dict[str, ModelValidation]:
+def validate_models(models: list[Model], out: Path) -> dict[str, ModelValidation]:
     """Each model's validation, stored or computed; on Ctrl-C the finished ones stay stored."""
     store = ValidationStore(out)
     done: dict[str, ModelValidation] = {}
-    for runner, label in zip(runners, labels):
+    for model in models:
         try:
-            done[label] = _stored_or_new(store, runner, label, out)
+            done[model.label] = _stored_or_new(store, model, out)
         except KeyboardInterrupt:
-            raise BatchInterrupted(len(done), len(runners), "validations") from None
+            raise BatchInterrupted(len(done), len(models), "validations") from None
     return done

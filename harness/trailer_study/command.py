@@ -26,8 +26,8 @@ from ..cli_common import (
     output_folder,
     positive_int,
 )
-from ..model_compare.command import model_labels
 from ..model_compare.folder import OwnedFolder
+from ..model_compare.models import model_labels
 from ..runs.run import RunSpec
 from ..runs.sweep import ResultStore
 from ..study.commands import check_setups, run_specs
