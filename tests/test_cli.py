@@ -124,7 +124,7 @@ BAD = [
     (["demo", "--fmu", "{f}/none.fmu"], "no FMU at"),
     (["seed-spread", "--workers", "0"], "--workers: must be >= 1"),
     (["make-reference", "--cases", "bogus"], "no case named bogus"),
-    (["compare", "--fmu", "{f}/none.fmu", "--out", "{f}/c"], "needs two --fmu or more"),
+    (["compare", "--fmu", "{f}/none.fmu", "--out", "{f}/c"], "needs two models or more"),
     (["compare", "--fmu", "{f}/none.fmu", "--fmu", "{f}/no.fmu", "--out", "{f}/c"], "no FMU at"),
     (
         ["compare", "--fmu", "{f}/some.csv", "--fmu", "{f}/some.csv", "--out", "{f}/c"],

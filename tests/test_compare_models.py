@@ -30,12 +30,9 @@ def test_the_default_grid_spans_what_decides_the_answer():
     assert len(specs) == 510 and len(DEFAULT_SEEDS) >= 10
     soft = next(s for s in specs if s.variant == "soft")
     assert dict(soft.overrides) == {"k_f": 1e5, "k_r": 2e5, "m_s": 1e4}
-    quick = default_cells(quick=True)
-    assert len(quick) < len(cells) / 3 and {c.variant for c in quick} == {
-        "base",
-        "soft",
-        "h_s 2.5 m",
-    }
+    quick = default_cells(quick=True)  # the stiff suspension too: where the quarter car is off
+    assert len(quick) < len(cells) / 3
+    assert {c.variant for c in quick} == {"base", "soft", "stiff", "h_s 2.5 m"}
 
 
 #: Four models of three FMUs: a quarter car on the truck's and on rigid-body loads, the textbook
@@ -98,7 +95,7 @@ def test_compare_end_to_end_answers_future_work_5(tiny):
     assert "| QuarterCar | FAIL |" in report
     assert (out / "validation" / "QuarterCar_static_loads_rigid" / "report.html").is_file()
     assert (out / "report.html").stat().st_size > 5000
-    for figure in ("fig_A4_L_p95", "fig_answer", "fig_exponents", "fig_F4_p95_rl"):
+    for figure in ("fig_A4_L_p95_N4", "fig_answer", "fig_exponents", "fig_F4_p95_rl"):
         assert (out / "figures" / f"{figure}.png").stat().st_size > 20_000, figure
 
 
@@ -231,6 +228,20 @@ def test_weigh_in_motion_loads_per_cell_carry_each_run(vehicle_fmus, tmp_path):
         cell = ours[ours.crossfall_pct == row.crossfall_pct]
         assert cell.mean_fl.to_numpy() == pytest.approx(row.Fz_given_fl, rel=2e-3)
         assert cell.mean_rr.to_numpy() == pytest.approx(row.Fz_given_rr, rel=2e-3)
+    by_name = tmp_path / "named.csv"  # one row for every cell, a code by its name
+    by_name.write_text("static_loads,Fz_given_fl\nrigid,31000\n")
+    named = run_harness(
+        "compare", "--fmu", quarter, "--per-cell", by_name, "--fmu", truck, *TINY,
+        "--length", "100", "--out", tmp_path / "o3", "--no-validation", "--no-progress",
+        timeout=300,
+    )  # fmt: skip
+    assert named.returncode == 0, named.stderr[-2000:]
+    runs = pd.read_csv(tmp_path / "o3" / "results.csv")
+    assert (
+        runs[runs.model.str.startswith("QuarterCar (")]
+        .overrides.str.contains('"static_loads": 2.0')
+        .all()
+    )
     loads.iloc[:1].to_csv(table, index=False)  # no row for 5 %
     again = run_harness(
         "compare", "--fmu", quarter, *given, "--fmu", truck, *TINY, "--out", tmp_path / "o2"
@@ -245,11 +256,20 @@ def test_weigh_in_motion_loads_per_cell_carry_each_run(vehicle_fmus, tmp_path):
         (("--with", "static_loads"), "expected NAME=VALUE"),
         (("--with", "no_such=1"), "has no parameter named no_such"),
         (("--with", "speed=20"), "'speed' has its own option"),
+        (("--with", "half_car=textbook"), "has no parameter named half_car"),
         (("--per-cell", "missing.csv"), "not a readable CSV"),
+        (("--per-cell", "{two_rows}"), "without cell columns"),
+        (("--per-cell", "{speed}"), "column 'speed' is set by the grid (--speeds)"),
+        (("--with", "k_f=3e5", "--variants", "base,soft"), "which the grid's set-up 'soft' varies"),
+        (("--tolerance", "inf"), "--tolerance inf: must be a number > 0"),
     ],
 )
 def test_a_models_bad_settings_are_refused_before_any_run(vehicle_fmus, tmp_path, options, words):
     quarter, truck = vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]
+    files = {"two_rows": "Fz_given_fl\n30000\n31000\n", "speed": "crossfall_pct,speed\n0,20\n"}
+    for name, text in files.items():
+        (tmp_path / f"{name}.csv").write_text(text)
+    options = [o.format(**{n: tmp_path / f"{n}.csv" for n in files}) for o in options]
     done = run_harness(
         "compare", "--fmu", quarter, *options, "--fmu", truck, *TINY, "--out", tmp_path / "o"
     )

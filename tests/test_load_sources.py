@@ -94,22 +94,20 @@ def test_the_roll_model_follows_the_trucks_load_changes_with_road_geometry():
     assert curvature < 0 and ours[0, 1] - ours[1, 1] == pytest.approx(curvature, rel=1e-9)
 
 
-@pytest.mark.parametrize("source", ["quasi_static", "rigid"])
-def test_with_rigid_springs_and_tyres_the_roll_model_transfers_the_rigid_bodys_moment(source):
+def test_with_rigid_springs_and_tyres_the_roll_model_transfers_the_rigid_bodys_moment():
     """As every roll stiffness grows without bound nothing rolls, and the tyres of both axles
     together react the whole overturning moment of a rigid vehicle on the slope:
     sum_i T_i (F_L - F_R)_i = m_s (h_s g sin psi + e g cos psi) + sum_i m_u,i h_u,i g sin psi."""
     stiff = {name: 1e4 * DEFAULTS[name] for name in ("k_f", "k_r", "k_t_f", "k_t_r")}
     values = _values(stiff, crossfall=0.05, eccentricity=0.12)
-    code = load_sources.SOURCES.index(source)
-    loads = np.array(load_sources.closed_form_response(values, code)[0])
+    loads = _quasi_static(values)
     psi, g = math.atan(0.05), values["g"]
     moment = values["m_s"] * g * (values["h_s"] * math.sin(psi) + 0.12 * math.cos(psi))
     moment += sum(values[f"m_u{a}"] * values[f"h_u_{a}"] * g * math.sin(psi) for a in "fr")
     ours = sum(
         values[f"track_{a}"] / 2 * (loads[k] - loads[k + 1]) for a, k in (("f", 0), ("r", 2))
     )
-    assert ours == pytest.approx(moment, rel=2e-4 if source == "quasi_static" else 1e-12)
+    assert ours == pytest.approx(moment, rel=2e-4)
 
 
 @pytest.mark.parametrize("source", ["quasi_static", "rigid", "level"])
@@ -151,7 +149,7 @@ def test_a_quarter_car_stands_on_the_given_loads():
 # ----- the FMUs: pythonfmu and native, on every source --------------------------------------
 TWINS = {"QuarterCar": "QuarterCarNative", "PitchPlane": "PitchPlaneNative"}
 VARIANTS = [("QuarterCar", {"static_loads": float(k)}) for k in range(len(load_sources.SOURCES))]
-VARIANTS += [("PitchPlane", {"static_loads": float(k)}) for k in (1, 2, 4)]
+VARIANTS += [("PitchPlane", {"static_loads": float(k)}) for k in (1, 2, 3, 4)]
 VARIANTS += [
     ("PitchPlane", {"half_car": 1.0}),
     ("PitchPlane", {"half_car": 1.0, "static_loads": 1.0}),
@@ -196,6 +194,7 @@ BAD_CHOICES = [
     ("source NaN", {"static_loads": math.nan}),
     ("a given load of 0 N", {"static_loads": 4.0, "Fz_given_rl": 0.0}),
     ("quasi-static roll over", {"static_loads": 1.0, "h_s": 5.0, "k_f": 1e3}),
+    ("an axle rolls over on its tyres", {"static_loads": 1.0, "k_t_f": 100.0, "k_f": 100.0}),
     ("half car 2", {"half_car": 2.0}),
 ]
 

@@ -15,7 +15,6 @@ from harness.model_compare.table import (
     CRITERIA,
     compared_criteria,
     comparison_table,
-    paired_interval,
     spread_known,
     two_significant,
 )
@@ -47,27 +46,49 @@ def row_of(table: pd.DataFrame, model: str, criterion: str = "A4_L_p95") -> pd.S
 
 
 # ----- the interval ---------------------------------------------------------------------------
+def _interval_of(differences: list[float], criterion: str = "pd_A4_p95") -> pd.Series:
+    """comparison_table's row for a model whose per-seed difference from the baseline is each
+    of differences (a pd_ criterion: the differences are in points, value minus baseline)."""
+    base = [50.0 + 3.0 * k for k in range(len(differences))]  # roads differ from each other
+    results = synthetic(
+        {"m": [b + d for b, d in zip(base, differences)], "base": base}, criterion=criterion
+    )
+    return row_of(comparison_table(results, baseline="base"), "m", criterion)
+
+
 def test_the_paired_interval_is_mean_plus_minus_t_times_the_standard_error():
     """n = 3: d = 1, 2, 3, mean 2, s = 1: 2 +- 4.302653 / sqrt(3). n = 10: mean 0.25, the
     squares of the deviations sum to 0.425, s = sqrt(0.425 / 9): 0.25 +- 2.262157 s / sqrt(10)."""
-    mean, low, high = paired_interval([1.0, 2.0, 3.0])
-    assert mean == pytest.approx(2.0)
-    assert low == pytest.approx(2.0 - T_2 / math.sqrt(3), rel=1e-6)
-    assert high == pytest.approx(2.0 + T_2 / math.sqrt(3), rel=1e-6)
-    ten = [0.3, -0.1, 0.5, 0.2, 0.4, 0.0, 0.6, 0.1, 0.3, 0.2]
-    mean, low, high = paired_interval(np.array(ten))
+    row = _interval_of([1.0, 2.0, 3.0])
+    assert row.difference == pytest.approx(2.0)
+    assert row.ci_low == pytest.approx(2.0 - T_2 / math.sqrt(3), rel=1e-6)
+    assert row.ci_high == pytest.approx(2.0 + T_2 / math.sqrt(3), rel=1e-6)
+    assert row.seeds == 3 and not row.differs and row.verdict == "within 4.5 points"
+    row = _interval_of([0.3, -0.1, 0.5, 0.2, 0.4, 0.0, 0.6, 0.1, 0.3, 0.2])
     half = T_9 * math.sqrt(0.425 / 9) / math.sqrt(10)
-    assert mean == pytest.approx(0.25)
-    assert (low, high) == (pytest.approx(0.25 - half, rel=1e-6), pytest.approx(0.25 + half))
-    assert low > 0  # this one excludes 0
+    assert row.difference == pytest.approx(0.25)
+    assert (row.ci_low, row.ci_high) == (
+        pytest.approx(0.25 - half, rel=1e-6),
+        pytest.approx(0.25 + half, rel=1e-6),
+    )
+    assert row.ci_low > 0  # this one excludes 0
 
 
 def test_identical_differences_have_a_zero_width_interval_and_one_seed_none():
-    assert paired_interval([1.5, 1.5, 1.5]) == (1.5, 1.5, 1.5)
-    mean, low, high = paired_interval([0.7])
-    assert mean == 0.7 and math.isnan(low) and math.isnan(high)
-    with pytest.raises(ValueError, match="no paired differences"):
-        paired_interval([])
+    row = _interval_of([1.5, 1.5, 1.5])
+    assert (row.ci_low, row.ci_high) == (pytest.approx(1.5), pytest.approx(1.5))
+    row = _interval_of([0.7])
+    assert row.difference == pytest.approx(0.7) and math.isnan(row.ci_low)
+    assert row.verdict == "untested (one seed)" and pd.isna(row.differs)
+
+
+def test_a_pair_without_a_relative_difference_leaves_the_row_undefined():
+    """A baseline of 0 on one road has no relative difference: the interval is not computed on
+    the other seeds as if they were all (n would be wrong), and the verdict says why."""
+    results = synthetic({"m": [1.0, 1.1, 1.2, 1.3], "base": [0.0, 1.0, 1.1, 1.2]})
+    row = row_of(comparison_table(results, baseline="base"), "m")
+    assert math.isnan(row.ci_low) and pd.isna(row.differs)
+    assert row.verdict == "undefined (a baseline value is 0 or missing)"
 
 
 def test_bounds_are_said_to_two_significant_figures():

@@ -290,7 +290,7 @@ def _choices(spec) -> str:
     """The C string naming a parameter's codes as ParameterSpec.code_problem does, or NULL."""
     if not spec.choices:
         return "NULL"
-    return _c_string(", ".join(f"{k} ({name})" for k, name in enumerate(spec.choices)))
+    return _c_string(spec.codes_named())
 
 
 def stepping_constants(max_abs_crossfall: float, tyre_force_slots: list[int]) -> str:

@@ -63,7 +63,7 @@ from truck9dof_lib.load_sources import (  # noqa: E402
     QUASI_STATIC_UNSTABLE,
     SOURCES,
     closed_form_response,
-    roll_denominator,
+    quasi_static_margin,
     static_load_response,
 )
 from vehicle_fmi.mechanical import first_order_blocks, second_order_builder  # noqa: E402
@@ -124,12 +124,12 @@ typedef struct {{
 class ClosedFormStatics:
     """The other sources of the static loads (truck9dof_lib.load_sources, closed_form_response):
     for each, a C function <source>_loads(p, loads, per_geometry) generated from the closed form
-    on sympy symbols, and the quasi-static roll model's net roll stiffness (roll_denominator),
-    whose sign decides whether it has a rest state."""
+    on sympy symbols, and the quasi-static roll model's margin (quasi_static_margin), whose
+    sign decides whether it has a rest state."""
 
     where = "truck9dof_lib/load_sources.py, closed_form_response"
 
-    def __init__(self, p: list, values: dict) -> None:
+    def __init__(self, values: dict) -> None:
         self.sources = [k for k in range(len(SOURCES)) if k != load_sources.TRUCK]
         self.entries = {}
         for source in self.sources:
@@ -141,9 +141,9 @@ class ClosedFormStatics:
                 for k, e in enumerate(row)
             ]
             self.entries[source] = entries
-        self.denominator = [("*out", sympy.sympify(roll_denominator(values)))]
+        self.margin = [("*out", sympy.sympify(quasi_static_margin(values, sympy)))]
         self.reduced = {k: generate._cse(e for _, e in v) for k, v in self.entries.items()}
-        self.reduced_denominator = generate._cse([self.denominator[0][1]])
+        self.reduced_margin = generate._cse([self.margin[0][1]])
 
     def c_text(self) -> str:
         functions = [
@@ -156,11 +156,11 @@ class ClosedFormStatics:
             )
             for k in self.sources
         ]
-        denominator = generate.c_function(
-            "static void quasi_static_roll_denominator(const double *p, double *out)",
-            self.denominator,
+        margin = generate.c_function(
+            "static void quasi_static_margin(const double *p, double *out)",
+            self.margin,
             [],
-            self.reduced_denominator,
+            self.reduced_margin,
         )
         codes = "\n".join(f"#define SOURCE_{name.upper()} {k}" for k, name in enumerate(SOURCES))
         return f"""/* ----- the other sources of the static loads ---------------------------------
@@ -172,16 +172,17 @@ static const char QUASI_STATIC_UNSTABLE[] = {generate._c_string(QUASI_STATIC_UNS
 
 {chr(10).join(functions)}
 
-/* The quasi-static roll model's net roll stiffness [N m/rad]: a rest state only where > 0. */
-{denominator}"""
+/* The quasi-static roll model's margin, min(D_f, D_r, R) [N m/rad]: a rest state only where > 0
+ * (load_sources.quasi_static_margin). */
+{margin}"""
 
     def evaluate(self, p: np.ndarray, source: int) -> StaticTyreResponse:
         """The loads and their change per unit geometry as <source>_loads computes them."""
         flat = generate._evaluator("p", self.reduced[source])(p)
         return StaticTyreResponse(flat[:4], flat[4:].reshape(4, generate.N_GEO))
 
-    def roll_denominator(self, p: np.ndarray) -> float:
-        return float(generate._evaluator("p", self.reduced_denominator)(p)[0])
+    def quasi_static_margin(self, p: np.ndarray) -> float:
+        return float(generate._evaluator("p", self.reduced_margin)(p)[0])
 
 
 def _matrix(block: np.ndarray) -> sympy.Matrix:
@@ -220,7 +221,7 @@ class MechanicalStages:
         self.entries = generate.block_entries(self.blocks)
         self.reduced = generate._cse(e for _, e in self.entries)
         self.statics = TruckStatics()
-        self.closed_forms = ClosedFormStatics(p, values)
+        self.closed_forms = ClosedFormStatics(values)
 
     def shapes(self) -> dict[str, tuple[int, int]]:
         return {name: matrix.shape for name, matrix in self.blocks.items()}
@@ -257,10 +258,10 @@ def check_against_python(stages: MechanicalStages, values: dict) -> None:
     generate._compare(vars(statics), expected, stages.model, where)
     if source == load_sources.QUASI_STATIC:
         p = np.array([values[spec.name] for spec in stages.specs])
-        denominator = roll_denominator(values)
-        if abs(stages.closed_forms.roll_denominator(p) - denominator) > 1e-9 * abs(denominator):
+        margin = quasi_static_margin(values)
+        if abs(stages.closed_forms.quasi_static_margin(p) - margin) > 1e-9 * abs(margin):
             raise ValueError(
-                f"the generated roll_denominator of {stages.model} differs from Python"
+                f"the generated quasi_static_margin of {stages.model} differs from Python"
             )
     if np.any(ours.pop("c") != 0.0):
         raise ValueError(

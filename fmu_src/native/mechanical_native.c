@@ -116,9 +116,9 @@ static int static_loads(const double *p, double *loads, double *per_geometry, ch
     switch ((int)p[STATIC_LOADS]) {
     case SOURCE_TRUCK: return truck_static_loads(p, loads, per_geometry, error, size);
     case SOURCE_QUASI_STATIC: {
-        double denominator;
-        quasi_static_roll_denominator(p, &denominator);
-        if (!(denominator > 0.0)) {
+        double margin;
+        quasi_static_margin(p, &margin);
+        if (!(margin > 0.0)) {
             size_t used = error_kind(error, PARAMETER_ERROR);
             snprintf(error + used, size - used, "%s", QUASI_STATIC_UNSTABLE);
             return -1;

@@ -114,15 +114,31 @@ def roll_terms(values: Mapping[str, float]) -> list[dict]:
     return terms
 
 
-def roll_denominator(values: Mapping[str, float]):
-    """sum_i K_s,i (K_t,i - d_i W_s,i) / D_i - sum_i h'_i W_s,i, D_i = K_t,i + K_s,i - d_i W_s,i:
-    the net roll stiffness of the body about its roll centres, its axles rolling on their tyres
-    [N m/rad]. The quasi-static roll model has a rest state only where it is > 0."""
-    total = 0.0
-    for t in roll_terms(values):
-        denominator = t["K_t"] + t["K_s"] - t["axle_gravity"]
-        total += t["K_s"] * (t["K_t"] - t["axle_gravity"]) / denominator - t["body_gravity"]
-    return total
+def quasi_static_margin(values: Mapping[str, float], functions=math):
+    """min(D_f, D_r, R) [N m/rad]: the quasi-static roll model has a rest state only where it is
+    > 0. D_i = K_t,i + K_s,i - d_i W_s,i is the net roll stiffness of axle i on its tyres and
+    R = sum_i K_s,i (K_t,i - d_i W_s,i) / D_i - sum_i h'_i W_s,i that of the body on its
+    suspension and tyres. functions: math for numbers, sympy for symbols (then a Min, which
+    the generated C evaluates with fmin: where a D_i is 0, R is no number and fmin takes 0)."""
+    terms = roll_terms(values)
+    axles = _axle_stiffnesses(terms)
+    if functions is math and min(axles) <= 0.0:
+        return min(axles)  # R would divide by it
+    body = _body_stiffness(terms, axles)
+    return min(*axles, body) if functions is math else functions.Min(*axles, body)
+
+
+def _axle_stiffnesses(terms: list[dict]) -> list:
+    """D_i = K_t,i + K_s,i - d_i W_s,i of each axle [N m/rad]."""
+    return [t["K_t"] + t["K_s"] - t["axle_gravity"] for t in terms]
+
+
+def _body_stiffness(terms: list[dict], axles: list):
+    """R = sum_i K_s,i (K_t,i - d_i W_s,i) / D_i - sum_i h'_i W_s,i [N m/rad]."""
+    return sum(
+        t["K_s"] * (t["K_t"] - t["axle_gravity"]) / d - t["body_gravity"]
+        for t, d in zip(terms, axles)
+    )
 
 
 def quasi_static_loads(values: Mapping[str, float], lateral: Sequence, normal: Sequence) -> list:
@@ -131,9 +147,10 @@ def quasi_static_loads(values: Mapping[str, float], lateral: Sequence, normal: S
 
     Axle i rolls by theta_u,i = (K_s,i theta - M_i) / D_i, M_i = h_rc,i m_s s_i a_b +
     h_u,i m_u,i a_i the overturning moment its roll centre and its own mass bring; the body by
-    theta = -(m_s (a_b sum_i s_i h'_i + e n_b) + sum_i K_s,i M_i / D_i) / roll_denominator; the
-    tyres of axle i carry half its vertical load m_s s_i n_b + m_u,i n_i each, plus and minus
-    k_t,i T_i theta_u,i (F_L - F_R = -2 k_t T theta_u: roll + = right side down)."""
+    theta = -(m_s (a_b sum_i s_i h'_i + e n_b) + sum_i K_s,i M_i / D_i) / R (R, D_i:
+    quasi_static_margin); the tyres of axle i carry half its vertical load m_s s_i n_b +
+    m_u,i n_i each, plus and minus k_t,i T_i theta_u,i (F_L - F_R = -2 k_t T theta_u: roll + =
+    right side down)."""
     shares, a_body, n_body = _body(values, lateral, normal)
     terms = roll_terms(values)
     moments = [
@@ -141,13 +158,13 @@ def quasi_static_loads(values: Mapping[str, float], lateral: Sequence, normal: S
         + values[f"h_u_{axle}"] * values[f"m_u{axle}"] * lateral[i]
         for i, (axle, share) in enumerate(zip("fr", shares))
     ]
-    denominators = [t["K_t"] + t["K_s"] - t["axle_gravity"] for t in terms]
+    denominators = _axle_stiffnesses(terms)
     lever = sum(
         share * (values["h_s"] - values[f"h_rc_{axle}"]) for axle, share in zip("fr", shares)
     )
     body_moment = values["m_s"] * (a_body * lever + values["eccentricity"] * n_body)
     body_moment += sum(t["K_s"] * m / d for t, m, d in zip(terms, moments, denominators))
-    roll = -body_moment / roll_denominator(values)
+    roll = -body_moment / _body_stiffness(terms, denominators)
     loads = []
     for i, axle in enumerate("fr"):
         axle_roll = (terms[i]["K_s"] * roll - moments[i]) / denominators[i]
@@ -200,7 +217,7 @@ def static_load_response(
     source = int(values["static_loads"])
     if source == TRUCK:
         return static_tyre_response(values)
-    if source == QUASI_STATIC and not roll_denominator(values) > 0.0:
+    if source == QUASI_STATIC and not quasi_static_margin(values) > 0.0:
         raise ParameterError(QUASI_STATIC_UNSTABLE)
     loads, per_geometry = closed_form_response(values, source)
     return np.array(loads, float), np.array(per_geometry, float)

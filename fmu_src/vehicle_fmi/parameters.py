@@ -56,8 +56,12 @@ class ParameterSpec:
             math.isfinite(value) and value == int(value) and 0 <= value < len(self.choices)
         ):
             return ""
-        names = ", ".join(f"{k} ({name})" for k, name in enumerate(self.choices))
-        return f"parameter '{self.name}' = {value} is not one of {names}"
+        return f"parameter '{self.name}' = {value} is not one of {self.codes_named()}"
+
+    def codes_named(self) -> str:
+        """The codes in the refusal's words: "0 (truck), 1 (quasi_static)" (the native build's
+        message is made of it too)."""
+        return ", ".join(f"{k} ({name})" for k, name in enumerate(self.choices))
 
 
 def codes_text(choices: tuple[str, ...]) -> str:

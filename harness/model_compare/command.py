@@ -11,6 +11,7 @@ its vehicle file and settings of its own (models.py), so one FMU on two load sou
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -45,7 +46,15 @@ from .grid import (
     describe_grid,
     product_cells,
 )
-from .models import Model, ModelAction, ModelArguments, label_models, parse_settings, read_per_cell
+from .models import (
+    CELL_KEYS,
+    Model,
+    ModelAction,
+    ModelArguments,
+    label_models,
+    parse_settings,
+    read_per_cell,
+)
 from .report import DEFAULT_TOLERANCE, future_work_5, report_files
 from .table import ONE_SEED, comparison_table
 from .validation import validate_models
@@ -174,6 +183,24 @@ def _check_loadable_together(models: list[Model]) -> None:
             )
 
 
+def _check_no_variant_is_overridden(cells: list, overrides: dict, models: list[Model]) -> None:
+    """Refuse --set, --with or --per-cell values of a parameter the grid's set-ups vary: the
+    cells would carry a set-up's name but not its values."""
+    given = [("--set", set(overrides))]
+    for model in models:
+        own = set(model.settings)
+        if model.per_cell is not None:
+            own |= {c for c in model.per_cell.columns if c not in CELL_KEYS}
+        given.append((f"{model.label}'s --with/--per-cell", own))
+    for variant in dict.fromkeys(cell.variant for cell in cells):
+        for where, names in given:
+            if clash := sorted(set(VARIANTS[variant]) & names):
+                raise UsageError(
+                    f"{where} sets {', '.join(clash)}, which the grid's set-up {variant!r} varies"
+                    " (grid.VARIANTS); choose the set-ups with --variants (e.g. base)"
+                )
+
+
 def _python_modules_share_names(runner: FmuRunner) -> bool:
     """A pythonfmu FMU not built by build.py: its modules are named as in its sources."""
     resources = Path(runner.unzip_dir) / "resources"
@@ -190,7 +217,9 @@ def _models(arguments: list[ModelArguments]) -> list[Model]:
             settings, words = parse_settings(runner, given.settings, GRID_OPTIONS)
         except RunInputError as error:
             raise UsageError(f"--with for {given.fmu}: {error}") from None
-        table = None if given.per_cell is None else read_per_cell(given.per_cell, runner)
+        table = (
+            None if given.per_cell is None else read_per_cell(given.per_cell, runner, GRID_OPTIONS)
+        )
         models.append(Model(runner, settings, words, table, given.per_cell))
     label_models(models)
     return models
@@ -225,8 +254,8 @@ def run(args: argparse.Namespace) -> int:
     arguments = args.models or list(DEFAULT_MODELS)
     if len(arguments) < 2:
         raise UsageError("compare needs two models or more (the last --fmu is the baseline)")
-    if not args.tolerance > 0:
-        raise UsageError(f"--tolerance {args.tolerance:g}: must be > 0 (% and points)")
+    if not (math.isfinite(args.tolerance) and args.tolerance > 0):
+        raise UsageError(f"--tolerance {args.tolerance:g}: must be a number > 0 (% and points)")
     models = _models(arguments)  # contract (or vehicle file beside the FMU) checked here
     _check_loadable_together(models)
     overrides = parse_overrides(args.set, GRID_OPTIONS)
@@ -240,16 +269,17 @@ def run(args: argparse.Namespace) -> int:
         grid_specs = compare_specs(cells, seeds, overrides, args.relation, args.length, geometry)
     except ValueError as error:
         raise UsageError(str(error)) from error
+    _check_no_variant_is_overridden(cells, overrides, models)
     runs = {}
+    varied = {name for cell in cells for name in VARIANTS[cell.variant]}
     for model in models:
         specs = model.specs(grid_specs)
         try:
             model.runner.check_parameters({k: v for spec in specs for k, v in spec.overrides})
             check_setups(model.runner, specs)
         except (RunInputError, FmuSetupError) as error:
-            hint = (
-                " (--variants base runs Table C.1's set-up only)" if args.variants is None else ""
-            )
+            about_variants = any(f"named {name}" in str(error) for name in varied)
+            hint = " (--variants base runs Table C.1's set-up only)" if about_variants else ""
             raise UsageError(f"{model.label}: {error}{hint}") from None
         runs[model.label] = specs
     if len(seeds) < 2:

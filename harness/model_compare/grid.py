@@ -53,7 +53,7 @@ def default_cells(variants: Sequence[str] = tuple(VARIANTS), quick: bool = False
     crossfalls = (0.0, 5.0) if quick else tuple(float(c) for c in (0, 2, 5))
     base_iris = (SLICE_IRI, ROUGH_IRI) if quick else BASE_IRIS
     speeds = (40.0, 120.0) if quick else SLICE_SPEEDS_KMH
-    others = ("soft", "h_s 2.5 m") if quick else tuple(v for v in VARIANTS if v != "base")
+    others = ("soft", "stiff", "h_s 2.5 m") if quick else tuple(v for v in VARIANTS if v != "base")
     cells = []
     if "base" in variants:
         cells += [Cell("base", STUDY_SPEED_KMH, i, c) for i in base_iris for c in crossfalls]
@@ -125,7 +125,7 @@ def describe_grid(cells: Sequence[Cell], seeds: Sequence[int]) -> str:
         for name in variants
     )
     return (
-        f"{len(set(cells))} cells on {len(seeds)} road seeds: speeds"
+        f"{len(set(cells))} cells on {len(seeds)} road seed{'s' if len(seeds) > 1 else ''}: speeds"
         f" {', '.join(f'{v:g}' for v in speeds)} km/h, IRI {', '.join(f'{i:g}' for i in iris)}"
         f" m/km, crossfall {', '.join(f'{c:g}' for c in crossfalls)} %, set-ups {spans}"
     )

@@ -21,7 +21,7 @@ import pandas as pd
 
 from ..cli_common import UsageError
 from ..runs.run import RunSpec
-from ..vehicles.fmu_runner import FmuRunner
+from ..vehicles.fmu_runner import FmuRunner, RunInputError
 
 #: How the project's FMUs name the codes of a parameter that picks a variant
 #: (vehicle_fmi.parameters.codes_text).
@@ -120,6 +120,7 @@ def parse_settings(runner: FmuRunner, items: list[str], grid_options: dict[str, 
             raise UsageError(f"--with {item!r}: '{name}' has its own option, {grid_options[name]}")
         if name in values:
             raise UsageError(f"--with {name} is given twice for {runner.path.name}")
+        runner.check_parameters({name: 0.0})  # the name first: then what its value may be
         codes = choice_codes(runner, name)
         if text in codes:
             values[name] = float(codes[text])
@@ -136,32 +137,47 @@ def parse_settings(runner: FmuRunner, items: list[str], grid_options: dict[str, 
     return values, words
 
 
-def read_per_cell(path: Path, runner: FmuRunner) -> pd.DataFrame:
-    """A --per-cell table: key columns among CELL_KEYS, the others FMU parameters (numbers)."""
+def read_per_cell(path: Path, runner: FmuRunner, grid_options: dict[str, str]) -> pd.DataFrame:
+    """A --per-cell table: key columns among CELL_KEYS (none: one row for every cell), the
+    others FMU parameters (numbers, or a code's name where the FMU names its codes)."""
+    where = f"--per-cell {path}"
     try:
         table = pd.read_csv(path)
     except (OSError, ValueError, pd.errors.ParserError) as error:
-        raise UsageError(f"--per-cell {path}: not a readable CSV ({error})") from None
+        raise UsageError(f"{where}: not a readable CSV ({error})") from None
     keys = [c for c in table.columns if c in CELL_KEYS]
     parameters = [c for c in table.columns if c not in CELL_KEYS]
     if table.empty or not parameters:
         raise UsageError(
-            f"--per-cell {path}: needs rows, and columns of FMU parameters beside the cell's"
+            f"{where}: needs rows, and columns of FMU parameters beside the cell's"
             f" ({', '.join(CELL_KEYS)})"
+        )
+    if clash := [c for c in parameters if c in grid_options]:
+        raise UsageError(
+            f"{where}: column {clash[0]!r} is set by the grid ({grid_options[clash[0]]});"
+            f" key the rows by {', '.join(CELL_KEYS)} instead"
         )
     try:
         runner.check_parameters({name: 0.0 for name in parameters})
-    except Exception as error:
-        raise UsageError(f"--per-cell {path}: {error}") from None
+    except RunInputError as error:
+        raise UsageError(f"{where}: {error}") from None
+    for name in parameters:  # a code's name -> its code
+        codes = choice_codes(runner, name)
+        table[name] = table[name].map(lambda v, codes=codes: codes.get(str(v).strip(), v))
     numbers = table[[c for c in table.columns if c != "variant"]].apply(
         pd.to_numeric, errors="coerce"
     )
     bad = numbers.isna() | ~numbers.apply(lambda c: c.map(math.isfinite))
     if bad.any().any():
         row, column = next((r, c) for c in bad.columns for r in bad.index if bad.at[r, c])
-        raise UsageError(f"--per-cell {path}: row {row + 2}, column {column}: not a finite number")
-    if table.duplicated(subset=keys).any():
-        raise UsageError(f"--per-cell {path}: two rows for one cell ({', '.join(keys)})")
+        raise UsageError(f"{where}: row {row + 2}, column {column}: not a finite number")
+    if table.duplicated(subset=keys).any() if keys else len(table) > 1:
+        raise UsageError(
+            f"{where}: two rows for one cell ({', '.join(keys)})"
+            if keys
+            else f"{where}: without cell columns ({', '.join(CELL_KEYS)}) it holds one row,"
+            " for every cell"
+        )
     table[numbers.columns] = numbers
     return table
 

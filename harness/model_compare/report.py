@@ -18,15 +18,20 @@ from ..atomic_file import save_figure_atomically  # noqa: E402
 from ..markdown import markdown_table, markdown_to_html  # noqa: E402
 from ..runs.criteria import EXPONENTS  # noqa: E402
 from .grid import VARIANTS  # noqa: E402
-from .table import CELL, ONE_SEED, spread_known  # noqa: E402
+from .table import CELL, ONE_SEED, interval_bound, spread_known  # noqa: E402
 
-#: The two criteria Future Work 5 is about: the low side's damage, and the left/right split.
-DAMAGE, SPLIT = "A4_L_p95", "pd_A4_p95"
+#: The two criteria Future Work 5 is about: the low side's damage (in N^4, so that a model is
+#: not normalised by loads of its own, e.g. given ones), and the left/right split.
+DAMAGE, SPLIT = "A4_L_p95_N4", "pd_A4_p95"
 #: Damage per pass of the low side's path (the fourth-power law's own quantity), and per axle.
 PER_PASS, FRONT_AXLE, REAR_AXLE = "F4_L_mean", "F4_p95_fl", "F4_p95_rl"
-KEY_CRITERIA = (DAMAGE, SPLIT, "A4_R_p95", PER_PASS, FRONT_AXLE, REAR_AXLE, "dlc_fl")
+KEY_CRITERIA = (DAMAGE, SPLIT, "A4_R_p95_N4", PER_PASS, FRONT_AXLE, REAR_AXLE, "dlc_fl")
+#: The per-axle damage, reported beside the answer: path aggregates can hide axles that err
+#: in opposite directions.
+PER_AXLE = tuple(f"F4_p95_{tyre}" for tyre in ("fl", "fr", "rl", "rr"))
 NAMES = {
     DAMAGE: "left-side p95 fourth-power aggregate force",
+    "A4_R_p95_N4": "right-side p95 fourth-power aggregate force",
     SPLIT: "left/right difference of the p95 fourth-power aggregate force",
 }
 #: How close counts as an answer, in % (A4_L_p95) and points (pd_A4_p95): a choice of the
@@ -86,10 +91,9 @@ def _interval(row: pd.Series) -> str:
 
 
 def _bound(rows: pd.DataFrame) -> pd.Series:
-    """How far each difference may be at 95 %: the larger end of its interval in magnitude (the
-    difference itself with one seed)."""
-    ends = np.maximum(rows.ci_low.abs(), rows.ci_high.abs())
-    return ends.where(ends.notna(), rows.difference.abs())
+    """How far each difference may be at 95 %: the larger end of its interval in magnitude
+    (NaN without an interval: one seed, or an undefined pair)."""
+    return pd.Series(interval_bound(rows.ci_low, rows.ci_high), index=rows.index)
 
 
 def four_wheels(table: pd.DataFrame) -> bool:
@@ -100,20 +104,15 @@ def four_wheels(table: pd.DataFrame) -> bool:
 @dataclass(frozen=True)
 class Answer:
     """Whether one model answers Future Work 5 on the grid. A cell answers where the 95 %
-    interval of the difference lies within the tolerance on both criteria; it fails where, on
+    interval of the difference lies within the tolerance on both criteria; it is off where, on
     either, the whole interval lies beyond the tolerance (the model is off by more, at 95 %);
-    otherwise it is undecided (the interval is wider than the tolerance allows to tell: more
-    seeds would)."""
+    otherwise, or without an interval (one seed), it is undecided: more seeds would tell."""
 
     model: str
     cells: int
     failing: pd.DataFrame  # CELL rows where it is off by more than the tolerance
-    undecided: pd.DataFrame  # CELL rows where the interval straddles the tolerance
-    worst: dict  # criterion -> its row with the largest bound
-
-    @property
-    def yes(self) -> bool:
-        return self.failing.empty and self.undecided.empty
+    undecided: pd.DataFrame  # CELL rows where the interval straddles the tolerance, or is none
+    worst: dict  # criterion -> its row with the largest difference
 
     @property
     def answering(self) -> int:
@@ -122,17 +121,36 @@ class Answer:
 
 def answer(table: pd.DataFrame, model: str, tolerance: float) -> Answer:
     rows = table[(table.model == model) & table.criterion.isin([DAMAGE, SPLIT])].copy()
-    rows["bound"] = _bound(rows)
+    far = _bound(rows)
     near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
-    straddles_zero = (rows.ci_low <= 0) & (rows.ci_high >= 0)
-    near = near.where(~straddles_zero, 0.0).where(rows.ci_low.notna(), rows.difference.abs())
-    rows["beyond"] = near > tolerance  # the whole interval is beyond the tolerance
-    rows["outside"] = rows.bound > tolerance
-    cells = rows.groupby(CELL, sort=False).agg(beyond=("beyond", "any"), outside=("outside", "any"))
-    worst = {c: rows.loc[rows[rows.criterion == c].bound.idxmax()] for c in (DAMAGE, SPLIT)}
-    failing = cells[cells.beyond].index.to_frame(index=False)
-    undecided = cells[cells.outside & ~cells.beyond].index.to_frame(index=False)
+    near = near.where(~((rows.ci_low <= 0) & (rows.ci_high >= 0)), 0.0)
+    rows["off"] = near > tolerance  # the whole interval beyond the tolerance (False if none)
+    rows["inside"] = far <= tolerance  # the whole interval within it (False if none)
+    cells = rows.groupby(CELL, sort=False).agg(off=("off", "any"), inside=("inside", "all"))
+    worst = {
+        c: rows.loc[rows[rows.criterion == c].difference.abs().idxmax()] for c in (DAMAGE, SPLIT)
+    }
+    failing = cells[cells.off].index.to_frame(index=False)
+    undecided = cells[~cells.off & ~cells.inside].index.to_frame(index=False)
     return Answer(model, len(cells), failing, undecided, worst)
+
+
+def per_axle(table: pd.DataFrame, model: str, tolerance: float) -> str:
+    """The per-axle p95 of F^4 of a model: in how many cells an axle's is beyond the tolerance
+    at 95 % (the whole interval), and the worst; "" where the models share no axles."""
+    rows = table[(table.model == model) & table.criterion.isin(PER_AXLE)]
+    if rows.empty:
+        return ""
+    near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
+    near = near.where(~((rows.ci_low <= 0) & (rows.ci_high >= 0)), 0.0)
+    beyond = rows[near > tolerance].groupby(CELL, sort=False).size()
+    cells = rows[CELL].drop_duplicates()
+    worst = rows.loc[rows.difference.abs().idxmax()]
+    return (
+        f"per axle (the p95 of F^4 of each tyre, `F4_p95_*`) it is off by more than"
+        f" {tolerance:g} % in {len(beyond)} of {len(cells)} cells, at worst {_interval(worst)}"
+        f" (`{worst.criterion}`, {_where(worst)})"
+    )
 
 
 #: The grid's factors, in the order a failing region is explained by them.
@@ -149,10 +167,9 @@ def _levels(column: str, values) -> str:
 def region(cells_of: pd.DataFrame, table: pd.DataFrame, short: bool = False) -> str:
     """Cells in words: the levels of the one factor that holds most of them (levels where at
     least three quarters of the grid's cells are among them), with how many of the cells there
-    they are, then the others one by one (the first three); short: the levels, and how many
-    others."""
+    they are, then the others one by one (the first three; short: how many)."""
     if cells_of.empty:
-        return "nowhere"
+        return "no cell"
     cells = table[CELL].drop_duplicates()
     best = None
     for column, _, _ in FACTORS:
@@ -167,20 +184,19 @@ def region(cells_of: pd.DataFrame, table: pd.DataFrame, short: bool = False) -> 
     if best is not None:
         column, levels, covered = best
         total = int(cells[column].isin(levels).sum())
-        count = "" if short else f" ({covered} of the {total} cells there)"
-        parts.append(f"{_levels(column, levels)}{count}")
+        parts.append(f"{_levels(column, levels)} ({covered} of the {total} cells there)")
         rest = cells_of[~cells_of[column].isin(levels)]
+    if rest.empty:
+        return parts[0]
+    count = f"{len(rest)} {'other ' if parts else ''}cell{'s' if len(rest) > 1 else ''}"
     if short:
-        others = f"{len(rest)} other cell{'s' if len(rest) > 1 else ''}" if len(rest) else ""
-        return " and ".join(p for p in (*parts, others) if p) or "nowhere"
+        return " and ".join([*parts, count])
     listed = [
         f"{r.variant} {r.speed_kmh:g} km/h IRI {r.iri:g} {r.crossfall_pct:g} %"
         for r in rest.itertuples()
     ]
-    if listed:
-        more = f" and {len(listed) - 3} more" if len(listed) > 3 else ""
-        parts.append(f"{'; '.join(listed[:3])}{more}")
-    return ", and ".join(parts)
+    more = f" and {len(listed) - 3} more" if len(listed) > 3 else ""
+    return " and ".join([*parts, f"{count} ({'; '.join(listed[:3])}{more})"])
 
 
 def _validation_words(validation: ModelValidation | None) -> str:
@@ -210,9 +226,9 @@ def future_work_5(
     if four_wheels(table):
         opening = (
             "**Future Work 5** asks whether a simple model can estimate the road damage with"
-            " crossfall if the load on each tyre is known. Here the models stand on the static"
-            " loads their settings name (`static_loads`: the 9-DoF truck's, a quasi-static roll"
-            " model's, rigid-body or level-road loads; docs/model.md, section 12)."
+            " crossfall if the load on each tyre is known. Each model stands on the static loads"
+            " its FMU and settings give it (the project's simple models: `static_loads`, by"
+            " default the 9-DoF truck's; docs/model.md, section 12)."
         )
     else:
         opening = (
@@ -222,9 +238,12 @@ def future_work_5(
         )
     test = (
         f"A model answers in a cell where the 95 % interval of its paired difference from"
-        f" {baseline} over the road seeds stays within {tolerance:g} % on the {NAMES[DAMAGE]}"
-        f" (`{DAMAGE}`) and within {tolerance:g} points on the {NAMES[SPLIT]} (`{SPLIT}`); the"
-        f" grid: {grid_text}."
+        f" {baseline} over the road seeds lies within {tolerance:g} % on the {NAMES[DAMAGE]}"
+        f" (`{DAMAGE}`) and within {tolerance:g} points on the {NAMES[SPLIT]} (`{SPLIT}`); it is"
+        " off where the whole interval lies beyond, and undecided where the interval straddles"
+        " the tolerance or there is none (one seed): more seeds would tell. Each interval holds"
+        " at 95 % on its own (no correction for the many cells): about 1 in 20 true"
+        f" differences lies outside its interval. The grid: {grid_text}."
     )
     sentences = [opening, test, _summary(answers, table, validations)]
     sentences.append(_significance(table, baseline))
@@ -248,31 +267,46 @@ def model_answers(
 def _summary(
     answers: list[Answer], table: pd.DataFrame, validations: dict[str, ModelValidation]
 ) -> str:
-    """Yes, yes except somewhere, or no, per model, in one sentence, each model with its
-    validation beside it; models with one answer and one region are named together."""
+    """Per model, in one sentence: **yes** (every cell answers), **yes where decided** (none is
+    off, some are undecided), or **no** where it is off; each with its validation beside it.
+    Models with the same answer over the same cells are named together."""
 
     def named(models: list[str]) -> str:
         words = [f"{m} ({_validation_short(validations.get(m))})" for m in models]
         return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} and {words[-1]}"
 
-    groups: dict[tuple[str, str], list[str]] = {}
+    def key(cells: pd.DataFrame) -> frozenset:
+        return frozenset(map(tuple, cells[CELL].itertuples(index=False)))
+
+    groups: dict[tuple, list[Answer]] = {}
     for a in answers:
-        if a.yes:
-            key = ("yes", "")
-        elif a.answering >= a.cells / 2:
-            key = ("except", region(pd.concat([a.failing, a.undecided]), table, short=True))
-        else:
-            key = ("no", region(a.failing, table, short=True))
-        groups.setdefault(key, []).append(a.model)
+        groups.setdefault((key(a.failing), key(a.undecided)), []).append(a)
     parts = []
-    for (kind, where), models in groups.items():
-        if kind == "yes":
-            parts.append(f"**yes** for {named(models)}")
-        elif kind == "except":
-            parts.append(f"**yes, except at {where}**, for {named(models)}")
+    for group in groups.values():
+        a, models = group[0], [g.model for g in group]
+        undecided = (
+            f" (undecided at {region(a.undecided, table, short=True)})" if len(a.undecided) else ""
+        )
+        if a.failing.empty:
+            kind = "yes" if a.undecided.empty else "yes where decided"
+        elif a.answering == 0:
+            kind = f"no at {region(a.failing, table, short=True)}"
         else:
-            parts.append(f"**no** (off at {where}) for {named(models)}")
+            answering = _answering_cells(a, table)
+            kind = (
+                f"yes at {region(answering, table, short=True)}, no at"
+                f" {region(a.failing, table, short=True)}"
+            )
+        parts.append(f"**{kind}**{undecided}, for {named(models)}")
     return "The answer: " + "; ".join(parts) + "."
+
+
+def _answering_cells(a: Answer, table: pd.DataFrame) -> pd.DataFrame:
+    """The CELL rows where the model answers: neither off nor undecided."""
+    cells = table[table.model == a.model][CELL].drop_duplicates()
+    other = pd.concat([a.failing, a.undecided])
+    keys = set(map(tuple, other.itertuples(index=False)))
+    return cells[[tuple(c) not in keys for c in cells.itertuples(index=False)]]
 
 
 def _validation_short(validation: ModelValidation | None) -> str:
@@ -286,31 +320,22 @@ def _validation_short(validation: ModelValidation | None) -> str:
 def _model_answer(
     a: Answer, table: pd.DataFrame, validation: ModelValidation | None, tolerance: float
 ) -> str:
-    """One model's numbers: within what everywhere, or where it fails and by how much."""
+    """One model's numbers: in how many cells it answers, its largest differences, where it is
+    off and where undecided, its per-axle damage, its validation."""
     damage, split = a.worst[DAMAGE], a.worst[SPLIT]
-    if a.yes:
-        numbers = (
-            f"within {_bound_of(a, DAMAGE):.2g} % on `{DAMAGE}` and {_bound_of(a, SPLIT):.2g}"
-            f" points on `{SPLIT}` in every cell"
-        )
-    else:
-        numbers = (
-            f"answers in {a.answering} of {a.cells} cells; at worst {_interval(damage)} on"
-            f" `{DAMAGE}` ({_where(damage)}) and {_interval(split)} on `{SPLIT}`"
-            f" ({_where(split)})"
-        )
-        if not a.failing.empty:
-            numbers += f"; off by more than {tolerance:g} at {region(a.failing, table)}"
-        if not a.undecided.empty:
-            numbers += (
-                f"; undecided (interval wider than the tolerance) at {region(a.undecided, table)}"
-            )
-    return f"{a.model}: {numbers}; {_validation_words(validation)}."
-
-
-def _bound_of(a: Answer, criterion: str) -> float:
-    row = a.worst[criterion]
-    return float(_bound(row.to_frame().T).iloc[0])
+    words = [
+        f"answers in {a.answering} of {a.cells} cells; its largest differences"
+        f" {_interval(damage)} on `{DAMAGE}` ({_where(damage)}) and {_interval(split)} on"
+        f" `{SPLIT}` ({_where(split)})"
+    ]
+    if not a.failing.empty:
+        words.append(f"off by more than {tolerance:g} % or points at {region(a.failing, table)}")
+    if not a.undecided.empty:
+        words.append(f"undecided at {region(a.undecided, table)}")
+    if axle := per_axle(table, a.model, tolerance):
+        words.append(axle)
+    words.append(_validation_words(validation))
+    return f"{a.model}: {'; '.join(words)}."
 
 
 def _where(row: pd.Series) -> str:
@@ -605,8 +630,9 @@ def report_files(
         "### Per axle and per pass",
         "",
         f"`{FRONT_AXLE}`, `{REAR_AXLE}`: the 95th percentile of F^4 of the front and rear left"
-        f" tyre (per axle), over its static load^4; `{PER_PASS}`: the mean of the left path's"
-        " aggregate F^4 (damage per pass), over its static aggregate.",
+        f" tyre (per axle), over (half its axle's level-road load)^4; `{PER_PASS}`: the mean of"
+        " the left path's aggregate F^4 (damage per pass), over its static aggregate (both"
+        " normalised by the model's own static loads).",
         "",
         markdown_table(_headline_table(table, head, baseline, (PER_PASS, FRONT_AXLE, REAR_AXLE))),
         f"### Other damage exponents ({where}, {max(head.crossfalls):g} %)",

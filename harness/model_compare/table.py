@@ -73,17 +73,10 @@ def _half_width(spread, n):
         return t * np.asarray(spread, dtype=float) / np.sqrt(n)
 
 
-def paired_interval(differences) -> tuple[float, float, float]:
-    """(mean, low, high): the mean of the per-seed differences and its 95 % paired-t interval,
-    mean +- t(0.975, n - 1) std(d, ddof=1) / sqrt(n); low and high are NaN with one seed."""
-    d = np.asarray(differences, dtype=float).ravel()
-    if d.size == 0:
-        raise ValueError("no paired differences")
-    mean = float(np.mean(d))
-    if d.size < 2:
-        return mean, math.nan, math.nan
-    half = float(_half_width(np.std(d, ddof=1), d.size))
-    return mean, mean - half, mean + half
+def interval_bound(low, high):
+    """How far a difference may be at 95 %: the larger end of its interval in magnitude
+    (numbers or arrays)."""
+    return np.maximum(np.abs(low), np.abs(high))
 
 
 def two_significant(x: float) -> str:
@@ -125,8 +118,7 @@ def _verdicts(table: pd.DataFrame, baseline: str) -> pd.Series:
             return "undefined (a baseline value is 0 or missing)"
         if row.differs:
             return f"differs at {100 * CONFIDENCE:g} %"
-        bound = max(abs(row.ci_low), abs(row.ci_high))
-        return f"within {two_significant(bound)} {row.unit}"
+        return f"within {two_significant(interval_bound(row.ci_low, row.ci_high))} {row.unit}"
 
     return pd.Series([one(row) for row in table.itertuples()], index=table.index, dtype=object)
 
@@ -145,7 +137,8 @@ def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
     points = paired.criterion.map(in_points).to_numpy(bool)
     delta = paired.value - paired.base
     with np.errstate(divide="ignore", invalid="ignore"):
-        paired["d"] = np.where(points, delta, 100.0 * delta / paired.base.abs())
+        d = np.where(points, delta, 100.0 * delta / paired.base.abs())
+    paired["d"] = np.where(np.isfinite(d), d, np.nan)  # a baseline of 0: no relative difference
     table = (
         paired.groupby(["model", *CELL, "criterion"], sort=False)
         .agg(
@@ -155,14 +148,15 @@ def comparison_table(results: pd.DataFrame, baseline: str) -> pd.DataFrame:
             baseline_spread=("base", "std"),
             difference=("d", "mean"),
             d_spread=("d", "std"),
-            pairs=("d", "size"),
+            pairs=("d", "count"),
             seeds=("seed", "nunique"),
         )
         .reset_index()
     )
     half = _half_width(table.d_spread, table.pairs)
-    table["ci_low"] = table.difference - half
-    table["ci_high"] = table.difference + half
+    complete = table.pairs == table.seeds  # every seed paired with a difference
+    table["ci_low"] = (table.difference - half).where(complete)
+    table["ci_high"] = (table.difference + half).where(complete)
     table["unit"] = np.where(table.criterion.map(in_points), "points", "%")
     own = table.model == baseline
     excludes = (table.ci_low > 0) | (table.ci_high < 0)
