@@ -532,11 +532,15 @@ def _exponent_figure(table: pd.DataFrame, head: Headline, baseline: str, out: Pa
         title=f"damage per pass, {head.variant} set-up, {head.speed_kmh:g} km/h, IRI"
         f" {head.iri:g}, {crossfall:g} % (95 % intervals)",
     )
+    return _saved(fig, ax, out / "fig_exponents.png")
+
+
+def _saved(fig, ax, path: Path) -> Path:
+    """A one-axes figure finished (small title, grid, legend) and written atomically."""
     ax.title.set_fontsize(9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path = out / "fig_exponents.png"
     save_figure_atomically(fig, path, dpi=100)
     plt.close(fig)
     return path
@@ -564,14 +568,7 @@ def _answer_figure(table: pd.DataFrame, baseline: str, tolerance: float, out: Pa
         ylabel=f"{DAMAGE} difference, far end of the 95 % interval [%]",
         title=f"Where each model answers (inside the band) against {baseline}, cell by cell",
     )
-    ax.title.set_fontsize(9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = out / "fig_answer.png"
-    save_figure_atomically(fig, path, dpi=100)
-    plt.close(fig)
-    return path
+    return _saved(fig, ax, out / "fig_answer.png")
 
 
 def report_files(
