@@ -47,7 +47,6 @@ from .grid import (
     product_cells,
 )
 from .models import (
-    CELL_KEYS,
     Model,
     ModelAction,
     ModelArguments,
@@ -187,11 +186,7 @@ def _check_no_variant_is_overridden(cells: list, overrides: dict, models: list[M
     """Refuse --set, --with or --per-cell values of a parameter the grid's set-ups vary: the
     cells would carry a set-up's name but not its values."""
     given = [("--set", set(overrides))]
-    for model in models:
-        own = set(model.settings)
-        if model.per_cell is not None:
-            own |= {c for c in model.per_cell.columns if c not in CELL_KEYS}
-        given.append((f"{model.label}'s --with/--per-cell", own))
+    given += [(f"{m.label}'s --with/--per-cell", m.parameter_names) for m in models]
     for variant in dict.fromkeys(cell.variant for cell in cells):
         for where, names in given:
             if clash := sorted(set(VARIANTS[variant]) & names):

@@ -91,6 +91,12 @@ class Model:
             for spec in grid_specs
         ]
 
+    @property
+    def parameter_names(self) -> set[str]:
+        """The FMU parameters the model sets itself: its settings and its table's columns."""
+        table = set() if self.per_cell is None else set(parameter_columns(self.per_cell))
+        return set(self.settings) | table
+
     def values_at(self, spec: RunSpec) -> dict[str, float]:
         """The model's parameter values in the cell of spec: settings, then the table's row."""
         values = dict(self.settings)
@@ -137,6 +143,11 @@ def parse_settings(runner: FmuRunner, items: list[str], grid_options: dict[str, 
     return values, words
 
 
+def parameter_columns(table: pd.DataFrame) -> list[str]:
+    """The columns of a --per-cell table that are FMU parameters (not the cell's keys)."""
+    return [c for c in table.columns if c not in CELL_KEYS]
+
+
 def read_per_cell(path: Path, runner: FmuRunner, grid_options: dict[str, str]) -> pd.DataFrame:
     """A --per-cell table: key columns among CELL_KEYS (none: one row for every cell), the
     others FMU parameters (numbers, or a code's name where the FMU names its codes)."""
@@ -146,7 +157,7 @@ def read_per_cell(path: Path, runner: FmuRunner, grid_options: dict[str, str]) -
     except (OSError, ValueError, pd.errors.ParserError) as error:
         raise UsageError(f"{where}: not a readable CSV ({error})") from None
     keys = [c for c in table.columns if c in CELL_KEYS]
-    parameters = [c for c in table.columns if c not in CELL_KEYS]
+    parameters = parameter_columns(table)
     if table.empty or not parameters:
         raise UsageError(
             f"{where}: needs rows, and columns of FMU parameters beside the cell's"
@@ -196,16 +207,12 @@ def _row_of(table: pd.DataFrame, spec: RunSpec, path: Path | None) -> dict[str, 
         )
         raise UsageError(f"--per-cell {path}: no row for the cell {where}")
     row = table[match].iloc[0]
-    return {c: float(row[c]) for c in table.columns if c not in CELL_KEYS}
+    return {c: float(row[c]) for c in parameter_columns(table)}
 
 
 def model_labels(runners: list[FmuRunner]) -> list[str]:
     """File stems; where two FMUs share one, the sha256 tells them apart."""
-    stems = [r.path.stem for r in runners]
-    return [
-        stem if stems.count(stem) == 1 else f"{stem} {r.sha256[:8]}"
-        for stem, r in zip(stems, runners)
-    ]
+    return _told_apart([r.path.stem for r in runners], runners)
 
 
 def label_models(models: list[Model]) -> None:
@@ -217,8 +224,16 @@ def label_models(models: list[Model]) -> None:
             words.append(f"per cell: {model.per_cell_file.name}")
         stem = model.runner.path.stem
         labels.append(f"{stem} ({', '.join(words)})" if words else stem)
-    for model, label in zip(models, labels):
-        model.label = label if labels.count(label) == 1 else f"{label} {model.runner.sha256[:8]}"
+    for model, label in zip(models, _told_apart(labels, [m.runner for m in models])):
+        model.label = label
+
+
+def _told_apart(labels: list[str], runners: list[FmuRunner]) -> list[str]:
+    """Each label, with its FMU's sha256 (8 digits) where another label is the same."""
+    return [
+        label if labels.count(label) == 1 else f"{label} {runner.sha256[:8]}"
+        for label, runner in zip(labels, runners)
+    ]
 
 
 def slug(label: str) -> str:

@@ -119,12 +119,17 @@ class Answer:
         return self.cells - len(self.failing) - len(self.undecided)
 
 
+def _nearest(rows: pd.DataFrame) -> pd.Series:
+    """How close each difference may be to 0 at 95 %: the smaller end of its interval in
+    magnitude, 0 where the interval holds 0 (NaN without an interval)."""
+    near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
+    return near.where(~((rows.ci_low <= 0) & (rows.ci_high >= 0)), 0.0)
+
+
 def answer(table: pd.DataFrame, model: str, tolerance: float) -> Answer:
     rows = table[(table.model == model) & table.criterion.isin([DAMAGE, SPLIT])].copy()
     far = _bound(rows)
-    near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
-    near = near.where(~((rows.ci_low <= 0) & (rows.ci_high >= 0)), 0.0)
-    rows["off"] = near > tolerance  # the whole interval beyond the tolerance (False if none)
+    rows["off"] = _nearest(rows) > tolerance  # the whole interval beyond it (False if none)
     rows["inside"] = far <= tolerance  # the whole interval within it (False if none)
     cells = rows.groupby(CELL, sort=False).agg(off=("off", "any"), inside=("inside", "all"))
     worst = {
@@ -141,9 +146,7 @@ def per_axle(table: pd.DataFrame, model: str, tolerance: float) -> str:
     rows = table[(table.model == model) & table.criterion.isin(PER_AXLE)]
     if rows.empty:
         return ""
-    near = np.minimum(rows.ci_low.abs(), rows.ci_high.abs())
-    near = near.where(~((rows.ci_low <= 0) & (rows.ci_high >= 0)), 0.0)
-    beyond = rows[near > tolerance].groupby(CELL, sort=False).size()
+    beyond = rows[_nearest(rows) > tolerance].groupby(CELL, sort=False).size()
     cells = rows[CELL].drop_duplicates()
     worst = rows.loc[rows.difference.abs().idxmax()]
     return (
@@ -367,16 +370,20 @@ def _at_headline(table: pd.DataFrame, head: Headline, criteria) -> pd.DataFrame:
     ]
 
 
-def _headline_table(table: pd.DataFrame, head: Headline, baseline: str, criteria) -> pd.DataFrame:
+def _headline_table(
+    table: pd.DataFrame, head: Headline, baseline: str, criteria, crossfalls=None
+) -> pd.DataFrame:
     """Per model: each criterion's difference from the baseline with its interval, at the
-    headline crossfalls (the baseline's own value in its row)."""
+    headline crossfalls or those given (the baseline's own value in its row); a column names
+    its crossfall where there are several."""
+    crossfalls = head.crossfalls if crossfalls is None else crossfalls
     rows = _at_headline(table, head, criteria)
-    rows = rows[rows.crossfall_pct.isin(head.crossfalls)]
+    rows = rows[rows.crossfall_pct.isin(crossfalls)]
     out = []
     for model in dict.fromkeys(table.model):
         line = {"model": model}
         for criterion in criteria:
-            for crossfall in head.crossfalls:
+            for crossfall in crossfalls:
                 cell = rows[
                     (rows.model == model)
                     & (rows.criterion == criterion)
@@ -386,7 +393,8 @@ def _headline_table(table: pd.DataFrame, head: Headline, baseline: str, criteria
                     continue
                 row = cell.iloc[0]
                 text = f"{row.value:.4g}" if model == baseline else _interval(row)
-                line[f"`{criterion}` {crossfall:g} %"] = text
+                at = f" {crossfall:g} %" if len(crossfalls) > 1 else ""
+                line[f"`{criterion}`{at}"] = text
         out.append(line)
     return pd.DataFrame(out)
 
@@ -394,20 +402,8 @@ def _headline_table(table: pd.DataFrame, head: Headline, baseline: str, criteria
 def _exponent_table(table: pd.DataFrame, head: Headline, baseline: str) -> pd.DataFrame:
     """Damage per pass of each path (mean of the aggregate F^n) for every exponent, at the
     steepest headline crossfall: the difference from the baseline, or the baseline's value."""
-    crossfall = max(head.crossfalls)
     criteria = [f"F{n}_{side}_mean" for n in EXPONENTS for side in ("L", "R")]
-    rows = _at_headline(table, head, criteria)
-    rows = rows[rows.crossfall_pct == crossfall]
-    out = []
-    for model in dict.fromkeys(table.model):
-        line = {"model": model}
-        for criterion in criteria:
-            cell = rows[(rows.model == model) & (rows.criterion == criterion)]
-            if not cell.empty:
-                row = cell.iloc[0]
-                line[f"`{criterion}`"] = f"{row.value:.4g}" if model == baseline else _interval(row)
-        out.append(line)
-    return pd.DataFrame(out)
+    return _headline_table(table, head, baseline, criteria, (max(head.crossfalls),))
 
 
 def _where_they_differ(table: pd.DataFrame, baseline: str, tolerance: float) -> pd.DataFrame:
