@@ -11,6 +11,7 @@ The FMUs are the session's (conftest: vehicle_fmus, native_fmus), never built ag
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import subprocess
@@ -215,6 +216,31 @@ def test_ecos_in_process_reproduces_it(name, fmu, tmp_path, monkeypatch):
     values = run_ecos(fmu, case(fmu))
     tolerance = TOLERANCE["ecos"] if name == build.ROAD_FMU else EXACT
     assert_within(reference, values, tolerance)
+
+
+#: The simple models' variant parameters (load source, half car) in hosts other than fmpy:
+#: each set-up the reference case with those start values too.
+VARIANT_SETUPS = [
+    ("QuarterCarNative", {"static_loads": 1.0}),
+    ("QuarterCarNative", {"static_loads": 4.0, "Fz_given_fl": 33e3, "Fz_given_rr": 36e3}),
+    ("PitchPlaneNative", {"static_loads": 2.0, "half_car": 1.0}),
+]
+
+
+@pytest.mark.parametrize("name, start", VARIANT_SETUPS, ids=[str(v) for v in VARIANT_SETUPS])
+def test_libcosim_and_ecos_take_the_load_source_and_half_car_as_fmpy_does(
+    name, start, native_fmus, tmp_path, monkeypatch
+):
+    """The same outputs, bit for bit, in three hosts; and not those of the defaults (the
+    parameters reached the model)."""
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # where ecos unpacks the FMU
+    fmu = native_fmus[name]
+    default = case(fmu)
+    varied = dataclasses.replace(default, start_values={**default.start_values, **start})
+    ours = reference_case.simulate(fmu, varied)
+    assert not np.array_equal(ours.values, reference_case.simulate(fmu, default).values)
+    assert_within(ours, run_libcosim(fmu, varied), EXACT, first_row=1)
+    assert_within(ours, run_ecos(fmu, varied), EXACT)
 
 
 #: A package of the FMU alone for the ecos command line: its parameters from an .ssv.

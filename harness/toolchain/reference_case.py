@@ -121,12 +121,13 @@ class Result:
         return self.values[:, self.outputs.index(name)]
 
 
-def simulate(fmu: Path) -> Result:
-    """The case in fmpy: 10 ms steps, and output_interval 10 ms so that fmpy steps at 10 ms
-    (without it, it takes the DefaultExperiment's step)."""
+def simulate(fmu: Path, case: Case | None = None) -> Result:
+    """The case (the FMU's own, case_of, unless given) in fmpy: 10 ms steps, and
+    output_interval 10 ms so that fmpy steps at 10 ms (without it, it takes the
+    DefaultExperiment's step)."""
     from fmpy import read_model_description, simulate_fmu
 
-    case = case_of(read_model_description(str(fmu), validate=False))
+    case = case or case_of(read_model_description(str(fmu), validate=False))
     result = simulate_fmu(
         str(fmu),
         start_time=0.0,
