@@ -33,16 +33,18 @@ def test_iri_of_a_sinusoid_matches_the_analytic_response(wavelength_m):
 
 
 def test_fast_algorithm_equals_the_plain_loop():
+    """To rounding: the ss2tf + lfilter form was 1e-8 off at 10 mm (issue 25, item 17)."""
     rng = np.random.default_rng(5)
     heights = np.cumsum(rng.normal(size=30000)) * 2e-4
     for spacing in (0.01, 0.05, 0.25):
-        assert iri(heights, spacing) == pytest.approx(iri_direct(heights, spacing), rel=1e-8)
+        assert iri(heights, spacing) == pytest.approx(iri_direct(heights, spacing), rel=1e-11)
 
 
 def test_flat_and_tilted_roads_have_zero_iri():
     x = np.arange(0, 200, 0.01)
     assert iri(np.zeros_like(x), 0.01) == pytest.approx(0.0, abs=1e-9)
     assert iri(0.02 * x, 0.01) == pytest.approx(0.0, abs=1e-6)  # a 2 % grade is not roughness
+    assert iri(-0.1 * x + 3.0, 0.01) == pytest.approx(0.0, abs=1e-6)  # nor a 10 % one
 
 
 @pytest.mark.parametrize("spacing, length, message", [(0.3, 100, "spacing"), (0.01, 5, "11 m")])

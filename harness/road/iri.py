@@ -9,7 +9,7 @@ what calibrates the generator to a design IRI.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import lfilter, ss2tf
+from scipy.signal import lfilter
 
 from . import golden_car as gc
 
@@ -31,18 +31,25 @@ def iri(heights_m: np.ndarray, spacing_m: float) -> float:
 
 
 def _relative_slope(slope: np.ndarray, start_slope: float, spacing_m: float) -> np.ndarray:
-    """z_s - z_u after each sample: x_(i+1) = ST x_i + PR u_i, y = x_1 - x_3."""
+    """z_s' - z_u' after each sample: x_(i+1) = ST x_i + PR u_i from x_0, y = x_1 - x_3.
+
+    The recursion itself, in the eigenvector coordinates of ST, where it falls apart into
+    first-order recursions z_(i+1) = lam z_i + beta u_i (two conjugate pairs: one of each is run,
+    y takes twice its real part). Each is as well conditioned as the golden car itself; a 4th-order
+    transfer function (ss2tf) with poles this close to 1 is not, and gave a ramp, whose response
+    is zero by construction, an IRI of 1.8e-6 m/km depending on the platform's arithmetic."""
     st, pr = gc.transition(spacing_m)
-    c = np.array([1.0, 0.0, -1.0, 0.0])
-    b, a = ss2tf(st, pr.reshape(4, 1), c.reshape(1, 4), np.zeros((1, 1)))
-    forced = lfilter(b[0], a, np.append(slope, 0.0))[1:]
-    # Free response from the initial state, through the eigenvalues of ST.
-    x0 = np.array([start_slope, 0.0, start_slope, 0.0])
     eigenvalues, vectors = np.linalg.eig(st)
-    weights = (c @ vectors) * np.linalg.solve(vectors, x0)
-    steps = np.arange(1, slope.size + 1)
-    free = np.real(np.exp(np.outer(steps, np.log(eigenvalues.astype(complex)))) @ weights)
-    return forced + free
+    x0 = np.array([start_slope, 0.0, start_slope, 0.0])
+    modal_start, modal_input = np.linalg.solve(vectors, np.stack([x0, pr], axis=1)).T
+    output_weights = vectors[0] - vectors[2]
+    relative = np.zeros(slope.size)
+    for k, lam in enumerate(eigenvalues):
+        if lam.imag < 0:  # the conjugate of a mode already run
+            continue
+        state = lfilter([modal_input[k]], [1.0, -lam], slope, zi=[lam * modal_start[k]])[0]
+        relative += (2.0 if lam.imag > 0 else 1.0) * np.real(output_weights[k] * state)
+    return relative
 
 
 def iri_direct(heights_m: np.ndarray, spacing_m: float) -> float:
