@@ -70,3 +70,16 @@ def test_road_report_reproduces_table_2_1(tmp_path):
     assert calibrated.right_diff_pct.abs().max() <= 2.0
     for name in ("road_profile.png", "road_spectra.png", "table_2_1_source.md"):
         assert (tmp_path / name).stat().st_size > 400
+
+
+@pytest.mark.parametrize("length", ["10", "11"])
+def test_a_section_too_short_to_measure_is_refused_before_anything_is_written(tmp_path, length):
+    """Issue 25, item 14: --length 10 was an internal error after the CSV and JSON were written."""
+    out, plot = tmp_path / "r.csv", tmp_path / "r.png"
+    done = harness(
+        "profile", "--iri", "2", "--length", length, "--out", str(out), "--plot", str(plot)
+    )
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: --length") and "11 m" in lines[0], lines
+    assert list(tmp_path.iterdir()) == []

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..cli_common import UsageError, non_negative_int, output_file, output_folder
-from .generator import RELATIONS, RoadSpec, generate
+from .generator import RELATIONS, RoadProfile, RoadSpec, generate
 from .iri import iri
 from .plots import plot_profile
 from .profile_io import write_profile
@@ -48,14 +48,13 @@ def run_profile(args: argparse.Namespace) -> int:
         relation=args.relation,
     )
     profile = generate(spec)
+    measured = _measured_iri(profile, spec)  # before anything is written: it may refuse
     path = write_profile(profile, args.out)
     if args.plot:
         try:
             plot_profile(profile, args.plot)
         except OSError as error:
             raise UsageError(f"cannot write plot {args.plot}: {error.strerror or error}") from error
-    _, left, right = profile.test_section()
-    measured = [iri(t, profile.spacing_m) for t in (left, right)] if spec.spacing_m <= 0.25 else []
     print(
         f"wrote {path}: {spec.length_m:g} m + {spec.lead_in_m:g} m lead-in, design IRI"
         f" {spec.iri:g} m/km ({spec.relation}), measured left/right "
@@ -63,6 +62,18 @@ def run_profile(args: argparse.Namespace) -> int:
         + " m/km"
     )
     return 0
+
+
+def _measured_iri(profile: RoadProfile, spec: RoadSpec) -> list[float]:
+    """The IRI [m/km] of the test section's left and right tracks; a section too short for the
+    golden car's 11 m set-up is refused as the argument it is."""
+    _, left, right = profile.test_section()
+    try:
+        return [iri(track, profile.spacing_m) for track in (left, right)]
+    except ValueError as error:
+        raise UsageError(
+            f"--length {spec.length_m:g} m: a test section too short to measure its IRI ({error})"
+        ) from None
 
 
 def add_report_arguments(parser: argparse.ArgumentParser) -> None:
