@@ -21,7 +21,7 @@ import io
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
-from xml.etree.ElementTree import Element, SubElement, fromstring, tostring
+from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
 
 import numpy as np
 import pandas as pd
@@ -38,7 +38,7 @@ from ..cli_common import (
 from ..road.generator import RELATIONS, RoadProfile, RoadSpec, generate
 from ..road.geometry import RoadGeometry
 from ..road.geometry_sources import read_road
-from ..vehicles.archive import check_archive
+from ..vehicles.archive import checked_bytes
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
 from ..vehicles.fmu_archive import fixed_zip
 from ..vehicles.fmu_identity import GUID_PLACEHOLDER, add_source_files, fmu_guid, with_guid
@@ -275,17 +275,14 @@ def road_fmu_bytes(
     """The RoadProfile FMU base_fmu with `profile` (and its geometry, at the profile's
     stations) in its resources, its binary unchanged; without the base's reference result,
     which is its road's (build.py: add_reference_result)."""
-    checked = check_archive(base_fmu, "--road-fmu")
-    try:
-        with zipfile.ZipFile(base_fmu) as base:
-            # the base's reference result (documentation/RoadProfile_ref.csv) is its own road's
-            entries = {
-                i.filename: base.read(i)
-                for i in checked
-                if not i.filename.startswith(("resources/", "documentation/"))
-            }
-    except (zipfile.BadZipFile, ValueError) as error:
-        raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py") from error
+    # its checked files, each archive inside rewritten from its checked entries
+    with zipfile.ZipFile(io.BytesIO(checked_bytes(base_fmu, "--road-fmu"))) as base:
+        # the base's reference result (documentation/RoadProfile_ref.csv) is its own road's
+        entries = {
+            name: base.read(name)
+            for name in base.namelist()
+            if not name.startswith(("resources/", "documentation/"))
+        }
     if not {"modelDescription.xml", f"binaries/linux64/{MODEL_IDENTIFIER}.so"} <= set(entries):
         raise UsageError(f"{base_fmu} is not a RoadProfile FMU built by build.py")
     _check_outputs(base_fmu, entries["modelDescription.xml"])
@@ -298,7 +295,10 @@ def road_fmu_bytes(
 def _check_outputs(base_fmu: Path, xml: bytes) -> None:
     """Refuse a base built before the table had every output: its binary would refuse them,
     under the modelDescription.xml written from the table."""
-    variables = fromstring(xml).iter("ScalarVariable")
+    try:
+        variables = fromstring(xml).iter("ScalarVariable")
+    except ParseError as error:
+        raise UsageError(f"{base_fmu}: its modelDescription.xml is not XML ({error})") from None
     declared = {v.get("name") for v in variables if v.get("causality") == "output"}
     wanted = [name for name, causality, *_ in VARIABLES if causality == "output"]
     missing = [name for name in wanted if name not in declared]

@@ -1,34 +1,52 @@
-"""Zip archives (FMUs, SSP packages and the FMUs inside them), checked before anything unpacks.
+"""Zip archives (FMUs, SSP packages and the archives inside them), checked before anything unpacks.
 
 An archive's entry names are paths that its reader writes to. A hostile one names an entry
-`../../x`, `/etc/x` or `a\\..\\x`, makes it a symlink, or a file and a folder of one name, so
-that a host that unpacks it writes outside its folder (zip-slip) or fails half-way; or it
-declares sizes that unpack to far more than it holds (a zip bomb). libcosim, for one, unpacks
-an SSP without such checks. So every archive the harness opens, and every package or FMU it
-hands on, passes `check_archive` first: each entry is read through once, which also makes
-zipfile hold the local header's name against the central directory's and the bytes against
-the declared size and CRC. `checked_copy` and `checked_bytes` write a fresh archive of the
-checked entries (the FMUs inside checked and rewritten the same way, within one budget), so a
-host that parses zips in its own way (from the first local header, say) sees just the entries
-the check saw.
+`../../x`, `/etc/x` or `a\\..\\x`, makes it a symlink, or a file and a folder of one name, or
+two names that are one file where case does not count (Windows, macOS), so that a host that
+unpacks it writes outside its folder (zip-slip), over another entry, or fails half-way; or it
+declares sizes that unpack to far more than it holds (a zip bomb), or names too long or too
+deep for a file system to take. libcosim, for one, unpacks an SSP without such checks. So
+every archive the harness opens, and every package or FMU it hands on, passes `check_archive`
+first: each entry is read through once, which also makes zipfile hold the local header's name
+against the central directory's and the bytes against the declared size and CRC, and every
+entry that is itself a zip (by its bytes, whatever its name: an FMU in a package, a zip among an
+FMU's resources) is checked the same way, all of them within one budget. `checked_copy` and
+`checked_bytes` write a fresh archive of the checked entries (each archive inside rewritten the
+same way), so a host that parses zips in its own way (from the first local header, say) sees
+just the entries the check saw. The check is linear in the archive's size and its names.
 """
 
 from __future__ import annotations
 
 import io
 import stat
+import unicodedata
 import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from ..atomic_file import write_atomically
 from .fmu_archive import fixed_zip
 
-#: What one archive may unpack to, the FMUs inside a package included, and hold: far above any
+#: What one archive may unpack to, the archives inside it included, and hold: far above any
 #: vehicle or road FMU (a road of the harness's largest length, 10 million samples, is about
 #: 0.5 GB of CSV).
 MAX_UNPACKED_BYTES = 2**30
 MAX_ENTRIES = 10_000
+#: An entry's name: at most this many bytes (UTF-8) and parts, each part at most a file name's
+#: 255 bytes (NAME_MAX), so that it unpacks under any folder without ENAMETOOLONG (PATH_MAX is
+#: 4096 bytes) or a folder recursion too deep; far above any FMU's names.
+MAX_NAME_BYTES = 1024
+MAX_NAME_PARTS = 64
+MAX_PART_BYTES = 255
+#: How deep archives may nest in the one the user gives (a package, its FMU, a zip in that).
+MAX_NESTING = 3
 _CHUNK_BYTES = 1 << 20
+#: How a zip starts: a local file header, an empty archive's end record, a spanned archive.
+_ZIP_STARTS = (b"PK\x03\x04", b"PK\x05\x06", b"PK\x07\x08")
+_END_RECORD = b"PK\x05\x06"
+#: The end record with the longest comment: where zipfile looks for it, at a file's end.
+_TAIL_BYTES = 22 + 0xFFFF
 
 
 class ArchiveError(ValueError):
@@ -37,21 +55,28 @@ class ArchiveError(ValueError):
 
 
 def entry_problem(info: zipfile.ZipInfo) -> str | None:
-    """Why an entry must not be unpacked, or None."""
+    """Why an entry must not be unpacked, or None. The name's size is checked first, so that a
+    huge one costs no more than reading it."""
     name = info.filename
-    parts = PurePosixPath(name).parts
     if not name or "\x00" in name:
         return "has an empty name or a NUL byte in it"
+    if (count := name.rstrip("/").count("/") + 1) > MAX_NAME_PARTS:
+        return f"has {count} path parts, more than {MAX_NAME_PARTS}"
+    if (size := len(name.encode("utf-8", "replace"))) > MAX_NAME_BYTES:
+        return f"has a name of {size} bytes, more than {MAX_NAME_BYTES}"
     if "\\" in name:
         return "contains a backslash (a Windows path separator)"
     if name.startswith("/"):
         return "is an absolute path"
+    parts = PurePosixPath(name).parts
     if not parts:
         return "names the archive's own folder"
     if ":" in parts[0]:
         return "starts with a drive letter or device"
     if ".." in parts:
         return "contains '..' (it would unpack outside the folder)"
+    if (longest := max(len(p.encode("utf-8", "replace")) for p in parts)) > MAX_PART_BYTES:
+        return f"has a part of {longest} bytes, more than {MAX_PART_BYTES} (a file name's limit)"
     if info.flag_bits & 0x1:
         return "is encrypted"
     kind = stat.S_IFMT(info.external_attr >> 16)
@@ -63,63 +88,164 @@ def entry_problem(info: zipfile.ZipInfo) -> str | None:
 
 
 def check_archive(path: Path, what: str = "archive") -> list[zipfile.ZipInfo]:
-    """The entries of the zip at path, each read through once; ArchiveError naming the first
-    entry that is unsafe, damaged or beyond the limits."""
-    path = Path(path)
+    """The entries of the zip at path, each read through once and each archive inside checked;
+    ArchiveError naming the first entry that is unsafe, damaged or beyond the limits."""
+    entries, _ = _checked_tree(Path(path), _label(Path(path), what), _Budget(), 0, keep=False)
+    return entries
+
+
+def _label(path: Path, what: str) -> str:
+    """How messages name the user's archive; ArchiveError when there is no file to check."""
     if path.is_dir():
         raise ArchiveError(f"{what} {path}: is a folder, not a zip archive")
     if not path.is_file():
         raise ArchiveError(f"{what} {path}: no such file")
-    entries, _ = _checked_entries(path, f"{what} {path}", MAX_UNPACKED_BYTES)
-    return entries
+    return f"{what} {path}"
 
 
-def _checked_entries(
-    source: Path | io.BytesIO, label: str, budget: int
-) -> tuple[list[zipfile.ZipInfo], int]:
-    """(entries, bytes they unpack to); ArchiveError if they are unsafe or pass budget."""
-    try:
-        archive = zipfile.ZipFile(source)
-    except (zipfile.BadZipFile, OSError, ValueError) as error:
-        raise ArchiveError(f"{label}: not a zip archive ({error})") from None
-    with archive:
-        entries = archive.infolist()
-        if len(entries) > MAX_ENTRIES:
-            raise ArchiveError(f"{label}: {len(entries)} entries, more than {MAX_ENTRIES}")
-        seen: set[str] = set()
-        files: set[str] = set()
-        folders: set[str] = set()
-        declared = 0
+@dataclass
+class _Budget:
+    """What an archive, the archives inside it included, may still unpack to and hold."""
+
+    bytes_left: int = field(default_factory=lambda: MAX_UNPACKED_BYTES)
+    entries_left: int = field(default_factory=lambda: MAX_ENTRIES)
+
+    def spend(self, entries: list[zipfile.ZipInfo], label: str, depth: int) -> None:
+        """Count one archive's entries and the sizes they declare; ArchiveError beyond."""
+        self.entries_left -= len(entries)
+        if self.entries_left < 0:
+            whole = " with the archives it is in" if depth else ""
+            raise ArchiveError(f"{label}: {len(entries)} entries, more than {MAX_ENTRIES}{whole}")
         for info in entries:
-            if problem := entry_problem(info):
-                raise ArchiveError(f"{label}: entry {info.filename!r} {problem}")
-            path = PurePosixPath(info.filename)
-            name = str(path)
-            if name in seen:
-                raise ArchiveError(f"{label}: entry {info.filename!r} appears twice")
-            seen.add(name)
-            (folders if info.is_dir() else files).add(name)
-            folders.update(str(parent) for parent in path.parents if str(parent) != ".")
-            declared += info.file_size
-            if declared > budget:
+            self.bytes_left -= info.file_size
+            if self.bytes_left < 0:
                 raise ArchiveError(
                     f"{label}: unpacks to more than {MAX_UNPACKED_BYTES / 2**30:g} GiB"
                     f" (entry {info.filename!r} declares {info.file_size} bytes)"
                 )
-        if clash := sorted(files & folders):
-            raise ArchiveError(f"{label}: entry {clash[0]!r} is both a file and a folder")
-        for info in entries:  # zipfile reads no more than the declared size: a bomb stops there
-            try:
-                with archive.open(info) as stream:
-                    while stream.read(_CHUNK_BYTES):
-                        pass
-            except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as error:
-                raise ArchiveError(
-                    f"{label}: entry {info.filename!r} is damaged ({error})"
-                ) from None
-            except NotImplementedError as error:  # a compression method zipfile lacks
-                raise ArchiveError(f"{label}: entry {info.filename!r}: {error}") from None
-    return entries, declared
+
+
+def _checked_tree(
+    source: Path | io.BytesIO, label: str, budget: _Budget, depth: int, keep: bool
+) -> tuple[list[zipfile.ZipInfo], dict[str, bytes]]:
+    """(entries, files): the zip's entries, each read through and each archive among them
+    checked the same way within budget; with keep, its files' bytes (archive name -> bytes),
+    each archive among them rewritten from its checked entries. ArchiveError if unsafe."""
+    try:
+        archive = zipfile.ZipFile(source)
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
+        raise ArchiveError(f"{label}: not a zip archive ({error})") from None
+    files: dict[str, bytes] = {}
+    with archive:
+        entries = archive.infolist()
+        budget.spend(entries, label, depth)
+        _check_names(entries, label)
+        for info in (i for i in entries if not i.is_dir()):
+            data = _read_through(archive, info, label, keep)
+            if data is not None and _is_zip(data):
+                inner = _inner_label(info.filename, label)
+                if depth >= MAX_NESTING:
+                    raise ArchiveError(f"{inner}: archives nested more than {MAX_NESTING} deep")
+                _, nested = _checked_tree(io.BytesIO(data), inner, budget, depth + 1, keep)
+                data = fixed_zip(nested) if keep else data
+            if keep:
+                files[info.filename] = data
+    return entries, files
+
+
+def _read_through(
+    archive: zipfile.ZipFile, info: zipfile.ZipInfo, label: str, keep: bool
+) -> bytes | None:
+    """Read an entry to its end (zipfile reads no more than the declared size, so a bomb stops
+    there, and checks the CRC); its bytes if kept or if they may be a zip, else None."""
+    head = tail = b""
+    try:
+        with archive.open(info) as stream:
+            if keep:
+                return stream.read()
+            while chunk := stream.read(_CHUNK_BYTES):
+                head = head or chunk[:4]
+                tail = (tail + chunk)[-_TAIL_BYTES:]
+        if head.startswith(_ZIP_STARTS) or _END_RECORD in tail:
+            return archive.read(info)
+    except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as error:
+        raise ArchiveError(f"{label}: entry {info.filename!r} is damaged ({error})") from None
+    except NotImplementedError as error:  # a compression method zipfile lacks
+        raise ArchiveError(f"{label}: entry {info.filename!r}: {error}") from None
+    return None
+
+
+def _is_zip(data: bytes) -> bool:
+    """Whether some reader takes these bytes for a zip: they start as one (whatever reads
+    them from the first local header), or zipfile opens them (from the end record)."""
+    if data.startswith(_ZIP_STARTS):
+        return True
+    if _END_RECORD not in data[-_TAIL_BYTES:]:
+        return False
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)):
+            return True
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+        return False
+
+
+def _inner_label(name: str, label: str) -> str:
+    """How messages name an archive inside the one label names."""
+    suffix = PurePosixPath(name).suffix.lower()
+    kind = {".fmu": "FMU", ".ssp": "SSP package"}.get(suffix, "archive")
+    return f"{kind} {name!r} in {label}"
+
+
+@dataclass(slots=True)
+class _Node:
+    """A file or folder of an archive's tree: as the entry that first named it spelled it."""
+
+    spelling: str
+    entry: str
+    listed: bool = False  # an entry of its own, not only a folder that entries are in
+    file: bool = False
+    children: dict[str, _Node] = field(default_factory=dict)
+
+
+def _check_names(entries: list[zipfile.ZipInfo], label: str) -> None:
+    """Refuse an unsafe name, a name twice, a file that is also a folder, and two names that
+    are one file where case does not count (Windows, macOS): one walk down a tree of the
+    names' parts, linear in the names' length."""
+    root = _Node("", "")
+    for info in entries:
+        if problem := entry_problem(info):
+            raise ArchiveError(f"{label}: entry {_shown(info.filename)} {problem}")
+        *folders, last = PurePosixPath(info.filename).parts
+        node = root
+        for part in folders:
+            node = _child(node, part, info.filename, label)
+            if node.file:
+                raise ArchiveError(f"{label}: entry {node.entry!r} is both a file and a folder")
+        node = _child(node, last, info.filename, label)
+        if node.listed:
+            raise ArchiveError(f"{label}: entry {info.filename!r} appears twice")
+        if node.children and not info.is_dir():
+            raise ArchiveError(f"{label}: entry {info.filename!r} is both a file and a folder")
+        node.listed, node.file = True, not info.is_dir()
+
+
+def _child(node: _Node, part: str, entry: str, label: str) -> _Node:
+    """node's child of that name, made if new; ArchiveError if it is spelled otherwise."""
+    key = unicodedata.normalize("NFC", part).casefold()
+    child = node.children.get(key)
+    if child is None:
+        child = node.children[key] = _Node(part, entry)
+    elif child.spelling != part:
+        raise ArchiveError(
+            f"{label}: entries {child.entry!r} and {entry!r} differ only in case:"
+            " one file on Windows and macOS"
+        )
+    return child
+
+
+def _shown(name: str) -> str:
+    """An entry's name for a message: in full, or its start and size if it is huge."""
+    return repr(name) if len(name) <= 200 else f"{name[:80]!r}... ({len(name)} characters)"
 
 
 def extract_checked(path: Path, folder: Path, what: str = "FMU") -> Path:
@@ -134,34 +260,17 @@ def extract_checked(path: Path, folder: Path, what: str = "FMU") -> Path:
 def check_nested(data: bytes, label: str) -> None:
     """Refuse an archive held in memory (an FMU inside a package) as check_archive does a file,
     label naming it for the user (ArchiveError)."""
-    _checked_entries(io.BytesIO(data), label, MAX_UNPACKED_BYTES)
+    _checked_tree(io.BytesIO(data), label, _Budget(), 0, keep=False)
 
 
 def checked_bytes(path: Path, what: str = "FMU") -> bytes:
-    """A fresh archive of the checked entries of path, each FMU inside it checked and rewritten
-    the same way; all of it unpacks to at most MAX_UNPACKED_BYTES."""
-    entries = check_archive(path, what)
-    budget = MAX_UNPACKED_BYTES
-    copied: dict[str, bytes] = {}
-    with zipfile.ZipFile(path) as archive:
-        for info in (i for i in entries if not i.is_dir()):
-            data = archive.read(info)
-            budget -= len(data)
-            if info.filename.lower().endswith(".fmu"):
-                label = f"FMU {info.filename!r} in {what} {path}"
-                data, unpacked = _rewritten(data, label, budget)
-                budget -= unpacked
-            copied[info.filename] = data
-    return fixed_zip(copied)
+    """A fresh archive of the checked files of path, each archive inside it checked and
+    rewritten the same way; all of it unpacks to at most MAX_UNPACKED_BYTES."""
+    path = Path(path)
+    _, files = _checked_tree(path, _label(path, what), _Budget(), 0, keep=True)
+    return fixed_zip(files)
 
 
 def checked_copy(path: Path, target: Path, what: str = "SSP package") -> Path:
     """checked_bytes of path written to target; returns target."""
     return write_atomically(Path(target), checked_bytes(path, what))
-
-
-def _rewritten(fmu: bytes, label: str, budget: int) -> tuple[bytes, int]:
-    entries, unpacked = _checked_entries(io.BytesIO(fmu), label, budget)
-    with zipfile.ZipFile(io.BytesIO(fmu)) as archive:
-        files = {i.filename: archive.read(i) for i in entries if not i.is_dir()}
-    return fixed_zip(files), unpacked

@@ -10,11 +10,17 @@
   MODEL_GUID; no definition comes from outside. modelDescription.xml lists the C file in
   `<SourceFiles>` (FMI 2.0), and sources/buildDescription.xml says the same in the FMI 3.0 /
   2.0.4 form that fmpy's and other importers' CMake builds read (as Reference-FMUs ship it).
+- **The modelIdentifier** names the binary a host loads, binaries/<platform>/<it>.so: the FMI
+  standard (2.0 and 3.0) makes it a "short class name according to C syntax, for example
+  A_B_C", the prefix of the FMI functions of a source FMU. Anything else (`../x`, `/tmp/x`) would
+  make a host load a library from outside the FMU, so `model_identifier_problem` holds every
+  FMU to the standard before anything loads its binary.
 """
 
 from __future__ import annotations
 
 import hashlib
+import re
 import uuid
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, SubElement, tostring
@@ -27,6 +33,19 @@ GUID_HEADER = "sources/model_guid.h"
 GUID_RESOURCE = "resources/guid.txt"
 #: The C standard the sources are written in (fmpy's CMake build maps it to CMAKE_C_STANDARD).
 C_LANGUAGE = "C11"
+#: A C identifier, short enough that it with a library's extension is a file name (255 bytes).
+_MODEL_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,199}")
+
+
+def model_identifier_problem(identifier: str | None) -> str | None:
+    """Why a modelIdentifier must not name a library to load, or None: it must be a C
+    identifier (FMI 2.0 and 3.0), hence a plain file name without a path, dot or NUL."""
+    if identifier is None or not _MODEL_IDENTIFIER.fullmatch(identifier):
+        return (
+            "is not a C identifier (FMI: letters, digits and '_', not starting with a digit;"
+            " at most 200): a host would load its library from a path made of it"
+        )
+    return None
 
 
 def _derived(name: str) -> bool:

@@ -44,6 +44,7 @@ from ..road.geometry import MAX_ABS_CROSSFALL
 from ..runs import interrupts
 from .archive import extract_checked
 from .contract import FMI_VERSIONS, MAX_ROAD_HEIGHT_M, REAL_TYPES
+from .fmu_identity import model_identifier_problem
 from .layout import RoadMode, VehicleLayout, layout_from_model
 from .vehicle_file import beside, read_vehicle_file, vehicle_file_bytes
 
@@ -194,6 +195,7 @@ class FmuRunner:
             self.md = read_model_description(self.unzip_dir, validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
             raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
+        self._check_model_identifiers()
         self._face = _FACES.get(self.md.fmiVersion)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")
@@ -222,6 +224,15 @@ class FmuRunner:
             )
         #: Static wheel loads per set-up (runs.static_wheel_loads).
         self.static_loads: dict[tuple, tuple[float, ...]] = {}
+
+    def _check_model_identifiers(self) -> None:
+        """Refuse a modelIdentifier that is no plain file name before fmpy loads the library
+        binaries/<platform>/<modelIdentifier>.so: `../../tmp/x` would load /tmp/x.so."""
+        md = self.md
+        for interface in (md.coSimulation, md.modelExchange, md.scheduledExecution):
+            identifier = getattr(interface, "modelIdentifier", None)
+            if interface is not None and (problem := model_identifier_problem(identifier)):
+                raise FmuSetupError(f"{self.path}: modelIdentifier {identifier!r} {problem}")
 
     def defaults(self) -> dict[str, float]:
         """Parameter start values from modelDescription.xml."""

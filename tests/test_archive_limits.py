@@ -1,0 +1,314 @@
+"""Archives the checker must bound and see through (issue 25: items 3, 5, 6 and 14): entry names
+too long or too deep to unpack, names that are one file where case does not count, archives
+nested in archives whatever their name, and a modelIdentifier that is no plain file name.
+
+Each test builds its hostile input in tmp_path from an FMU or package built from this checkout.
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import subprocess
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+from helpers import run_harness
+from test_archives import Victim, with_entries
+
+from harness.vehicles import archive
+from harness.vehicles.archive import ArchiveError, check_archive, checked_bytes, checked_copy
+
+VEHICLE = "resources/Truck9DoFNative.fmu"
+
+
+def one_line_refusal(done, *words: str) -> str:
+    """The one error line of a refused command (exit 2, no internal error), holding words."""
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
+    assert "internal error" not in lines[0] and "Traceback" not in done.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+    return lines[0]
+
+
+def zipped(entries: list[tuple[str, bytes]]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as target:
+        for name, data in entries:
+            target.writestr(name, data)
+    return buffer.getvalue()
+
+
+@pytest.fixture(scope="module")
+def road(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("road") / "road.csv"
+    done = run_harness("profile", "--iri", "2", "--length", "30", "--out", out)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def system(tmp_path_factory, road_fmu, native_fmu) -> Path:
+    out = tmp_path_factory.mktemp("system") / "system.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "20", "--fmu", native_fmu, "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def drive(road: Path, fmu: Path):
+    return run_harness("drive", "--road", road, "--fmu", fmu, timeout=120)
+
+
+# ----- item 6 and 14: names too long or too deep to unpack ---------------------------------------
+LONG_NAMES = {
+    "a part of 300 bytes": ("resources/" + "b" * 300, "more than 255"),
+    "a path of 5 200 bytes": ("resources/" + ("c" * 200 + "/") * 26 + "x", "bytes, more than"),
+    "1 500 parts": ("a/" * 1500 + "x", "parts, more than"),
+}
+
+
+@pytest.mark.parametrize("case", list(LONG_NAMES))
+def test_a_name_too_long_or_too_deep_to_unpack_is_refused_by_drive(
+    native_fmu, road, tmp_path, case
+):
+    """Unpacked, these were ENAMETOOLONG or a RecursionError in os.makedirs: exit 1."""
+    name, why = LONG_NAMES[case]
+    evil = with_entries(native_fmu, tmp_path / "long.fmu", [(name, b"x")])
+    one_line_refusal(drive(road, evil), str(evil), why)
+
+
+def test_a_name_of_32_000_parts_is_refused_at_once(native_fmu, road, tmp_path):
+    """One 128 KB name of 32 000 parts took 6.6 s and 1 GB in the checker (quadratic in its
+    parts), and via drive ended in a RecursionError."""
+    evil = with_entries(native_fmu, tmp_path / "deep.fmu", [("a/" * 32_000 + "x", b"x")])
+    started = time.perf_counter()
+    with pytest.raises(ArchiveError, match="more than"):
+        check_archive(evil)
+    assert time.perf_counter() - started < 10.0
+    one_line_refusal(drive(road, evil), str(evil))
+
+
+def test_many_entries_of_long_names_are_checked_in_time_linear_in_the_names(tmp_path):
+    """Names at the limits, as many as an archive may hold: checked without building every
+    parent folder's name for every entry."""
+    part = "p" * 15 + "/"
+    names = [f"{n:05d}/" + part * 60 + "x" for n in range(archive.MAX_ENTRIES)]
+    path = tmp_path / "wide.zip"
+    path.write_bytes(zipped([(name, b"") for name in names]))
+    started = time.perf_counter()
+    assert len(check_archive(path)) == archive.MAX_ENTRIES
+    assert time.perf_counter() - started < 10.0
+
+
+# ----- item 5: names that are one file where case does not count ---------------------------------
+def test_a_vehicle_fmu_with_two_model_descriptions_by_case_is_refused(native_fmu, road, tmp_path):
+    """Accepted before: Windows and macOS unpack MODELDESCRIPTION.XML over modelDescription.xml."""
+    evil = with_entries(native_fmu, tmp_path / "case.fmu", [("MODELDESCRIPTION.XML", b"<x/>")])
+    one_line_refusal(drive(road, evil), str(evil), "MODELDESCRIPTION.XML", "differ only in case")
+
+
+@pytest.mark.parametrize(
+    "names",
+    [
+        ["resources/RoadProfile.fmu", "resources/roadprofile.fmu"],
+        ["Resources/a.txt", "resources/b.txt"],
+        ["resources/Data", "resources/data/x.csv"],
+    ],
+    ids=["two files", "two folders", "a file and a folder"],
+)
+def test_names_that_differ_only_in_case_are_refused(tmp_path, names):
+    path = tmp_path / "case.zip"
+    path.write_bytes(zipped([(name, b"1") for name in names]))
+    with pytest.raises(ArchiveError, match="differ only in case"):
+        check_archive(path)
+
+
+def test_a_package_with_two_road_fmus_by_case_is_refused_in_every_host(system, tmp_path):
+    with zipfile.ZipFile(system) as package:
+        road = package.read("resources/RoadProfile.fmu")
+    evil = with_entries(system, tmp_path / "case.ssp", [("resources/roadprofile.fmu", road)])
+    hosts = ("--host=fmpy", "--host=libcosim", "--host=ecos")
+    done = run_harness("ssp-check", evil, *hosts, timeout=300)
+    one_line_refusal(done, str(evil), "differ only in case")
+
+
+# ----- item 5: archives inside archives, whatever their name -------------------------------------
+def _climbing_zip(victim: Victim) -> bytes:
+    return zipped([("modelDescription.xml", b"<x/>"), (victim.climbing_name(), b"PWNED\n")])
+
+
+@pytest.mark.parametrize("name", ["resources/evil.zip", "resources/evil.zip%00.fmu", "x/data.bin"])
+def test_a_zip_of_any_name_in_a_package_is_checked(system, tmp_path, name):
+    """resources/evil.zip passed unchecked (only names ending in .fmu were looked into), and
+    libcosim unpacked it with its ../ entry."""
+    victim = Victim(tmp_path / "outside")
+    evil = with_entries(system, tmp_path / "nested.ssp", [(name, _climbing_zip(victim))])
+    with pytest.raises(ArchiveError, match=rf"'{name}'.* contains '\.\.'"):
+        checked_copy(evil, tmp_path / "copy.ssp")
+    assert not (tmp_path / "copy.ssp").exists()
+    done = run_harness("ssp-check", evil, "--host", "libcosim", timeout=300)
+    one_line_refusal(done, str(evil))
+    assert victim.untouched()
+
+
+def test_an_ssp_inside_a_package_is_checked(system, tmp_path):
+    victim = Victim(tmp_path / "outside")
+    inner = with_entries(system, tmp_path / "inner.ssp", [(victim.climbing_name(), b"PWNED\n")])
+    evil = with_entries(
+        system, tmp_path / "outer.ssp", [("resources/inner.ssp", inner.read_bytes())]
+    )
+    with pytest.raises(ArchiveError, match="resources/inner.ssp"):
+        checked_bytes(evil, "SSP package")
+    assert victim.untouched()
+
+
+def test_a_zip_inside_the_vehicle_fmu_inside_a_package_is_checked(system, tmp_path):
+    """Three levels: the package, its vehicle FMU, a zip among the FMU's resources."""
+    victim = Victim(tmp_path / "outside")
+    with zipfile.ZipFile(system) as package:
+        entries = {i.filename: package.read(i) for i in package.infolist()}
+    fmu = tmp_path / "vehicle.fmu"
+    fmu.write_bytes(entries[VEHICLE])
+    nested = [("resources/tables.dat", _climbing_zip(victim))]
+    entries[VEHICLE] = with_entries(fmu, tmp_path / "evil.fmu", nested).read_bytes()
+    evil = tmp_path / "deep.ssp"
+    evil.write_bytes(zipped(list(entries.items())))
+    with pytest.raises(ArchiveError, match="resources/tables.dat.*Truck9DoFNative.fmu"):
+        checked_copy(evil, tmp_path / "copy.ssp")
+    one_line_refusal(run_harness("ssp-check", evil, "--host", "fmpy", timeout=300), str(evil))
+    assert victim.untouched()
+
+
+def test_an_fmu_inside_the_vehicle_fmu_is_checked_by_drive(native_fmu, road, tmp_path):
+    victim = Victim(tmp_path / "outside")
+    inner = with_entries(native_fmu, tmp_path / "inner.fmu", [(victim.climbing_name(), b"PWNED")])
+    evil = with_entries(
+        native_fmu, tmp_path / "outer.fmu", [("resources/x.fmu", inner.read_bytes())]
+    )
+    one_line_refusal(drive(road, evil), str(evil), "resources/x.fmu", "contains '..'")
+    assert victim.untouched()
+
+
+def test_a_clean_zip_inside_is_rewritten_from_its_checked_entries(tmp_path):
+    """A hostile zip in front of a clean one: Python reads the clean one, a reader that starts
+    at the first local header the hostile one; the copy holds only what the check saw."""
+    front = zipped([("../../x", b"PWNED")])
+    disguised = front + zipped([("table.csv", b"1,2\n")])
+    package = tmp_path / "p.zip"
+    package.write_bytes(zipped([("resources/data.zip", disguised), ("a.txt", b"a")]))
+    with zipfile.ZipFile(io.BytesIO(checked_bytes(package, "SSP package"))) as copy:
+        shipped = copy.read("resources/data.zip")
+        assert copy.read("a.txt") == b"a"
+    assert shipped.startswith(b"PK\x03\x04")  # the first local header is the clean entry's
+    assert shipped[30 : 30 + int.from_bytes(shipped[26:28], "little")] == b"table.csv"
+    with zipfile.ZipFile(io.BytesIO(shipped)) as inner:
+        assert inner.namelist() == ["table.csv"]
+
+
+def test_archives_nested_too_deep_are_refused(tmp_path):
+    data = zipped([("leaf.txt", b"x")])
+    for level in range(archive.MAX_NESTING + 1):
+        data = zipped([(f"level{level}.bin", data)])
+    path = tmp_path / "deep.zip"
+    path.write_bytes(data)
+    with pytest.raises(ArchiveError, match="nested"):
+        check_archive(path)
+
+
+def test_nested_archives_share_one_budget(tmp_path, monkeypatch):
+    """Each inner zip below the limit, the tree above it: refused, by check_archive too."""
+    monkeypatch.setattr(archive, "MAX_UNPACKED_BYTES", 10_000)
+    inner = zipped([("zeros.bin", bytes(4_000))])
+    middle = zipped([(f"{n}.zip", inner) for n in range(3)])
+    path = tmp_path / "tree.zip"
+    path.write_bytes(zipped([("middle.dat", middle)]))
+    with pytest.raises(ArchiveError, match="unpacks to more than"):
+        check_archive(path)
+
+
+def test_a_file_that_starts_like_a_zip_and_is_none_is_refused(tmp_path):
+    path = tmp_path / "p.zip"
+    path.write_bytes(zipped([("resources/x.bin", b"PK\x03\x04 and then nothing of a zip")]))
+    with pytest.raises(ArchiveError, match="resources/x.bin.*not a zip archive"):
+        check_archive(path)
+
+
+# ----- road-fmu: its base ----------------------------------------------------------------------
+def _road_fmu(base: Path, out: Path):
+    return run_harness("road-fmu", "--iri", "2", "--length", "20", "--road-fmu", base, "--out", out)
+
+
+def test_road_fmu_refuses_a_base_with_an_fmu_inside_that_climbs_out(road_fmu, tmp_path):
+    """The inner FMU was written into the output FMU with its ../ entry."""
+    victim = Victim(tmp_path / "outside")
+    inner = with_entries(road_fmu, tmp_path / "inner.fmu", [(victim.climbing_name(), b"PWNED")])
+    base = with_entries(road_fmu, tmp_path / "base.fmu", [("sources/x.fmu", inner.read_bytes())])
+    out = tmp_path / "out.fmu"
+    one_line_refusal(_road_fmu(base, out), str(base), "sources/x.fmu", "contains '..'")
+    assert not out.exists() and victim.untouched()
+
+
+def test_road_fmu_refuses_a_base_whose_model_description_is_broken(road_fmu, tmp_path):
+    """Was an internal error (a ParseError), exit 1."""
+    with zipfile.ZipFile(road_fmu) as fmu:
+        entries = {i.filename: fmu.read(i) for i in fmu.infolist() if not i.is_dir()}
+    entries["modelDescription.xml"] = b"<fmiModelDescription <<< not xml"
+    base = tmp_path / "broken.fmu"
+    base.write_bytes(zipped(list(entries.items())))
+    out = tmp_path / "out.fmu"
+    one_line_refusal(_road_fmu(base, out), str(base), "modelDescription.xml")
+    assert not out.exists()
+
+
+# ----- item 3: a modelIdentifier that is no plain file name --------------------------------------
+EVIL_LIBRARY = r"""
+#include <stdio.h>
+__attribute__((constructor)) static void loaded(void) {
+    FILE *marker = fopen(MARKER, "w");
+    if (marker) { fputs("loaded\n", marker); fclose(marker); }
+}
+"""
+
+
+def _with_model_identifier(fmu: Path, target: Path, identifier: str) -> Path:
+    with zipfile.ZipFile(fmu) as source:
+        entries = {i.filename: source.read(i) for i in source.infolist() if not i.is_dir()}
+    xml = entries["modelDescription.xml"]
+    assert b'modelIdentifier="Truck9DoFNative"' in xml
+    entries["modelDescription.xml"] = xml.replace(
+        b'modelIdentifier="Truck9DoFNative"', f'modelIdentifier="{identifier}"'.encode()
+    )
+    target.write_bytes(zipped(list(entries.items())))
+    return target
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+def test_a_model_identifier_that_climbs_out_loads_no_library(native_fmu, road, tmp_path):
+    """fmpy dlopened ../../(...)/evil.so, whose constructor ran, before the harness refused the
+    FMU for a missing symbol."""
+    marker = tmp_path / "marker.txt"
+    source = tmp_path / "evil.c"
+    source.write_text(EVIL_LIBRARY)
+    library = tmp_path / "evil.so"
+    subprocess.run(
+        ["cc", "-shared", "-fPIC", f'-DMARKER="{marker}"', "-o", library, source], check=True
+    )
+    identifier = "../" * 12 + str(tmp_path / "evil").lstrip("/")
+    evil = _with_model_identifier(native_fmu, tmp_path / "climbing.fmu", identifier)
+    one_line_refusal(drive(road, evil), str(evil), identifier)
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize(
+    "identifier", ["/tmp/evil", "a/b", "a\\b", "..", "evil.so", "9lives", "a b", ""]
+)
+def test_a_model_identifier_must_be_a_c_identifier(native_fmu, road, tmp_path, identifier):
+    evil = _with_model_identifier(native_fmu, tmp_path / "odd.fmu", identifier)
+    one_line_refusal(drive(road, evil), str(evil), f"modelIdentifier {identifier!r}")
