@@ -180,7 +180,7 @@ def _is_zip(data: bytes) -> bool:
     them from the first local header), or zipfile opens them (from the end record)."""
     if data.startswith(_ZIP_STARTS):
         return True
-    if _END_RECORD not in data[-_TAIL_BYTES:]:
+    if data.rfind(_END_RECORD, max(0, len(data) - _TAIL_BYTES)) < 0:
         return False
     try:
         with zipfile.ZipFile(io.BytesIO(data)):
