@@ -21,6 +21,8 @@ import shutil
 import signal
 import subprocess
 import time
+import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +38,7 @@ from harness.road.generator import RoadSpec, generate
 from harness.runs import run as runs
 from harness.runs.run import RunSpec
 from harness.runs.sweep import ResultStore, execute
-from harness.vehicles.fmu_runner import FmuRunner
+from harness.vehicles.fmu_runner import FmuRunner, RunInputError
 from harness.vehicles.layout import (
     Axle,
     RoadMode,
@@ -228,6 +230,17 @@ BAD_FILES = [
         ),
         "[vehicle]",
     ),
+    bad(
+        "vehicle = 5",
+        edit(
+            '[vehicle]\nspeed = "vx"        # forward speed parameter [km/h]\nforce_sign = -1',
+            "vehicle = 5",
+        ),
+        "[vehicle]",
+        "must be a table",
+        "got 5",
+    ),
+    bad("axle = 5", "axle = 5\n" + EXAMPLE.split("[[axle]]")[0], "[[axle]]", "got 5"),
     bad("[vehicle] misspelt", edit("[vehicle]", "[vehicel]"), "vehicel"),
     bad("[vehicle] not a table", edit("[vehicle]\n", 'vehicle = "vx"\n[vehicle_]\n'), "vehicle"),
     bad("missing speed", edit('speed = "vx"', ""), "[vehicle] speed"),
@@ -1317,3 +1330,183 @@ def test_a_crossfall_parameter_of_the_other_sign(tmp_path):
     vehicle.write_text(text.replace("crossfall = 'bank'\n", ""), encoding="utf-8")
     with pytest.raises(VehicleFileError, match="no crossfall parameter to sign"):
         read_vehicle_file(vehicle, _md(tmp_path, crossfall="1"))
+
+
+# ----- issue 25: unit factors, start values, FMI versions, the crossfall limit -----------------
+def _edited_fmu(fmu: Path, dest: Path, *edits: tuple[str, str]) -> Path:
+    """A copy of fmu (with its vehicle file, if it has one) whose modelDescription.xml has each
+    (old, new) edit at every occurrence: a hostile FMU made from a good one."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(dest, "w") as copy:
+        for info in source.infolist():
+            data = source.read(info)
+            if info.filename == "modelDescription.xml":
+                for old, new in edits:
+                    assert old.encode() in data, f"{fmu.name} no longer has {old!r}"
+                    data = data.replace(old.encode(), new.encode())
+            copy.writestr(info, data)
+    if fmu.with_suffix(".toml").is_file():
+        shutil.copyfile(fmu.with_suffix(".toml"), dest.with_suffix(".toml"))
+    return dest
+
+
+#: ForeignTruck's road heights in a unit of its own (the harness then reads the UnitDefinition's
+#: factor, not its table of known units), with another factor to metres.
+def _road_factor(factor: str) -> tuple[tuple[str, str], ...]:
+    return (('"mm"', '"u"'), ('m="1" factor="0.001"', f'm="1" factor="{factor}"'))
+
+
+HOSTILE_UNITS = [
+    pytest.param(_road_factor("-0.001"), ["zr_FL", "'u'", "-0.001"], id="road factor -0.001"),
+    pytest.param(_road_factor("1e300"), ["zr_FL", "1e+300"], id="road factor 1e300"),
+    pytest.param(_road_factor("1e-300"), ["zr_FL", "1e-300"], id="road factor 1e-300"),
+    pytest.param(_road_factor("0"), ["zr_FL", "factor 0"], id="road factor 0"),
+    pytest.param(_road_factor("nan"), ["zr_FL", "nan"], id="road factor nan"),
+    pytest.param(
+        (('"km/h"', '"kph"'), ('factor="0.2777777777777778"', 'factor="0"')),
+        ["[vehicle] speed", "'kph'", "factor 0"],
+        id="speed factor 0",
+    ),
+    pytest.param(
+        (('"km/h"', '"kph"'), ('factor="0.2777777777777778"', 'factor="inf"')),
+        ["[vehicle] speed", "inf"],
+        id="speed factor inf",
+    ),
+    pytest.param(
+        (('"kN"', '"kn"'), ('factor="1000.0"', 'factor="-1000.0"')),
+        ["Ftz_", "'kn'", "-1000"],
+        id="force factor -1000",
+    ),
+]
+
+
+@pytest.mark.parametrize("edits, words", HOSTILE_UNITS)
+def test_a_unit_factor_that_is_not_positive_finite_and_plausible_is_refused(
+    run_cli, foreign_fmu, road_csv, tmp_path, edits, words
+):
+    """Issue 25, item 11: a road factor of -0.001 drove an inverted road (exit 0), 1e300 a flat
+    one (pd_A4 0), a speed factor of 0 was `internal error: ZeroDivisionError`."""
+    fmu = _edited_fmu(foreign_fmu, tmp_path / "hostile" / "ForeignTruck.fmu", *edits)
+    out = tmp_path / "out" / "row.csv"
+    code, stdout, err = run_cli("drive", "--fmu", fmu, "--road", road_csv, "--out", out)
+    line = one_line_error(code, err)
+    assert str(fmu.with_suffix(".toml")) in line, line
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert "1e-06 to 1000" in line or "0.001 to 1e+06" in line or "0.001 to 1000" in line, line
+    assert not stdout and not out.parent.exists()
+
+
+@pytest.mark.parametrize(
+    "factor, fine",
+    [(1e-6, True), (201.168, True), (1e3, True), (9.9e-7, False), (1.01e3, False)],
+    ids=["micrometre", "furlong", "kilometre", "below a micrometre", "above a kilometre"],
+)
+def test_a_length_unit_is_taken_from_a_micrometre_to_a_kilometre(tmp_path, factor, fine):
+    md = _md(tmp_path, road="u", units=_unit("u", factor, m=1))
+    if fine:
+        assert _layout(tmp_path, md).road_to_si == factor
+    else:
+        with pytest.raises(VehicleFileError, match="1e-06 to 1000"):
+            _layout(tmp_path, md)
+
+
+@pytest.mark.parametrize("start", ["abc", "nan", "inf", ""])
+def test_a_parameter_start_value_that_is_no_number_is_refused_naming_it(
+    run_cli, foreign_fmu, road_csv, tmp_path, start
+):
+    """Issue 25, item 11: start="abc" was `internal error: ValueError: could not convert`."""
+    edit_ = ('<Real start="3.5" unit="m"/>', f'<Real start="{start}" unit="m"/>')
+    fmu = _edited_fmu(foreign_fmu, tmp_path / "hostile" / "ForeignTruck.fmu", edit_)
+    code, stdout, err = run_cli("drive", "--fmu", fmu, "--road", road_csv)
+    line = one_line_error(code, err)
+    assert str(fmu) in line and f"'wheelbase' has start=\"{start}\"" in line, line
+    assert "finite number" in line and not stdout
+
+
+@pytest.mark.parametrize("beside", [True, False], ids=["with its vehicle file", "contract"])
+def test_an_fmi_1_fmu_is_named_as_such(run_cli, foreign_fmu, truck_fmu, road_csv, tmp_path, beside):
+    """Issue 25, item 16: an FMI 1.0 FMU was "not a readable FMU: int() argument must be a
+    string, a bytes-like object or a real number, not 'NoneType'"."""
+    source = foreign_fmu if beside else truck_fmu
+    edit_ = ('fmiVersion="2.0"', 'fmiVersion="1.0"')
+    fmu = _edited_fmu(source, tmp_path / "old" / source.name, edit_)
+    code, _, err = run_cli("drive", "--fmu", fmu, "--road", road_csv)
+    line = one_line_error(code, err)
+    assert f"{fmu} is an FMI 1.0 FMU" in line and "FMI 2.0 and 3.0" in line, line
+    assert "NoneType" not in line
+
+
+def _tilted_geometry(path: Path, crossfall: float) -> Path:
+    path.write_text(f"x,crossfall,curvature\n-100,{crossfall},0\n1000,{crossfall},0\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "command, options, words",
+    [
+        ("drive", ("--crossfall", "80"), ["80 %", "+-15 %"]),
+        ("drive", ("--crossfall", "-16"), ["-16 %", "+-15 %"]),
+        ("drive", ("--crossfall", "1e308"), ["1e+308 %", "+-15 %"]),  # was a numpy warning too
+        ("drive", ("--crossfall", "10", "--geometry", "G"), ["G", "20 %", "+-15 %"]),
+        ("sweep", ("--crossfalls", "0,80"), ["80 %", "+-15 %"]),
+        ("sweep", ("--crossfalls", "10", "--geometry", "G"), ["G", "20 %", "+-15 %"]),
+        ("compare", ("--crossfalls", "0,80"), ["80 %", "+-15 %"]),
+    ],
+    ids=[
+        "drive 80",
+        "drive -16",
+        "drive 1e308",
+        "drive 10 on 10",
+        "sweep 80",
+        "sweep 10 on 10",
+        "compare 80",
+    ],
+)
+def test_the_crossfall_limit_holds_where_the_crossfall_goes_into_the_road(
+    run_cli, bare_fmu, foreign_fmu, truck_fmu, road_csv, tmp_path, command, options, words
+):
+    """Issue 25, item 10: `drive --fmu ForeignTruck.fmu --crossfall 80` (no crossfall parameter:
+    the crossfall goes into the road heights) exited 0 with pd_A4_p95 192.9 %. With a geometry
+    of 10 % the total is what is limited."""
+    geometry = _tilted_geometry(tmp_path / "my geometry.csv", 0.10)
+    options = tuple(str(geometry) if o == "G" else o for o in options)
+    words = [str(geometry) if w == "G" else w for w in words]
+    out = tmp_path / "out"
+    shutil.copyfile(foreign_fmu.with_suffix(".toml"), bare_fmu.with_suffix(".toml"))
+    argv = {
+        "drive": ("drive", "--fmu", bare_fmu, "--road", road_csv, "--out", out / "row.csv"),
+        "sweep": ("sweep", "--fmu", bare_fmu, "--out", out, "--length", "60", "--no-progress"),
+        "compare": (
+            "compare", "--fmu", bare_fmu, "--fmu", truck_fmu, "--out", out, "--speeds", "80",
+            "--iris", "2", "--length", "60", "--no-progress",
+        ),
+    }[command]  # fmt: skip
+    code, stdout, err = run_cli(*argv, *options)
+    line = one_line_error(code, err)
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert "pd_A4" not in stdout and not out.exists()
+
+
+def test_the_limit_is_the_models_own():
+    """One crossfall limit, the models': the harness refuses what an FMU of the project would."""
+    from vehicle_fmi.parameters import MAX_ABS_CROSSFALL as MODELS
+
+    from harness.vehicles import contract
+
+    assert contract.MAX_ABS_CROSSFALL == MODELS
+    assert contract.crossfall_problem(MODELS) is None
+    assert contract.crossfall_problem(-MODELS) is None
+    for beyond in (math.nextafter(MODELS, 1.0), -0.8, math.nan, math.inf):
+        assert "+-15 %" in contract.crossfall_problem(beyond)
+
+
+def test_a_road_beyond_the_fmus_unit_is_named_without_a_numpy_warning(foreign_fmu):
+    """Issue 25, item 16: a road height that overflows in the FMU's unit (mm) printed numpy's
+    "RuntimeWarning: overflow encountered in divide" before the error line."""
+    runner = FmuRunner(foreign_fmu)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RunInputError, match="road heights must be finite"):
+            runner.drive(np.full(5, 1e308), np.zeros(5), STEP_80, SPEED_80, 0.0)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import pandas as pd
@@ -32,7 +31,7 @@ from ..cli_common import (
 )
 from ..road.generator import RoadProfile
 from ..road.geometry_sources import read_road
-from ..vehicles.contract import speed_problem
+from ..vehicles.contract import crossfall_problem, speed_problem
 from ..vehicles.fmu_runner import FmuRunner
 from .criteria import axle_groups, group_criteria, static_aggregates
 from .run import (
@@ -40,6 +39,7 @@ from .run import (
     drive_section,
     finite_criteria,
     static_wheel_loads,
+    total_crossfall_problem,
     vehicle_columns,
 )
 
@@ -73,8 +73,8 @@ def test_section(profile: RoadProfile, last_axle_m: float, name: str) -> tuple[f
 def run(args: argparse.Namespace) -> int:
     if problem := speed_problem(args.speed):
         raise UsageError(f"--speed {problem}")
-    if not math.isfinite(args.crossfall):
-        raise UsageError(f"--crossfall must be a finite number, got {args.crossfall}")
+    if problem := crossfall_problem(args.crossfall / 100.0):
+        raise UsageError(f"--crossfall {problem}")
     overrides = parse_overrides(args.set, GRID_OPTIONS)
     out = output_file(args.out) if args.out else None
     options = geometry_options(args)
@@ -83,14 +83,17 @@ def run(args: argparse.Namespace) -> int:
         if geometry is not None:
             print(f"note: the geometry of {args.geometry} replaces the one of {args.road}")
         geometry = geometry_from_args(args)
+    # a geometry that does not cover the road, or tilts it too far with --crossfall, first
+    if geometry is not None and (
+        problem := total_crossfall_problem(geometry, profile.x, args.crossfall / 100.0)
+    ):
+        raise UsageError(problem)
     runner = FmuRunner(existing_fmu(args.fmu), args.vehicle)
     setup = (args.speed / 3.6, args.crossfall / 100.0, tuple(sorted(overrides.items())))
     runner.check_parameters(runner.layout.fmu_parameters(*setup[:2], overrides))
     start, end = test_section(profile, float(axle_positions_of(runner, *setup)[-1]), str(args.road))
     loads = static_wheel_loads(runner, setup[0], overrides)  # refuses first
     static = static_aggregates(loads)
-    if geometry is not None:
-        geometry.at(profile.x)  # a geometry that does not cover the road is refused first
     section, result = drive_section(
         runner,
         profile.x,

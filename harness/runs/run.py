@@ -18,7 +18,7 @@ import numpy as np
 
 from ..road.generator import RoadSpec, generate
 from ..road.geometry import MAX_ABS_CURVATURE_1_M, GeometryError, RoadGeometry, read_geometry_csv
-from ..vehicles.contract import speed_problem
+from ..vehicles.contract import MAX_ABS_CROSSFALL, crossfall_problem, speed_problem
 from ..vehicles.fmu_runner import FmuRunner, communication_step
 from .code_version import code_version
 from .criteria import (
@@ -100,8 +100,8 @@ class RunSpec:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value}")
-        if not math.isfinite(self.crossfall_pct):
-            raise ValueError(f"crossfall_pct must be finite, got {self.crossfall_pct}")
+        if problem := crossfall_problem(self.crossfall):
+            raise ValueError(f"crossfall {problem}")
         if not abs(self.curvature_1_m) <= MAX_ABS_CURVATURE_1_M:
             raise ValueError(
                 f"curvature must be within +-{MAX_ABS_CURVATURE_1_M} 1/m (a 10 m radius),"
@@ -161,18 +161,25 @@ class RunSpec:
         words += [f"{name} = {value:g}" for name, value in self.overrides]
         return ", ".join(words)
 
-    def geometry(self, x_m: np.ndarray) -> RoadGeometry | None:
+    def geometry(self, x_m: np.ndarray, stored: RoadGeometry | None = None) -> RoadGeometry | None:
         """The run's road geometry over the road's stations x_m, or None on a straight road of
-        the one crossfall. The geometry file's first values hold over the road's lead-in."""
+        the one crossfall. The geometry file's first values hold over the road's lead-in.
+
+        stored: the geometry file's content, where the set-up is checked before the file is
+        written (a refused set-up leaves nothing behind); it keeps its source's name."""
         if not (self.curvature_1_m or self.geometry_file):
             return None
         if not self.geometry_file:
             return RoadGeometry.constant(0.0, self.curvature_1_m, "steady curve")
-        geometry = _geometry_file(self.geometry_file, self.geometry_sha256)
+        geometry = stored if stored is not None else self.geometry_file_content()
         crossfall, curvature = geometry.at(x_m)
         return RoadGeometry(
             x_m, crossfall, curvature + self.curvature_1_m, geometry.source, geometry.metadata
         )
+
+    def geometry_file_content(self) -> RoadGeometry:
+        """The geometry file as written, refused if it changed since the run was keyed."""
+        return _geometry_file(self.geometry_file, self.geometry_sha256)
 
     def key(self, vehicle_identity: str) -> str:
         """Content hash of everything that determines the stored row: the FMU and its vehicle
@@ -239,6 +246,26 @@ def _geometry_file(path: str, sha256: str) -> RoadGeometry:
     if found != sha256:
         raise GeometryError(f"{path} changed since the sweep was set up (sha256 {found[:12]})")
     return read_geometry_csv(path)
+
+
+def total_crossfall_problem(
+    geometry: RoadGeometry, x_m: np.ndarray, crossfall: float
+) -> str | None:
+    """Where a road geometry's crossfall with the set-up's [1] passes the models' limit over the
+    stations x_m [m] (and the geometry's own stations between them, where a geometry linear
+    between its stations peaks), naming the geometry's source; None where it does not."""
+    x = np.asarray(x_m, dtype=float)
+    inside = geometry.x_m[(geometry.x_m > np.min(x)) & (geometry.x_m < np.max(x))]
+    x = np.union1d(x, inside)
+    road = geometry.at(x)[0]
+    beyond = np.flatnonzero(~(np.abs(road + crossfall) <= MAX_ABS_CROSSFALL))
+    if not beyond.size:
+        return None
+    k = int(beyond[0])
+    return (
+        f"{geometry.source}: its crossfall {100.0 * road[k]:g} % at x = {x[k]:g} m with the"
+        f" set-up's {100.0 * crossfall:g} %: {crossfall_problem(road[k] + crossfall)}"
+    )
 
 
 def axle_positions_of(

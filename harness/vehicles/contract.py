@@ -5,8 +5,12 @@ The harness checks an FMU against it before driving it, and names whatever is mi
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
+from pathlib import Path
 
 from fmpy.model_description import ModelDescription
 
@@ -27,6 +31,24 @@ MAX_ROAD_HEIGHT_M = 1.0e4
 #: faster; a larger number is a slip of a digit (800 for 80) or of the units, and at 1e9 km/h a
 #: run used to give criteria of a truck standing still.
 MAX_SPEED_KMH = 250.0
+#: Where the vehicle models keep the limits they share (the harness lives beside them).
+MODEL_PARAMETERS = Path(__file__).resolve().parents[2] / "fmu_src" / "vehicle_fmi" / "parameters.py"
+
+
+def _model_parameters():
+    """fmu_src/vehicle_fmi/parameters.py, loaded under a name of the harness's own: a pythonfmu
+    FMU imports `vehicle_fmi` from its own resources into this interpreter, and must not find
+    the checkout's in sys.modules."""
+    spec = importlib.util.spec_from_file_location("harness._model_parameters", MODEL_PARAMETERS)
+    module = sys.modules[spec.name] = importlib.util.module_from_spec(spec)  # its dataclasses
+    spec.loader.exec_module(module)
+    return module
+
+
+#: The crossfall every vehicle model takes, the set-up's and the road's together [1] (the
+#: models' own limit, fmu_src/vehicle_fmi/parameters.py): the harness refuses more for every
+#: FMU, also one that takes the crossfall in its road heights and checks nothing itself.
+MAX_ABS_CROSSFALL: float = _model_parameters().MAX_ABS_CROSSFALL
 
 
 def speed_problem(speed_kmh: float) -> str | None:
@@ -34,6 +56,57 @@ def speed_problem(speed_kmh: float) -> str | None:
     if math.isfinite(speed_kmh) and 0 < speed_kmh <= MAX_SPEED_KMH:
         return None
     return f"must be > 0 and at most {MAX_SPEED_KMH:g} km/h, got {speed_kmh:g}"
+
+
+def crossfall_problem(crossfall: float) -> str | None:
+    """Why no vehicle model takes this crossfall [1, + = left side lower], or None."""
+    if math.isfinite(crossfall) and abs(crossfall) <= MAX_ABS_CROSSFALL:
+        return None
+    return (
+        f"{100.0 * crossfall:g} % is beyond the +-{100.0 * MAX_ABS_CROSSFALL:g} % the vehicle"
+        " models take (their small-angle range)"
+    )
+
+
+def unreadable_fmu(fmu: Path, model_description: Path, error: Exception) -> str:
+    """Why fmpy could not read an FMU's modelDescription.xml, in words that name the FMI
+    version where it is one the harness does not drive (fmpy fails on an FMI 1.0 file with
+    errors such as "int() argument must be ..., not 'NoneType'")."""
+    try:
+        _, root = next(ElementTree.iterparse(model_description, events=("start",)))
+        version = root.get("fmiVersion")
+    except (OSError, StopIteration, ElementTree.ParseError):
+        version = None
+    if version is not None and version not in FMI_VERSIONS:
+        return (
+            f"{fmu} is an FMI {version} FMU: the harness drives FMI"
+            f" {' and '.join(FMI_VERSIONS)} co-simulation FMUs"
+        )
+    return f"{fmu} is not a readable FMU: {error}"
+
+
+def check_start_values(md: ModelDescription, source: str) -> None:
+    """Refuse (ContractError) Real parameters whose start value is not a finite number, naming
+    each: fmpy keeps start values as text (start="abc" too), and the harness takes them as the
+    defaults of every run."""
+    problems = []
+    for variable in md.modelVariables:
+        if variable.causality != "parameter" or variable.type not in REAL_TYPES:
+            continue
+        if variable.start is not None and not _finite_number(variable.start):
+            problems.append(f"'{variable.name}' has start=\"{variable.start}\"")
+    if problems:
+        raise ContractError(
+            f"{source}: the start value of a parameter must be a finite number;"
+            f" {'; '.join(problems)}"
+        )
+
+
+def _finite_number(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except (TypeError, ValueError):
+        return False
 
 
 class ContractError(ValueError):

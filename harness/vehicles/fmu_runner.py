@@ -40,10 +40,16 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.fmi3 import printLogMessage as printLogMessage3
 from fmpy.logging import addLoggerProxy
 
-from ..road.geometry import MAX_ABS_CROSSFALL
 from ..runs import interrupts
 from .archive import extract_checked
-from .contract import FMI_VERSIONS, MAX_ROAD_HEIGHT_M, REAL_TYPES
+from .contract import (
+    FMI_VERSIONS,
+    MAX_ABS_CROSSFALL,
+    MAX_ROAD_HEIGHT_M,
+    REAL_TYPES,
+    check_start_values,
+    unreadable_fmu,
+)
 from .fmu_identity import model_identifier_problem
 from .layout import RoadMode, VehicleLayout, layout_from_model
 from .vehicle_file import beside, read_vehicle_file, vehicle_file_bytes
@@ -194,8 +200,10 @@ class FmuRunner:
         try:
             self.md = read_model_description(self.unzip_dir, validate=False)
         except Exception as error:  # fmpy raises bare Exceptions for broken archives
-            raise FmuSetupError(f"{path} is not a readable FMU: {error}") from error
+            md_file = Path(self.unzip_dir) / "modelDescription.xml"
+            raise FmuSetupError(unreadable_fmu(path, md_file, error)) from error
         self._check_model_identifiers()
+        check_start_values(self.md, str(path))
         self._face = _FACES.get(self.md.fmiVersion)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.output_names = tuple(v.name for v in self.md.modelVariables if v.causality == "output")

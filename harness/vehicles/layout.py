@@ -50,6 +50,22 @@ KNOWN_UNITS: dict[str, dict[str, float]] = {
     "force": {"N": 1.0, "kN": 1e3},
     "speed": {"m/s": 1.0, "km/h": 1 / 3.6},
 }
+#: The factors to SI a UnitDefinition of each quantity may have: those of the units a road
+#: vehicle's quantities are written in, with room on both sides. Beyond them a factor is a slip
+#: (a sign, a lost exponent), not a unit: -0.001 inverts the road, 1e300 makes a road of metres
+#: flat (1e-300 one of 1e297 units), 0 has no inverse (docs/harness.md, "Vehicle files").
+UNIT_FACTORS: dict[str, tuple[float, float]] = {
+    "length": (1e-6, 1e3),
+    "force": (1e-3, 1e6),
+    "speed": (1e-3, 1e3),
+}
+#: What each range spans, for the refusal.
+UNIT_FACTOR_WORDS = {
+    "length": "micrometres to kilometres",
+    "force": "millinewtons to meganewtons",
+    "speed": "mm/s to km/s",
+}
+SI_UNITS = {"length": "m", "force": "N", "speed": "m/s"}
 #: SI base-unit exponents of each quantity, to recognise a user-defined unit by its BaseUnit.
 DIMENSIONS: dict[str, dict[str, int]] = {
     "length": {"m": 1},
@@ -237,7 +253,8 @@ class VehicleLayout:
                 for wheel, track, sign in ((axle.left, left, -1.0), (axle.right, right, 1.0)):
                     height = delayed(track, x / spacing_m) + sign * crossfall * half
                     columns += [height] * len(wheel.roads)
-        return np.ascontiguousarray(np.column_stack(columns) / self.road_to_si)
+        with np.errstate(over="ignore", invalid="ignore"):  # FmuRunner names a height beyond
+            return np.ascontiguousarray(np.column_stack(columns) / self.road_to_si)
 
     def wheel_forces(self, outputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """label -> vertical tyre force [N, compression positive] from the FMU's outputs."""

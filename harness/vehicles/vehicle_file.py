@@ -30,6 +30,9 @@ from .layout import (
     CROSSFALL_UNITS,
     DIMENSIONS,
     KNOWN_UNITS,
+    SI_UNITS,
+    UNIT_FACTOR_WORDS,
+    UNIT_FACTORS,
     Axle,
     RoadMode,
     VehicleFileError,
@@ -113,12 +116,20 @@ class _Checker:
     def layout(self, data: dict) -> VehicleLayout:
         self._only(data, TOP_KEYS, "the file")
         vehicle = data.get("vehicle")
-        if not isinstance(vehicle, dict):
+        if vehicle is None:
             raise self.fail("[vehicle]", "missing (it names the speed parameter at least)")
+        if not isinstance(vehicle, dict):
+            raise self.fail(
+                "[vehicle]", f"must be a table ([vehicle] with speed = ...), got {vehicle!r}"
+            )
         self._only(vehicle, VEHICLE_KEYS, "[vehicle]")
         axles = data.get("axle")
-        if not isinstance(axles, list) or not axles or not all(isinstance(a, dict) for a in axles):
+        if axles is None or axles == []:
             raise self.fail("[[axle]]", "missing: give one [[axle]] table per axle, front first")
+        if not isinstance(axles, list) or not all(isinstance(a, dict) for a in axles):
+            raise self.fail(
+                "[[axle]]", f"must be one [[axle]] table per axle, front first; got {axles!r}"
+            )
         if "speed" not in vehicle:
             raise self.fail("[vehicle] speed", "missing: the name of the FMU's speed parameter")
         speed = self._variable(vehicle["speed"], "parameter", "[vehicle] speed")
@@ -364,12 +375,26 @@ class _Checker:
             }
             wanted = {k: DIMENSIONS[quantity].get(k, 0) for k in exponents}
             if exponents == wanted:
-                return float(base.factor)
+                return self._factor(variable, unit, float(base.factor), quantity, key)
         known = ", ".join(KNOWN_UNITS[quantity])
         raise self.fail(
             key,
             f"'{variable.name}' has unit '{unit}', which is not a {quantity} the harness knows"
             f" ({known}, or a UnitDefinition with the {quantity}'s base units)",
+        )
+
+    def _factor(self, variable, unit: str, factor: float, quantity: str, key: str) -> float:
+        """A UnitDefinition's factor to SI, refused unless it is one a unit of the quantity can
+        have (UNIT_FACTORS): a negative one inverts the road, 0 has no inverse, 1e300 makes a
+        road of metres a flat one."""
+        low, high = UNIT_FACTORS[quantity]
+        if low <= factor <= high:  # NaN fails too
+            return factor
+        raise self.fail(
+            key,
+            f"'{variable.name}' has unit '{unit}' with factor {factor:g} to {SI_UNITS[quantity]}"
+            f" (its UnitDefinition); a {quantity} unit's factor must be {low:g} to {high:g}"
+            f" ({UNIT_FACTOR_WORDS[quantity]})",
         )
 
 
