@@ -22,6 +22,7 @@ is in the OSP fixed-step annotation (libcosim reads it) and must be given to oth
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import math
 import sys
@@ -30,10 +31,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
+from xml.parsers.expat import ExpatError, ParserCreate
 
+import fmpy.ssp
 import numpy as np
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
+from lxml import etree
 
 from ..cli_common import (
     NATIVE_FMU,
@@ -48,7 +52,7 @@ from ..road.geometry import MAX_ABS_CROSSFALL, RoadGeometry
 from ..runs.criteria import TYRES
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of
-from ..vehicles.archive import check_archive, check_nested, checked_bytes
+from ..vehicles.archive import ArchiveError, check_archive, check_nested, checked_bytes
 from ..vehicles.contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
 from ..vehicles.fmu_archive import write_fixed_zip
 from ..vehicles.fmu_runner import FmuRunner
@@ -83,6 +87,47 @@ PARAMETER_CONNECTORS = (("speed", "m/s"), ("crossfall", "1"))
 #: SI base-unit exponents of every unit a connector names: SSP 1.0 (5.3.5) wants each defined
 #: in the file that uses it (<ssd:Units>).
 SSD_UNITS = {**UNITS, "N": {"kg": 1, "m": 1, "s": -2}}
+SSD = "SystemStructure.ssd"
+ROAD_SOURCE = f"resources/{MODEL_IDENTIFIER}.fmu"
+#: The SSP 1.0 schemas fmpy's simulate_ssp holds the package to.
+SCHEMAS = Path(fmpy.ssp.__file__).parent / "schema"
+SSD_SCHEMA, SSV_SCHEMA = "SystemStructureDescription.xsd", "SystemStructureParameterValues.xsd"
+#: What a source must not hold, and why: libcosim reads it as a URI relative to the SSD and
+#: percent-decodes it (%00 ends its C string, %2e%2e is ..), so it would name another entry.
+URI_SYNTAX = {
+    "%": "a percent-escape ('%', which libcosim decodes)",
+    "#": "a URI fragment ('#')",
+    "?": "a URI query ('?')",
+    ":": "a URI scheme or a drive (':')",
+    "\\": "a backslash (a Windows path separator)",
+}
+
+
+def source_problem(source: str) -> str | None:
+    """Why a host could read `source` (an SSD's reference to an entry of the package) as
+    something else than the entry of that literal name, or None.
+
+    Held to the strictest host: libcosim reads a source as a URI (percent-decoded, a fragment
+    or a query cut off, a scheme taken as such) and resolves its '.' and '..' parts; fmpy and
+    ecos join it to their folder as it is. A plain relative path under resources/, where an
+    SSP bundles what its SSDs reference (SSP 1.0, "System Structure Package"), means the same
+    to all three.
+    """
+    if any(ord(c) < 0x20 or ord(c) == 0x7F for c in source):
+        return "holds a control character (a NUL ends a C string)"
+    for char, what in URI_SYNTAX.items():
+        if char in source:
+            return f"holds {what}"
+    if source.startswith("/"):
+        return "is an absolute path"
+    parts = source.split("/")
+    if ".." in parts:
+        return "contains '..' (it names a file outside the package)"
+    if "." in parts or "" in parts:
+        return "has an empty or '.' part (a URI resolver drops it: another entry's name)"
+    if parts[0] != "resources" or len(parts) < 2:
+        return "is not under resources/ (where an SSP bundles what its SSD references)"
+    return None
 
 
 def vehicle_geometry_inputs(md: ModelDescription) -> tuple[str, ...]:
@@ -136,7 +181,7 @@ def system_structure(
     components = (
         (
             ROAD,
-            f"resources/{MODEL_IDENTIFIER}.fmu",
+            ROAD_SOURCE,
             [(n, "output", "m") for n in ROAD_OUTPUTS] + [(n, "output", u) for n, u in geometry],
         ),
         (
@@ -241,21 +286,26 @@ def write_ssp(
     with the geometry at the profile's stations); the geometry inputs the vehicle declares are
     connected, whether the road has geometry or not (then 0 and 0)."""
     vehicle_source = f"resources/{vehicle_fmu.name}"
-    if vehicle_source == f"resources/{MODEL_IDENTIFIER}.fmu":
+    if vehicle_source.lower() == ROAD_SOURCE.lower():  # one file where case does not count
         raise UsageError(
             f"--fmu {vehicle_fmu}: a vehicle FMU named {vehicle_fmu.name} would replace the road's"
             " in the package; rename it"
+        )
+    if problem := source_problem(vehicle_source):
+        raise UsageError(
+            f"--fmu {vehicle_fmu}: its source in the package, {vehicle_source!r}, {problem};"
+            " rename it"
         )
     step = communication_step(profile, speed_m_s)
     vehicle = checked_bytes(vehicle_fmu, "--fmu")
     inputs = vehicle_geometry_inputs(_model_description(vehicle))
     entries = {
-        "SystemStructure.ssd": system_structure(
+        SSD: system_structure(
             vehicle_source, stop_time(profile, speed_m_s), step, force_outputs, inputs
         ),
         PARAMETERS: parameter_values(speed_m_s, crossfall, ("",)),
         FMPY_PARAMETERS: parameter_values(speed_m_s, crossfall, (f"{ROAD}.", f"{VEHICLE}.")),
-        f"resources/{MODEL_IDENTIFIER}.fmu": road_fmu_bytes(road_base_fmu, profile, geometry),
+        ROAD_SOURCE: road_fmu_bytes(road_base_fmu, profile, geometry),
         vehicle_source: vehicle,
     }
     return write_fixed_zip(out, entries)
@@ -277,6 +327,8 @@ class SystemPackage:
     labels: tuple[str, ...] = TYRES
     #: The vehicle's geometry inputs the road's outputs are connected to (vehicle_geometry_inputs).
     geometry_inputs: tuple[str, ...] = ()
+    #: The entries a host reads: the SSD, every source it names, fmpy's parameter set.
+    host_entries: tuple[str, ...] = (SSD, FMPY_PARAMETERS)
 
     def geometry(self) -> RoadGeometry | None:
         """The road's geometry per station as the vehicle is fed it (0 and 0 on a road without
@@ -284,6 +336,13 @@ class SystemPackage:
         if not self.geometry_inputs:
             return None
         return shipped_geometry(self.profile_csv, f"{self.path.name}: {MODEL_IDENTIFIER}")
+
+    def checked_copy(self, target: Path) -> Path:
+        """A fresh archive of the checked entries the hosts read, and no other (documentation/,
+        extra/, an entry nobody references: a host never meets one by another name); every
+        entry of the package is checked all the same (archive.checked_bytes)."""
+        with zipfile.ZipFile(io.BytesIO(checked_bytes(self.path, "SSP package"))) as package:
+            return write_fixed_zip(target, {n: package.read(n) for n in self.host_entries})
 
     def extract_vehicle(self, folder: Path) -> Path:
         """The vehicle FMU, copied out of the package into folder."""
@@ -294,56 +353,17 @@ class SystemPackage:
 
 
 def read_system(path: Path) -> SystemPackage:
-    """Read back an .ssp of `harness ssp`; UsageError when it is something else, ArchiveError
-    when its entries are unsafe to unpack."""
+    """Read back an .ssp of `harness ssp`; UsageError when it is something else or names an
+    entry a host could read otherwise, ArchiveError when its entries are unsafe to unpack."""
     names = {i.filename for i in check_archive(path, "SSP package") if not i.is_dir()}
     try:
         with zipfile.ZipFile(path) as package:
-            ssd = fromstring(package.read("SystemStructure.ssd"))
-            ssv = fromstring(package.read(PARAMETERS))
-            road = package.read(f"resources/{MODEL_IDENTIFIER}.fmu")
-        values = {
-            p.get("name"): float(p.find("ssv:Real", NS).get("value"))
-            for p in ssv.iter(f"{{{NS['ssv']}}}Parameter")
-        }
-        experiment = ssd.find("ssd:DefaultExperiment", NS)
-        step = experiment.find(".//osp:FixedStepAlgorithm", NS).get("baseStepSize")
-        components = {c.get("name"): c.get("source") for c in ssd.iter(f"{{{NS['ssd']}}}Component")}
-        with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
-            profile = road_fmu.read("resources/profile.csv")
-        road_source = f"resources/{MODEL_IDENTIFIER}.fmu"
-        if set(components) != {ROAD, VEHICLE} or components[ROAD] != road_source:
-            raise UsageError(
-                f"{path}: its components are not the ones 'harness ssp' writes ('{ROAD}' from"
-                f" {road_source} and '{VEHICLE}' from the vehicle's .fmu)"
-            )
-        if not components[VEHICLE].endswith(".fmu") or components[VEHICLE] not in names:
-            raise UsageError(
-                f"{path}: its component '{VEHICLE}' is {components[VEHICLE]!r}, which is not an"
-                " FMU in the package"
-            )
-        with zipfile.ZipFile(path) as package:
-            vehicle_fmu = package.read(components[VEHICLE])
-        check_nested(vehicle_fmu, f"FMU {components[VEHICLE]!r} in SSP package {path}")
-        vehicle = _model_description(vehicle_fmu)
-        geometry_inputs = vehicle_geometry_inputs(vehicle)
-        _check_connections(path, ssd, geometry_inputs)
-        return SystemPackage(
-            path=path,
-            step_s=float(step),
-            stop_time_s=float(experiment.get("stopTime")),
-            speed_m_s=values["speed"],
-            crossfall=values["crossfall"],
-            vehicle_entry=components[VEHICLE],
-            profile_csv=profile,
-            geometry_inputs=geometry_inputs,
-        )
-    except UsageError:
+            return _read_package(path, package, names)
+    except (UsageError, ArchiveError):
         raise
     except (
         OSError,
         zipfile.BadZipFile,
-        ParseError,
         KeyError,
         AttributeError,
         TypeError,
@@ -354,14 +374,161 @@ def read_system(path: Path) -> SystemPackage:
         ) from error
 
 
+def _read_package(path: Path, package: zipfile.ZipFile, names: set[str]) -> SystemPackage:
+    ssd = ssp_file(path, package, SSD, SSD_SCHEMA)
+    values = _parameter_values(path, package, PARAMETERS)
+    _check_fmpy_parameters(path, values, _parameter_values(path, package, FMPY_PARAMETERS))
+    experiment = ssd.find("ssd:DefaultExperiment", NS)
+    step = experiment.find(".//osp:FixedStepAlgorithm", NS).get("baseStepSize")
+    vehicle_source = _vehicle_source(path, ssd, names)
+    sources = check_sources(path, ssd, names)
+    _check_bindings(path, ssd)
+    road = package.read(ROAD_SOURCE)
+    check_nested(road, f"FMU {ROAD_SOURCE!r} in SSP package {path}")
+    with zipfile.ZipFile(io.BytesIO(road)) as road_fmu:
+        profile = road_fmu.read("resources/profile.csv")
+    vehicle_fmu = package.read(vehicle_source)
+    check_nested(vehicle_fmu, f"FMU {vehicle_source!r} in SSP package {path}")
+    geometry_inputs = vehicle_geometry_inputs(_model_description(vehicle_fmu))
+    _check_connections(path, ssd, geometry_inputs)
+    return SystemPackage(
+        path=path,
+        step_s=float(step),
+        stop_time_s=float(experiment.get("stopTime")),
+        speed_m_s=values["speed"],
+        crossfall=values["crossfall"],
+        vehicle_entry=vehicle_source,
+        profile_csv=profile,
+        geometry_inputs=geometry_inputs,
+        host_entries=tuple(sorted({SSD, FMPY_PARAMETERS, *sources})),
+    )
+
+
+def ssp_file(path: Path, package: zipfile.ZipFile, name: str, schema: str) -> Element:
+    """The XML entry `name` of the package at path, refused (UsageError) unless every host
+    reads it alike: no document type declaration (its entities would be read three ways: an
+    external one reads a file, which fmpy's lxml leaves undefined and xml.etree skips in an
+    attribute), well-formed, and valid against the SSP 1.0 schema fmpy holds it to."""
+    if name not in package.namelist():
+        raise UsageError(f"{path}: not an SSP package written by 'harness ssp' (it has no {name})")
+    data = package.read(name)
+    label = f"{path}: {name}"
+    expat = ParserCreate()
+    expat.StartDoctypeDeclHandler = functools.partial(_refuse_doctype, label)
+    try:
+        expat.Parse(data, True)
+        root = fromstring(data)
+    except (ExpatError, ParseError) as error:
+        raise UsageError(f"{label} is not XML ({error})") from None
+    _check_schema(label, data, schema)
+    return root
+
+
+def _refuse_doctype(label: str, *_) -> None:
+    raise UsageError(
+        f"{label} has a <!DOCTYPE> (a document type, whose entities can read files or expand"
+        " without bound); SSP files need none"
+    )
+
+
+@functools.cache
+def _schema(name: str) -> etree.XMLSchema:
+    return etree.XMLSchema(file=str(SCHEMAS / name))
+
+
+def _check_schema(label: str, data: bytes, schema: str) -> None:
+    """Refuse what fmpy's simulate_ssp would refuse with a bare Exception (an internal error)."""
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
+    validator = _schema(schema)
+    if not validator.validate(etree.fromstring(data, parser)):
+        error = validator.error_log[0]
+        raise UsageError(f"{label} is not valid SSP 1.0 (line {error.line}: {error.message})")
+
+
+def _parameter_values(path: Path, package: zipfile.ZipFile, name: str) -> dict[str, float]:
+    """The Real parameters of a parameter set, by name; refused if one is named twice."""
+    parameters = list(ssp_file(path, package, name, SSV_SCHEMA).iter(f"{{{NS['ssv']}}}Parameter"))
+    values = {p.get("name"): float(p.find("ssv:Real", NS).get("value")) for p in parameters}
+    if len(values) != len(parameters):
+        raise UsageError(f"{path}: {name} names a parameter twice")
+    return values
+
+
+def _check_fmpy_parameters(path: Path, values: dict[str, float], fmpy_values: dict) -> None:
+    """fmpy runs with its own parameter set: it must be the bound one, prefixed (ssp.py)."""
+    expected = {f"{c}.{k}": v for c in (ROAD, VEHICLE) for k, v in values.items()}
+    if fmpy_values != expected:
+        raise UsageError(
+            f"{path}: {FMPY_PARAMETERS} does not hold the values of {PARAMETERS} for '{ROAD}'"
+            f" and '{VEHICLE}' ({expected}); fmpy would run another set-up than the other hosts"
+        )
+
+
+def _vehicle_source(path: Path, ssd: Element, names: set[str]) -> str:
+    """The truck's source, after the components are found to be the road and the truck, once
+    each, the road from ROAD_SOURCE and the truck from another FMU in the package."""
+    components = [(c.get("name"), c.get("source")) for c in ssd.iter(f"{{{NS['ssd']}}}Component")]
+    found = [name for name, _ in components]
+    if twice := sorted({name for name in found if found.count(name) > 1}, key=str):
+        raise UsageError(f"{path}: {SSD} has the component {twice[0]!r} twice")
+    sources = dict(components)
+    if set(sources) != {ROAD, VEHICLE} or sources[ROAD] != ROAD_SOURCE:
+        raise UsageError(
+            f"{path}: its components are not the ones 'harness ssp' writes ('{ROAD}' from"
+            f" {ROAD_SOURCE} and '{VEHICLE}' from the vehicle's .fmu)"
+        )
+    vehicle = sources[VEHICLE]
+    if (
+        not vehicle.endswith(".fmu")
+        or vehicle not in names
+        or vehicle.lower() == ROAD_SOURCE.lower()
+    ):
+        raise UsageError(
+            f"{path}: its component '{VEHICLE}' is {vehicle!r}, which is not an FMU in the"
+            " package beside the road's"
+        )
+    return vehicle
+
+
+def check_sources(path: Path, ssd: Element, names: set[str]) -> set[str]:
+    """Every source in the SSD (its components', ParameterBindings', and any other element's),
+    refused unless each host reads it as the entry of that literal name (source_problem), and
+    the package holds that entry; the set of them."""
+    sources = set()
+    for element in ssd.iter():
+        if (source := element.get("source")) is None:
+            continue
+        what = f"{path}: {SSD}: {element.tag.rsplit('}', 1)[-1]} source {source!r}"
+        if problem := source_problem(source):
+            raise UsageError(f"{what} {problem}")
+        if source not in names:
+            raise UsageError(f"{what} is not an entry of the package")
+        sources.add(source)
+    return sources
+
+
+def _check_bindings(path: Path, ssd: Element) -> None:
+    """Each component bound to PARAMETERS alone, as `harness ssp` writes it: drive runs with
+    its values, so every host must too."""
+    binding = f"{{{NS['ssd']}}}ParameterBinding"
+    components = list(ssd.iter(f"{{{NS['ssd']}}}Component"))
+    bound = [[b.get("source") for b in c.iter(binding)] for c in components]
+    if bound != [[PARAMETERS]] * len(components) or len(list(ssd.iter(binding))) != len(bound):
+        found = ", ".join(repr(b.get("source")) for b in ssd.iter(binding))
+        raise UsageError(
+            f"{path}: its parameter bindings ({found or 'none'}) are not the ones 'harness ssp'"
+            f" writes: each component bound to {PARAMETERS} alone, whose values drive runs with"
+        )
+
+
 def _check_connections(path: Path, ssd: Element, geometry_inputs: tuple[str, ...]) -> None:
-    """Refuse connections other than the ones `harness ssp` writes for this vehicle: the
-    heights, and the geometry to each geometry input it declares."""
-    found = {
-        tuple(c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector"))
-        for c in ssd.iter(f"{{{NS['ssd']}}}Connection")
-    }
-    if found != set(connections(geometry_inputs)):
+    """Refuse connections other than the ones `harness ssp` writes for this vehicle, each once:
+    the heights, and the geometry to each geometry input it declares."""
+    keys = ("startElement", "startConnector", "endElement", "endConnector")
+    found = sorted(
+        tuple(c.get(k, "") for k in keys) for c in ssd.iter(f"{{{NS['ssd']}}}Connection")
+    )
+    if found != sorted(connections(geometry_inputs)):
         written = ", ".join(f"{a}.{b} -> {c}.{d}" for a, b, c, d in connections(geometry_inputs))
         raise UsageError(
             f"{path}: its connections are not the ones 'harness ssp' writes for its vehicle"

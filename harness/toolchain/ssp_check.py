@@ -43,7 +43,6 @@ from ..runs import interrupts
 from ..runs.criteria import align_to_stations
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of, drive_section, finite_criteria
-from ..vehicles.archive import checked_copy
 from ..vehicles.fmu_runner import FmuRunner
 from .ssp import FMPY_PARAMETERS, PARAMETER_SET, VEHICLE, SystemPackage, read_system
 
@@ -370,9 +369,9 @@ def run(args: argparse.Namespace) -> int:
         if not args.host and host not in hosts:
             print(f"skipped {host}: pip install {HOST_PACKAGES[host]}", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="ssp-check-") as folder:
-        # the hosts get a fresh archive of the checked entries, never the user's file
+        # the hosts get a fresh archive of the checked entries they read, never the user's file
         copy = Path(folder) / "checked" / args.system.name  # not where the vehicle goes
-        package = replace(package, path=checked_copy(args.system, copy))
+        package = replace(package, path=package.checked_copy(copy))
         # refuses one that breaks the contract; its layout names the forces the hosts give
         layout = FmuRunner(package.extract_vehicle(Path(folder))).layout
         package = replace(package, force_outputs=layout.force_outputs, labels=layout.labels)
