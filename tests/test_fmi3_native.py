@@ -278,7 +278,7 @@ def test_the_road_warns_of_a_stop_time_past_its_end_in_fmi3_words(pair, tmp_path
             exit = f"fmi{3 if fmu.fmi3 else 2}ExitInitializationMode"  # returns the status
             assert fmu.call(exit, fmu.slave.component) == WARNING
             assert fmu.step(0.0) == OK
-            assert fmu.step(stop - 1.0) == ERROR  # the step past the end
+            assert fmu.call("doStep", STEP, stop - 1.0) == ERROR  # the step past the end
             logs.append(fmu.log())
         finally:
             fmu.free()

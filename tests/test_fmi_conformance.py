@@ -532,12 +532,11 @@ def test_a_stop_time_past_the_end_of_the_road_is_warned_of(instance, fmu):
         " beyond it are refused",
     )
     assert instance.call("doStep", 0.0, STEP) == OK  # in step complete all the same
-    assert instance.call("doStep", end - STEP / 2, STEP) == ERROR  # in the words of the warning
+    long_step = end - STEP / 2  # from t = STEP, to half a step past the end
+    assert instance.call("doStep", STEP, long_step) == ERROR  # in the words of the warning
     ((status, category, message),) = instance.messages()
     assert (status, category) == (ERROR, "logStatusError")
-    assert message.startswith(
-        f"fmi2DoStep: the step to t = {end - STEP / 2 + STEP!r} s is {past} ("
-    )
+    assert message.startswith(f"fmi2DoStep: the step to t = {STEP + long_step!r} s is {past} (")
     assert message.endswith("); the step is refused, outputs hold their last values")
     for stop in (end, None):  # at the end itself, or no stop time: no warning
         instance.call("reset")

@@ -297,7 +297,28 @@ static void free_instance(Instance *in)
     free(in);
 }
 
-#define INSTANCE(c) Instance *in = (Instance *)(c); if (in == NULL) return fmi2Error
+/* Every entry point's first check: the instance is live (live_instances.h), else fmi2Error
+ * without touching it; `call` names the entry point in the line on stderr. */
+#define LIVE(c, call) Instance *in = (Instance *)(c); if (!live_check(in, call)) return fmi2Error
+#define INSTANCE(c) LIVE(c, __func__)
+
+/* A getter's or setter's arrays: with values to pass, a NULL array is refused, logged, in the
+ * natives' words (fmi2_common.h, fmu_null_arrays). 1 if so. */
+static int null_arrays(const Instance *in, const char *call, size_t nvr, const void *vr, const void *values)
+{
+    if (nvr == 0 || (vr != NULL && values != NULL)) return 0;
+    emitf(in, fmi2Error, "%s: ValueError: the array of %s is NULL, with nvr = %zu", call,
+        vr == NULL ? "value references" : "values", nvr);
+    return 1;
+}
+
+/* A status inquiry's answer pointer: NULL is refused, logged (fmi2_common.h, fmu_null_status). */
+static int null_status(const Instance *in, const char *call, const void *value)
+{
+    if (value != NULL) return 0;
+    emitf(in, fmi2Error, "%s: ValueError: the value pointer is NULL", call);
+    return 1;
+}
 
 /* Refuse a call the instance's state does not allow (fmi2_states.h), logged: 1 when refused. */
 static int out_of_state(const Instance *in, StateCall call, const char *name)
@@ -397,7 +418,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c)
 {
     Instance *in = (Instance *)c;
-    if (in == NULL || !live_remove(in)) return;
+    if (in == NULL || !live_remove(in, "fmi2FreeInstance")) return;
     WITH_GIL({
         flush_log(in);
         release_python(in);
@@ -446,7 +467,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 /* A life-cycle call: slave.<method>() if the state allows `call`, then the state `next`. */
 static fmi2Status change_state(fmi2Component c, StateCall call, const char *method, const char *what, Phase next)
 {
-    INSTANCE(c);
+    LIVE(c, what);
     CHECK_STATE(call, what);
     fmi2Status status;
     WITH_GIL(status = finish(in, what, PyObject_CallMethod(in->slave, method, NULL)));
@@ -507,6 +528,7 @@ static const char *const SET_NAMES[] = {"fmi2SetReal", "fmi2SetInteger", "fmi2Se
 /* Call slave.get_<kind>(vrs); on success store the values through the callback. */
 static fmi2Status get_values(Instance *in, Kind kind, const fmi2ValueReference vr[], size_t nvr, void *out)
 {
+    if (null_arrays(in, GET_NAMES[kind], nvr, vr, out)) return fmi2Error;
     CHECK_STATE(CALL_GET, GET_NAMES[kind]);
     if (nvr == 0) return fmi2OK;
     fmi2Status status = fmi2OK;
@@ -554,6 +576,7 @@ static fmi2Status get_values(Instance *in, Kind kind, const fmi2ValueReference v
 
 static fmi2Status set_values(Instance *in, Kind kind, const fmi2ValueReference vr[], size_t nvr, const void *values)
 {
+    if (null_arrays(in, SET_NAMES[kind], nvr, vr, values)) return fmi2Error;
     CHECK_STATE(CALL_SET, SET_NAMES[kind]);
     if (nvr == 0) return fmi2OK;
     fmi2Status status;
@@ -632,12 +655,39 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ----- co-simulation ------------------------------------------------------------------------ */
 
+/* x as Python's repr writes it, the natives' words for numbers (fmi2_common.h, repr). GIL held. */
+static const char *python_repr(double x, char *buffer, size_t size)
+{
+    PyObject *number = PyFloat_FromDouble(x);
+    PyObject *text = number ? PyObject_Repr(number) : NULL;
+    const char *chars = text ? PyUnicode_AsUTF8AndSize(text, NULL) : NULL;
+    snprintf(buffer, size, "%s", chars ? chars : "?");
+    Py_XDECREF(text);
+    Py_XDECREF(number);
+    PyErr_Clear();
+    return buffer;
+}
+
+/* The refusal of a current communication point that is not the instance's time (fmi2_states.h,
+ * step_time_taken), logged in the natives' words. GIL held. */
+static void refuse_step_time(const Instance *in, const char *call, double time)
+{
+    char message[512], given[64], own[64];
+    step_time_words(call, time, python_repr(time, given, sizeof given),
+        python_repr(in->last_successful_time, own, sizeof own), message, sizeof message);
+    emit(in, fmi2Error, message);
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     INSTANCE(c);
     CHECK_STATE(CALL_DO_STEP, "fmi2DoStep");
+    if (!step_time_taken(currentCommunicationPoint, in->last_successful_time)) {
+        WITH_GIL(refuse_step_time(in, "fmi2DoStep", currentCommunicationPoint));
+        return fmi2Error;
+    }
     fmi2Status status;
     WITH_GIL({
         PyObject *result = PyObject_CallMethod(in->slave, "do_step", "(dd)",
@@ -663,9 +713,9 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 }
 
 /* Status kinds that do not apply: steps are synchronous, so there is no pending status. */
-static fmi2Status status_not_applicable(fmi2Component c)
+static fmi2Status status_not_applicable(fmi2Component c, const char *call)
 {
-    INSTANCE(c);
+    LIVE(c, call);
     (void)in;
     return fmi2Discard;
 }
@@ -673,13 +723,14 @@ static fmi2Status status_not_applicable(fmi2Component c)
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
     (void)s, (void)value;
-    return status_not_applicable(c);
+    return status_not_applicable(c, __func__);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
     INSTANCE(c);
     if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    if (null_status(in, "fmi2GetRealStatus", value)) return fmi2Error;
     *value = in->last_successful_time;
     return fmi2OK;
 }
@@ -687,13 +738,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     (void)s, (void)value;
-    return status_not_applicable(c);
+    return status_not_applicable(c, __func__);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
     INSTANCE(c);
     if (s != fmi2Terminated) return fmi2Discard;
+    if (null_status(in, "fmi2GetBooleanStatus", value)) return fmi2Error;
     *value = fmi2False; /* the slave never asks to end the simulation */
     return fmi2OK;
 }
@@ -701,14 +753,14 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
     (void)s, (void)value;
-    return status_not_applicable(c);
+    return status_not_applicable(c, __func__);
 }
 
 /* ----- capabilities the model description does not declare ---------------------------------- */
 
 static fmi2Status unsupported(fmi2Component c, const char *what)
 {
-    INSTANCE(c);
+    LIVE(c, what);
     emitf(in, fmi2Error, "%s is not supported by this FMU (see its modelDescription.xml)", what);
     return fmi2Error;
 }

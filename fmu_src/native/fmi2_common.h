@@ -217,6 +217,28 @@ static int fmu_sets_time(const FmuBase *b, const char *call, FmuRef vr)
     return 1;
 }
 
+/* A getter's or setter's arrays: with values to pass (nvr > 0), a NULL array of value
+ * references or values is refused, logged, before anything is read or written. 1 if so. */
+static int fmu_null_arrays(const FmuBase *b, const char *call, size_t nvr, const void *vr, const void *values)
+{
+    if (nvr == 0 || (vr != NULL && values != NULL)) return 0;
+    fmu_log(b, FMU_ERROR, "%s: ValueError: the array of %s is NULL, with nvr = %zu", call,
+        vr == NULL ? "value references" : "values", nvr);
+    return 1;
+}
+
+/* DoStep's refusal of a current communication point that is not the instance's time
+ * (fmi2_states.h, step_time_taken), logged: 1 if refused. */
+static int fmu_step_time_refused(const FmuBase *b, const char *call, double time)
+{
+    if (step_time_taken(time, b->last_successful_time)) return 0;
+    char message[512], given[64], own[64];
+    step_time_words(call, time, repr(given, sizeof given, time), repr(own, sizeof own, b->last_successful_time),
+        message, sizeof message);
+    fmu_log(b, FMU_ERROR, "%s", message);
+    return 1;
+}
+
 /* ----- the life cycle, for both faces -------------------------------------------------------- */
 
 static FmuStatus fmu_enter_initialization(FmuBase *b, const char *call)
@@ -330,7 +352,9 @@ static FmuSetup fmi2_setup(fmi2String instanceName, fmi2Type fmuType, fmi2String
     return s;
 }
 
-#define BASE(c) FmuBase *base = (FmuBase *)(c); if (base == NULL) return fmi2Error
+/* Every entry point's first check: the instance is live (live_instances.h), else fmi2Error
+ * without touching it. */
+#define BASE(c) FmuBase *base = (FmuBase *)(c); if (!live_check(base, __func__)) return fmi2Error
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -422,39 +446,56 @@ fmi2Status fmi2CancelStep(fmi2Component c)
     return (fmi2Status)fmu_unsupported(base, "fmi2CancelStep (steps are synchronous)");
 }
 
+/* A status inquiry's answer pointer: NULL is refused, logged. 1 if so. */
+static int fmu_null_status(const FmuBase *b, const char *call, const void *value)
+{
+    if (value != NULL) return 0;
+    fmu_log(b, FMU_ERROR, "%s: ValueError: the value pointer is NULL", call);
+    return 1;
+}
+
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    (void)c, (void)s, (void)value;
+    (void)s, (void)value;
+    BASE(c);
+    (void)base;
     return fmi2Discard;
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
     BASE(c);
     if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    if (fmu_null_status(base, __func__, value)) return fmi2Error;
     *value = base->last_successful_time;
     return fmi2OK;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    (void)c, (void)s, (void)value;
+    (void)s, (void)value;
+    BASE(c);
+    (void)base;
     return fmi2Discard;
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    (void)c;
+    BASE(c);
     if (s != fmi2Terminated) return fmi2Discard;
+    if (fmu_null_status(base, __func__, value)) return fmi2Error;
     *value = fmi2False;
     return fmi2OK;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    (void)c, (void)s, (void)value;
+    (void)s, (void)value;
+    BASE(c);
+    (void)base;
     return fmi2Discard;
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *what)
 {
-    BASE(c);
+    FmuBase *base = c;
+    if (!live_check(base, what)) return fmi2Error;
     return (fmi2Status)fmu_unsupported(base, what);
 }
 

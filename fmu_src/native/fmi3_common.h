@@ -58,7 +58,9 @@ static fmi3Instance fmi3_refuse_interface(const char *call, fmi3String instanceN
     return NULL;
 }
 
-#define BASE3(c) FmuBase *base = (FmuBase *)(c); if (base == NULL) return fmi3Error
+/* Every entry point's first check: the instance is live (live_instances.h), else fmi3Error
+ * without touching it. */
+#define BASE3(c) FmuBase *base = (FmuBase *)(c); if (!live_check(base, __func__)) return fmi3Error
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 

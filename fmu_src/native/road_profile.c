@@ -789,9 +789,10 @@ static Road *road_instantiate(const FmuSetup *s)
     return NULL;
 }
 
-static void road_free(Road *r)
+/* `call`: the face's FreeInstance, named in the line of a free of no live instance. */
+static void road_free(Road *r, const char *call)
 {
-    if (r == NULL || !live_remove(r)) return;
+    if (r == NULL || !live_remove(r, call)) return;
     free(r->x);
     free(r->line);
     free(r->left);
@@ -816,6 +817,7 @@ static FmuStatus refuse_fixed(Road *r, const char *call, const char *name)
 
 static FmuStatus road_set_real(Road *r, const char *call, const FmuRef vr[], size_t nvr, const double value[])
 {
+    if (fmu_null_arrays(&r->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&r->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (fmu_sets_time(&r->base, call, vr[i])) return FMU_ERROR;
@@ -844,6 +846,7 @@ static int output_index(FmuRef vr)
 
 static FmuStatus road_get_real(Road *r, const char *call, const FmuRef vr[], size_t nvr, double value[])
 {
+    if (fmu_null_arrays(&r->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&r->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         int output = output_index(vr[i]);
@@ -868,6 +871,7 @@ static FmuStatus road_get_real(Road *r, const char *call, const FmuRef vr[], siz
 
 static FmuStatus road_set_string(Road *r, const char *call, const FmuRef vr[], size_t nvr, const char *const value[])
 {
+    if (fmu_null_arrays(&r->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&r->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] != VR_profile) {
@@ -886,6 +890,7 @@ static FmuStatus road_set_string(Road *r, const char *call, const FmuRef vr[], s
 
 static FmuStatus road_get_string(Road *r, const char *call, const FmuRef vr[], size_t nvr, const char *value[])
 {
+    if (fmu_null_arrays(&r->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&r->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] == VR_profile) value[i] = r->profile;
@@ -902,6 +907,7 @@ static FmuStatus road_do_step(Road *r, const char *call, double time, double h)
 {
     char a[64], b[64], t[64], words[256];
     if (fmu_out_of_state(&r->base, CALL_DO_STEP, call)) return FMU_ERROR;
+    if (fmu_step_time_refused(&r->base, call, time)) return FMU_ERROR;
     if (!(isfinite(h) && h > 0.0)) { /* docs/fmi.md */
         fmu_log(&r->base, FMU_ERROR, "%s: ValueError: communication step must be a finite number > 0 s, got %s", call,
             repr(a, sizeof a, h));
@@ -921,7 +927,8 @@ static FmuStatus road_do_step(Road *r, const char *call, double time, double h)
     return FMU_OK;
 }
 
-#define ROAD(c, failed) Road *r = (Road *)(c); if (r == NULL) return failed
+/* Every entry point's first check: the instance is live (live_instances.h). */
+#define ROAD(c, failed) Road *r = (Road *)(c); if (!live_check(r, __func__)) return failed
 
 #ifdef FMU_FMI3
 
@@ -940,7 +947,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     return road_instantiate(&s);
 }
 
-void fmi3FreeInstance(fmi3Instance c) { road_free(c); }
+void fmi3FreeInstance(fmi3Instance c) { road_free(c, __func__); }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
     size_t nValues)
@@ -1001,7 +1008,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return r;
 }
 
-void fmi2FreeInstance(fmi2Component c) { road_free(c); }
+void fmi2FreeInstance(fmi2Component c) { road_free(c, __func__); }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {

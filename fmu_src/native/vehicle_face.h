@@ -204,9 +204,10 @@ static VEHICLE *vehicle_instantiate(const FmuSetup *s)
     return NULL;
 }
 
-static void vehicle_free(VEHICLE *v)
+/* `call`: the face's FreeInstance, named in the line of a free of no live instance. */
+static void vehicle_free(VEHICLE *v, const char *call)
 {
-    if (v == NULL || !live_remove(v)) return;
+    if (v == NULL || !live_remove(v, call)) return;
     vehicle_release(v);
     free(v->base.name);
     free(v);
@@ -222,6 +223,7 @@ static int is_input(FmuRef vr)
 /* Set inputs and parameters; `call` names the face's function in messages. */
 static FmuStatus vehicle_set_real(VEHICLE *v, const char *call, const FmuRef vr[], size_t nvr, const double value[])
 {
+    if (fmu_null_arrays(&v->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&v->base, CALL_SET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
@@ -255,6 +257,7 @@ static FmuStatus vehicle_set_real(VEHICLE *v, const char *call, const FmuRef vr[
 
 static FmuStatus vehicle_get_real(VEHICLE *v, const char *call, const FmuRef vr[], size_t nvr, double value[])
 {
+    if (fmu_null_arrays(&v->base, call, nvr, vr, value)) return FMU_ERROR;
     if (fmu_out_of_state(&v->base, CALL_GET, call)) return FMU_ERROR;
     for (size_t i = 0; i < nvr; i++) {
         if (is_output(vr[i])) {
@@ -301,6 +304,7 @@ static FmuStatus vehicle_do_step(VEHICLE *v, const char *call, double time, doub
 {
     char a[64], b[64], s[64];
     if (fmu_out_of_state(&v->base, CALL_DO_STEP, call)) return FMU_ERROR;
+    if (fmu_step_time_refused(&v->base, call, time)) return FMU_ERROR;
     if (!(isfinite(h) && h > 0.0)) { /* FMI requires > 0: an invalid argument, not a step */
         fmu_log(&v->base, FMU_ERROR, "%s: ValueError: communication step must be a finite number > 0 s, got %s",
             call, repr(s, sizeof s, h));
@@ -337,7 +341,8 @@ static FmuStatus vehicle_do_step(VEHICLE *v, const char *call, double time, doub
     return FMU_OK;
 }
 
-#define THE_VEHICLE(c, failed) VEHICLE *v = (VEHICLE *)(c); if (v == NULL) return failed
+/* Every entry point's first check: the instance is live (live_instances.h). */
+#define THE_VEHICLE(c, failed) VEHICLE *v = (VEHICLE *)(c); if (!live_check(v, __func__)) return failed
 
 #ifdef FMU_FMI3
 
@@ -356,7 +361,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     return vehicle_instantiate(&s);
 }
 
-void fmi3FreeInstance(fmi3Instance c) { vehicle_free(c); }
+void fmi3FreeInstance(fmi3Instance c) { vehicle_free(c, __func__); }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
     size_t nValues)
@@ -398,7 +403,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return vehicle_instantiate(&s);
 }
 
-void fmi2FreeInstance(fmi2Component c) { vehicle_free(c); }
+void fmi2FreeInstance(fmi2Component c) { vehicle_free(c, __func__); }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
