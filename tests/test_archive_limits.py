@@ -8,6 +8,7 @@ Each test builds its hostile input in tmp_path from an FMU or package built from
 from __future__ import annotations
 
 import io
+import re
 import shutil
 import subprocess
 import time
@@ -22,6 +23,7 @@ from harness.vehicles import archive
 from harness.vehicles.archive import ArchiveError, check_archive, checked_bytes, checked_copy
 
 VEHICLE = "resources/Truck9DoFNative.fmu"
+ROAD = "resources/RoadProfile.fmu"
 
 
 def one_line_refusal(done, *words: str) -> str:
@@ -277,14 +279,23 @@ __attribute__((constructor)) static void loaded(void) {
 """
 
 
+def _evil_library(folder: Path, marker: Path) -> Path:
+    """folder/evil.so, whose constructor writes marker when anything loads it."""
+    source = folder / "evil.c"
+    source.write_text(EVIL_LIBRARY)
+    library = folder / "evil.so"
+    command = ["cc", "-shared", "-fPIC", f'-DMARKER="{marker}"', "-o", library, source]
+    subprocess.run(command, check=True)
+    return library
+
+
 def _with_model_identifier(fmu: Path, target: Path, identifier: str) -> Path:
     with zipfile.ZipFile(fmu) as source:
         entries = {i.filename: source.read(i) for i in source.infolist() if not i.is_dir()}
-    xml = entries["modelDescription.xml"]
-    assert b'modelIdentifier="Truck9DoFNative"' in xml
-    entries["modelDescription.xml"] = xml.replace(
-        b'modelIdentifier="Truck9DoFNative"', f'modelIdentifier="{identifier}"'.encode()
-    )
+    xml = entries["modelDescription.xml"].decode()
+    assert 'modelIdentifier="' in xml
+    replaced = re.sub('modelIdentifier="[^"]*"', lambda _: f'modelIdentifier="{identifier}"', xml)
+    entries["modelDescription.xml"] = replaced.encode()
     target.write_bytes(zipped(list(entries.items())))
     return target
 
@@ -294,13 +305,8 @@ def test_a_model_identifier_that_climbs_out_loads_no_library(native_fmu, road, t
     """fmpy dlopened ../../(...)/evil.so, whose constructor ran, before the harness refused the
     FMU for a missing symbol."""
     marker = tmp_path / "marker.txt"
-    source = tmp_path / "evil.c"
-    source.write_text(EVIL_LIBRARY)
-    library = tmp_path / "evil.so"
-    subprocess.run(
-        ["cc", "-shared", "-fPIC", f'-DMARKER="{marker}"', "-o", library, source], check=True
-    )
-    identifier = "../" * 12 + str(tmp_path / "evil").lstrip("/")
+    library = _evil_library(tmp_path, marker)
+    identifier = "../" * 12 + str(library.with_suffix("")).lstrip("/")
     evil = _with_model_identifier(native_fmu, tmp_path / "climbing.fmu", identifier)
     one_line_refusal(drive(road, evil), str(evil), identifier)
     assert not marker.exists()
@@ -312,3 +318,35 @@ def test_a_model_identifier_that_climbs_out_loads_no_library(native_fmu, road, t
 def test_a_model_identifier_must_be_a_c_identifier(native_fmu, road, tmp_path, identifier):
     evil = _with_model_identifier(native_fmu, tmp_path / "odd.fmu", identifier)
     one_line_refusal(drive(road, evil), str(evil), f"modelIdentifier {identifier!r}")
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize(
+    "fmu, host",
+    [
+        (VEHICLE, "fmpy"),
+        (VEHICLE, "libcosim"),
+        (VEHICLE, "ecos"),
+        (ROAD, "libcosim"),
+        (ROAD, "ecos"),
+    ],
+)
+def test_a_package_whose_fmu_climbs_out_by_its_model_identifier_loads_nothing(
+    system, tmp_path, fmu, host
+):
+    """Every host loads binaries/linux64/<modelIdentifier>.so of the FMUs in a package; the
+    vehicle's was refused naming ssp-check's own copy, the road's was not checked."""
+    marker = tmp_path / "marker.txt"
+    library = _evil_library(tmp_path, marker)
+    with zipfile.ZipFile(system) as package:
+        entries = {i.filename: package.read(i) for i in package.infolist() if not i.is_dir()}
+    original = tmp_path / "original.fmu"
+    original.write_bytes(entries[fmu])
+    identifier = "../" * 12 + str(library.with_suffix("")).lstrip("/")
+    evil_fmu = _with_model_identifier(original, tmp_path / "evil.fmu", identifier)
+    entries[fmu] = evil_fmu.read_bytes()
+    evil = tmp_path / "evil.ssp"
+    evil.write_bytes(zipped(list(entries.items())))
+    done = run_harness("ssp-check", evil, "--host", host, timeout=300)
+    one_line_refusal(done, str(evil), f"modelIdentifier {identifier!r}")
+    assert not marker.exists()

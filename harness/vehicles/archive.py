@@ -13,7 +13,9 @@ entry that is itself a zip (by its bytes, whatever its name: an FMU in a package
 FMU's resources) is checked the same way, all of them within one budget. `checked_copy` and
 `checked_bytes` write a fresh archive of the checked entries (each archive inside rewritten the
 same way), so a host that parses zips in its own way (from the first local header, say) sees
-just the entries the check saw. The check is linear in the archive's size and its names.
+just the entries the check saw. The check is linear in the archive's size and its names. An
+FMU's modelIdentifier names the library every host loads, so it is held to the standard here
+too, before any host sees the FMU.
 """
 
 from __future__ import annotations
@@ -24,9 +26,11 @@ import unicodedata
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
+from xml.etree import ElementTree
 
 from ..atomic_file import write_atomically
 from .fmu_archive import fixed_zip
+from .fmu_identity import model_identifier_problem
 
 #: What one archive may unpack to, the archives inside it included, and hold: far above any
 #: vehicle or road FMU (a road of the harness's largest length, 10 million samples, is about
@@ -142,6 +146,8 @@ def _checked_tree(
         _check_names(entries, label)
         for info in (i for i in entries if not i.is_dir()):
             data = _read_through(archive, info, label, keep)
+            if info.filename == "modelDescription.xml":
+                _check_model_identifiers(data or archive.read(info), label)
             if data is not None and _is_zip(data):
                 inner = _inner_label(info.filename, label)
                 if depth >= MAX_NESTING:
@@ -187,6 +193,21 @@ def _is_zip(data: bytes) -> bool:
             return True
     except (zipfile.BadZipFile, OSError, ValueError, EOFError):
         return False
+
+
+def _check_model_identifiers(xml: bytes, label: str) -> None:
+    """Refuse an FMU whose modelIdentifier (FMI 1.0: on the root; 2.0 and 3.0: on each
+    interface) is no C identifier: every host loads binaries/<platform>/<it>.so, and
+    `../../tmp/x` would load a library from outside the FMU. A description that is no XML is
+    left to its readers, none of which loads anything from it."""
+    try:
+        root = ElementTree.fromstring(xml)
+    except ElementTree.ParseError:
+        return
+    for element in (root, *root):
+        identifier = element.get("modelIdentifier")
+        if identifier is not None and (problem := model_identifier_problem(identifier)):
+            raise ArchiveError(f"{label}: modelIdentifier {identifier!r} {problem}")
 
 
 def _inner_label(name: str, label: str) -> str:
