@@ -1452,6 +1452,7 @@ def _tilted_geometry(path: Path, crossfall: float) -> Path:
         ("sweep", ("--crossfalls", "0,80"), ["80 %", "+-15 %"]),
         ("sweep", ("--crossfalls", "10", "--geometry", "G"), ["G", "20 %", "+-15 %"]),
         ("compare", ("--crossfalls", "0,80"), ["80 %", "+-15 %"]),
+        ("demo", ("--crossfall", "0.8"), ["80 %", "+-15 %"]),  # FmuRunner.drive itself
     ],
     ids=[
         "drive 80",
@@ -1461,6 +1462,7 @@ def _tilted_geometry(path: Path, crossfall: float) -> Path:
         "sweep 80",
         "sweep 10 on 10",
         "compare 80",
+        "demo 80",
     ],
 )
 def test_the_crossfall_limit_holds_where_the_crossfall_goes_into_the_road(
@@ -1477,6 +1479,7 @@ def test_the_crossfall_limit_holds_where_the_crossfall_goes_into_the_road(
     argv = {
         "drive": ("drive", "--fmu", bare_fmu, "--road", road_csv, "--out", out / "row.csv"),
         "sweep": ("sweep", "--fmu", bare_fmu, "--out", out, "--length", "60", "--no-progress"),
+        "demo": ("demo", "--fmu", bare_fmu),
         "compare": (
             "compare", "--fmu", bare_fmu, "--fmu", truck_fmu, "--out", out, "--speeds", "80",
             "--iris", "2", "--length", "60", "--no-progress",

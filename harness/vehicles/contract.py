@@ -113,6 +113,10 @@ class ContractError(ValueError):
     """The FMU does not follow the interface contract; the message says how."""
 
 
+class CrossfallError(ContractError):
+    """A crossfall beyond what the contract admits (crossfall_problem), whatever the FMU."""
+
+
 @dataclass(frozen=True)
 class ContractCheck:
     """Which optional parts of the contract an FMU offers."""

@@ -32,7 +32,9 @@ from .contract import (
     ROAD_INPUTS,
     TYRE_FORCES,
     ContractError,
+    CrossfallError,
     check_contract,
+    crossfall_problem,
 )
 
 #: The longest a vehicle may be, first to last axle [m]: road trains of four trailers reach
@@ -195,7 +197,11 @@ class VehicleLayout:
     ) -> dict[str, float]:
         """The FMU's parameters for a forward speed [m/s] and crossfall [1, + = left lower]:
         in its own names and units. Without a crossfall parameter the crossfall is not among
-        them (road_matrix tilts the road instead)."""
+        them (road_matrix tilts the road instead). A crossfall beyond the models' limit is
+        refused here, for every FMU (CrossfallError): one that takes it in its road heights
+        checks nothing."""
+        if problem := crossfall_problem(crossfall):
+            raise CrossfallError(f"crossfall {problem}")
         own = {self.speed: "--speed", self.crossfall: "--crossfall"}
         for name in dict(overrides):
             if name in own:
