@@ -7,12 +7,18 @@ Every check here raises UsageError, which `cli.main` reports as one line with ex
 from __future__ import annotations
 
 import argparse
+import io
 import math
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .vehicles.contract import speed_problem
+
+if TYPE_CHECKING:
+    from .road.geometry import RoadGeometry
 
 BUILD = Path(__file__).resolve().parent.parent / "build"
 DEFAULT_FMU = BUILD / "Truck9DoF.fmu"
@@ -239,19 +245,39 @@ def geometry_from_args(args: argparse.Namespace):
     return read_geometry(args.geometry, **geometry_options(args))
 
 
-def stored_geometry(args: argparse.Namespace, folder: Path) -> tuple[str, str]:
-    """--geometry read once and kept in the output folder as geometry-<sha256>.csv (named by
-    its content, so that sweeps of other geometries into one folder keep theirs), which every
-    run (on any worker) reads: (its path, its sha256), or ("", "") without one."""
+@dataclass(frozen=True)
+class GeometryCopy:
+    """--geometry as every run (on any worker) reads it: geometry-<sha256>.csv in the output
+    folder, named by its content so that sweeps of other geometries into one folder keep theirs.
+    It is written (`write`) only once the set-up is accepted, so that a refused one leaves
+    nothing behind; until then `geometry` (the copy's content, named after the user's file)
+    stands in for it."""
+
+    path: Path  # absolute: workers read it from anywhere
+    sha256: str
+    text: str
+    geometry: RoadGeometry
+
+    def write(self) -> None:
+        from .atomic_file import write_atomically
+
+        write_atomically(self.path, self.text)
+
+
+def stored_geometry(args: argparse.Namespace, folder: Path) -> GeometryCopy | None:
+    """The copy of --geometry the runs take (not yet written), or None without one."""
     geometry = geometry_from_args(args)
     if geometry is None:
-        return "", ""
+        return None
     import hashlib
 
-    from .atomic_file import write_atomically
-    from .road.geometry import geometry_csv_text
+    import pandas as pd
+
+    from .road.geometry import RoadGeometry, geometry_csv_text
 
     text = geometry_csv_text(geometry)
+    table = pd.read_csv(io.StringIO(text))  # what the runs read back, to the last digit
+    columns = (table[c].to_numpy(dtype=float) for c in ("x", "crossfall", "curvature"))
     sha256 = hashlib.sha256(text.encode()).hexdigest()
-    path = write_atomically(Path(folder) / f"geometry-{sha256[:12]}.csv", text)
-    return str(path.resolve()), sha256
+    path = (Path(folder) / f"geometry-{sha256[:12]}.csv").resolve()
+    return GeometryCopy(path, sha256, text, RoadGeometry(*columns, source=str(args.geometry)))

@@ -17,6 +17,7 @@ from helpers import run_harness, sweep_command
 
 from harness import cli
 from harness.model_compare import validation
+from harness.runs import sweep
 
 GRID = ("--speeds", "80", "--iris", "2", "--crossfalls", "0,2", "--length", "100")
 OUTPUTS = ("report.md", "report.html", "comparison.csv")
@@ -220,3 +221,34 @@ def test_a_six_and_a_five_axle_vehicle_compare_per_path_and_a_missing_reference_
     assert not any(c.startswith(("mean_", "dlc_")) for c in criteria)
     report = (out / "report.md").read_text()
     assert "could not run" in report and "no reference traces" in report
+
+
+class StopAtRun:
+    """sweep's run_one, raising KeyboardInterrupt (what Ctrl-C raises) at its nth call."""
+
+    def __init__(self, nth: int) -> None:
+        self.nth, self.calls = nth, 0
+
+    def __call__(self, *args, **kwargs):
+        self.calls += 1
+        if self.calls == self.nth:
+            raise KeyboardInterrupt
+        return REAL_RUN_ONE(*args, **kwargs)
+
+
+REAL_RUN_ONE = sweep.run_one
+
+
+def test_ctrl_c_in_the_second_models_runs_counts_the_whole_command(vehicle_fmus, tmp_path):
+    """Issue 25, item 16: Ctrl-C in the second model's runs said "1 of 4 runs stored" (that
+    model's sweep) with 5 of the command's 8 stored."""
+    fmus = [vehicle_fmus["QuarterCar"], vehicle_fmus["Truck9DoF"]]
+    args = compare_args(fmus, tmp_path, "--seeds", "0,1", "--workers", "1", "--no-validation")
+    with pytest.MonkeyPatch.context() as patch, in_process() as run:
+        patch.setattr(sweep, "run_one", StopAtRun(6))
+        code, stderr = run(*args)
+    stored = len(list((tmp_path / "runs").glob("*.json")))
+    assert code == 130 and stored == 5, stderr
+    assert stderr.strip().splitlines()[-1] == (
+        "interrupted; 5 of 8 runs stored, resume with the same command"
+    ), stderr

@@ -162,6 +162,17 @@ def test_a_balance_beyond_the_speeds_is_reported_as_such():
 
 
 @pytest.mark.slow
+def test_two_vehicles_of_other_axle_counts_print_no_pandas_warning(study):
+    """Issue 25, item 16: every curve-study run of the 4x2 truck beside the 6-axle
+    tractor-semitrailer printed pandas' PerformanceWarning ("DataFrame is highly fragmented",
+    their results having other per-wheel columns) on stderr, three times."""
+    _, done = study
+    lines = done.stderr.strip().splitlines()
+    assert "Warning" not in done.stderr, done.stderr
+    assert all(line.startswith(("warning: ", "Truck9DoF", "TractorSemitrailer")) for line in lines)
+
+
+@pytest.mark.slow
 def test_the_report_answers_in_numbers_in_its_first_paragraph(study):
     out, done = study
     report = (out / "report.md").read_text()

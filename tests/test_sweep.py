@@ -10,7 +10,7 @@ import time
 import pandas as pd
 import pytest
 from conftest import ROOT
-from helpers import sweep_command
+from helpers import run_harness, sweep_command
 
 from harness.runs.run import RESULT_COLUMNS, RunSpec
 from harness.runs.sweep import ResultStore, execute
@@ -113,3 +113,45 @@ def test_dask_cluster_gives_the_same_results(truck_fmu, tmp_path):
     a, b = local.load(), remote.load()
     pd.testing.assert_series_equal(a.A4_L_p95, b.A4_L_p95)
     assert (a.key == b.key).all()
+
+
+GEOMETRY_FAULTS = {
+    # the geometry's 10 % with the run's 10 %: 20 %, beyond the models' 15 %
+    "tilted too far": ("-100,0.1,0\n1000,0.1,0\n", ("--crossfalls", "10"), True),
+    # the road needs x = -50 to 18.5 m (14 m, the truck's 3.5 m and 1 m); the geometry ends at 10
+    "too short": ("-100,0,0\n10,0,0\n", (), True),
+    # a set-up the FMU refuses (its mass): no word of the geometry, nothing left either
+    "set-up refused": ("-100,0,0\n1000,0,0\n", ("--set", "m_s=1e308"), False),
+}
+
+
+@pytest.mark.parametrize("fault", list(GEOMETRY_FAULTS))
+@pytest.mark.parametrize("command", ["sweep", "compare"])
+def test_a_refused_set_up_with_a_geometry_leaves_nothing_and_names_the_users_file(
+    truck_fmu, vehicle_fmus, tmp_path, command, fault
+):
+    """Issue 25, item 15: `sweep`/`compare --geometry G --out NEW` with a refused set-up left
+    NEW/geometry-*.csv behind, and the error named that copy, not G."""
+    rows, options, named = GEOMETRY_FAULTS[fault]
+    geometry = tmp_path / "my road geometry.csv"
+    geometry.write_text("x,crossfall,curvature\n" + rows)
+    new = tmp_path / "new" / "out"
+    fmus = ["--fmu", truck_fmu] + (
+        ["--fmu", vehicle_fmus["QuarterCar"]] if command == "compare" else []
+    )
+    argv = [command, *fmus, "--geometry", geometry, "--out", new, "--length", "14", "--no-progress"]
+    if command == "compare":
+        argv += [
+            "--speeds",
+            "80",
+            "--iris",
+            "2",
+            *(() if options[:1] == ("--crossfalls",) else ("--crossfalls", "0")),
+        ]
+    done = run_harness(*(str(a) for a in (*argv, *options)), timeout=300)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), done.stderr
+    assert not (tmp_path / "new").exists(), list((tmp_path / "new").rglob("*"))
+    assert "geometry-" not in lines[0], lines[0]
+    if named:
+        assert str(geometry) in lines[0], lines[0]

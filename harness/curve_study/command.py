@@ -33,11 +33,11 @@ from ..cli_common import (
 )
 from ..model_compare.folder import OwnedFolder
 from ..model_compare.models import model_labels
-from ..road.geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M
+from ..road.geometry import MAX_ABS_CURVATURE_1_M
 from ..runs.run import RunFailure, RunSpec
-from ..runs.sweep import ResultStore
+from ..runs.sweep import ResultStore, Tally, combined
 from ..study.commands import run_specs
-from ..vehicles.contract import speed_problem
+from ..vehicles.contract import MAX_ABS_CROSSFALL, speed_problem
 from ..vehicles.fmu_runner import FmuRunner
 from .report import report_files
 from .statics import (
@@ -300,6 +300,7 @@ def run(args: argparse.Namespace) -> int:
         print("warning: with one road seed the seed spread is unknown", file=sys.stderr)
     store = ResultStore(out)
     frames, failed, other = [], [], []
+    tally = Tally(sum(len(standing) for standing in todo))
     for runner, name, standing in zip(runners, names, todo):
         print(
             f"{name}: {len(standing)} runs ({len(specs) - len(standing)} beyond rollover, not"
@@ -307,7 +308,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
-        keys, failures = run_specs(args, runner.path, standing, store, results_csv=False)
+        keys, failures = run_specs(
+            args, runner.path, standing, store, results_csv=False, tally=tally
+        )
         physical = [f for f in failures if physical_status(f.message)]
         if physical:
             print(
@@ -324,7 +327,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 1
-    results = pd.concat(frames, ignore_index=True)
+    results = combined(frames)
     texts, answer = report_files(
         results,
         pd.concat(statics, ignore_index=True),

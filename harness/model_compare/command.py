@@ -16,11 +16,10 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
-import pandas as pd
-
 from ..cli_common import (
     BUILD,
     NATIVE_FMU,
+    GeometryCopy,
     UsageError,
     add_geometry_arguments,
     add_override_argument,
@@ -32,7 +31,7 @@ from ..cli_common import (
     speed_list,
     stored_geometry,
 )
-from ..runs.sweep import ResultStore
+from ..runs.sweep import ResultStore, Tally, combined
 from ..study.commands import GRID_OPTIONS, check_setups, run_specs
 from ..vehicles.fmu_runner import FmuRunner, FmuSetupError, RunInputError
 from .folder import check_folder, write_files
@@ -259,9 +258,10 @@ def run(args: argparse.Namespace) -> int:
     seeds = seeds or list(QUICK_SEEDS if args.quick else DEFAULT_SEEDS)
     out = output_folder(args.out)
     check_folder(out)
-    geometry = stored_geometry(args, out)
+    geometry = stored_geometry(args, out)  # written once every model accepts its set-ups
+    named = (str(geometry.path), geometry.sha256) if geometry else ("", "")
     try:
-        grid_specs = compare_specs(cells, seeds, overrides, args.relation, args.length, geometry)
+        grid_specs = compare_specs(cells, seeds, overrides, args.relation, args.length, named)
     except ValueError as error:
         raise UsageError(str(error)) from error
     _check_no_variant_is_overridden(cells, overrides, models)
@@ -271,16 +271,19 @@ def run(args: argparse.Namespace) -> int:
         specs = model.specs(grid_specs)
         try:
             model.runner.check_parameters({k: v for spec in specs for k, v in spec.overrides})
-            check_setups(model.runner, specs)
+            check_setups(model.runner, specs, geometry)
         except (RunInputError, FmuSetupError) as error:
             about_variants = any(f"named {name}" in str(error) for name in varied)
             hint = " (--variants base runs Table C.1's set-up only)" if about_variants else ""
             raise UsageError(f"{model.label}: {error}{hint}") from None
         runs[model.label] = specs
+    if geometry is not None:
+        geometry.write()
     if len(seeds) < 2:
         print(f"warning: {ONE_SEED}", file=sys.stderr)
     store = ResultStore(out)
     frames, failed = [], 0
+    tally = Tally(sum(len(specs) for specs in runs.values()))
     for model in models:
         specs = runs[model.label]
         print(f"{model.label}: {len(specs)} runs", file=sys.stderr, flush=True)
@@ -291,6 +294,7 @@ def run(args: argparse.Namespace) -> int:
             store,
             results_csv=False,
             vehicle_file=model.runner.vehicle_file,
+            tally=tally,
         )
         failed += len(failures)
         frames.append(store.load(keys).assign(model=model.label))
@@ -299,7 +303,7 @@ def run(args: argparse.Namespace) -> int:
             f"{failed} runs failed: no comparison is written; rerun to retry them", file=sys.stderr
         )
         return 1
-    results = pd.concat(frames, ignore_index=True)
+    results = combined(frames)
     baseline = models[-1].label
     table = comparison_table(results, baseline)
     validations = {} if args.no_validation else validate_models(models, out)
@@ -327,12 +331,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _geometry_note(args: argparse.Namespace, geometry: tuple[str, str]) -> str:
+def _geometry_note(args: argparse.Namespace, geometry: GeometryCopy | None) -> str:
     """The report's sentence on the road geometry every run followed, or ""."""
-    if not geometry[0]:
+    if geometry is None:
         return ""
     return (
         f"Every run follows the road geometry of {args.geometry} (kept as"
-        f" {Path(geometry[0]).name}): its crossfall adds to each cell's, its curvature is the"
+        f" {geometry.path.name}): its crossfall adds to each cell's, its curvature is the"
         " path's; a model without geometry inputs ignores it (the results' `ignored` column)."
     )

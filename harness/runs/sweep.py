@@ -22,6 +22,7 @@ import sys
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import as_completed
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -158,6 +159,22 @@ class ResultStore:
         return write_atomically(self.directory / "results.csv", self.load(keys).to_csv(index=False))
 
 
+@dataclass
+class Tally:
+    """The runs of a command that executes several sweeps (one per model, as compare does): Ctrl-C
+    reports how many of the whole command's are stored, not of the sweep it stopped."""
+
+    total: int
+    stored: int = 0  # by the sweeps finished so far
+
+
+def combined(frames: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    """The rows of several sweeps (one per model) in one table. Vehicles of other axle counts
+    have other per-wheel columns, and pandas leaves such a concat in a block per column and warns
+    (PerformanceWarning) at the next column added to it: the table is consolidated (copy)."""
+    return pd.concat(frames, ignore_index=True).copy()
+
+
 def execute(
     fmu_path: Path,
     specs: Sequence[RunSpec],
@@ -167,11 +184,13 @@ def execute(
     progress: bool = True,
     results_csv: bool = True,
     vehicle_file: Path | None = None,
+    tally: Tally | None = None,
 ) -> tuple[list[str], list[RunFailure]]:
     """Run every spec not yet in the store. Returns (keys of all specs, failures).
 
     vehicle_file maps a foreign FMU onto the contract (FmuRunner). results_csv=False leaves
-    the folder's results.csv to the caller (compare writes its own).
+    the folder's results.csv to the caller (compare writes its own). tally: the command's count,
+    where this is one of its sweeps.
 
     Raises interrupts.BatchInterrupted on Ctrl-C (or SIGTERM), after the workers have stopped.
     """
@@ -210,9 +229,12 @@ def execute(
                         failures.append(RunFailure(spec=spec, message=outcome, key=key))
                     bar.update()
     except KeyboardInterrupt:
-        raise interrupts.BatchInterrupted(stored, len(specs)) from None
+        tally = tally or Tally(len(specs))
+        raise interrupts.BatchInterrupted(tally.stored + stored, tally.total) from None
     finally:
         bar.close()
+    if tally is not None:
+        tally.stored += stored
     if results_csv:
         store.write_csv(keys)  # results.csv: the runs of this sweep
     return keys, failures

@@ -13,6 +13,7 @@ from ..atomic_file import write_atomically
 from ..cli_common import (
     DEFAULT_FMU,
     NATIVE_FMU,
+    GeometryCopy,
     UsageError,
     add_fmu_argument,
     add_geometry_arguments,
@@ -30,9 +31,8 @@ from ..cli_common import (
 )
 from ..markdown import markdown_table
 from ..road.generator import LEAD_IN_M
-from ..road.geometry import MAX_ABS_CROSSFALL
-from ..runs.run import RunSpec, axle_positions_of
-from ..runs.sweep import ResultStore, execute
+from ..runs.run import RunSpec, axle_positions_of, total_crossfall_problem
+from ..runs.sweep import ResultStore, Tally, execute
 from ..vehicles.fmu_runner import FmuRunner
 from .against_published import SEED_SPREAD, compare, seed_spread, spread_specs
 from .design import full_study
@@ -69,9 +69,14 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(handler=run_reproduce)
 
 
-def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
+def check_setups(
+    runner: FmuRunner, specs: list[RunSpec], geometry: GeometryCopy | None = None
+) -> None:
     """Instantiate every distinct set-up once: a refused one is one line, exit 2, up front; so
-    is a road geometry that does not cover a run's road or passes 15 % with its crossfall."""
+    is a road geometry that does not cover a run's road or passes 15 % with its crossfall.
+
+    geometry: the copy of --geometry the specs name, not yet written (its content stands in for
+    it, named after the user's file)."""
     for setup in {spec.setup() for spec in specs}:
         runner.check_setup(setup[0], setup[1], dict(setup[2]))
         axle_positions_of(runner, *setup)
@@ -79,16 +84,13 @@ def check_setups(runner: FmuRunner, specs: list[RunSpec]) -> None:
         setup = spec.setup()
         last_axle = float(axle_positions_of(runner, *setup)[-1])
         road = np.array([-LEAD_IN_M, spec.length_m + last_axle + 1.0])
-        geometry = spec.geometry(road)  # GeometryError where it does not cover the road
+        stored = None
         if spec.geometry_file:
-            stored = spec.geometry(np.linspace(road[0], road[1], 2001)).crossfall
-            total = float(np.max(np.abs(stored + setup[1])))
-            if total > MAX_ABS_CROSSFALL:
-                raise UsageError(
-                    f"{spec.describe()}: the geometry's crossfall with the run's reaches"
-                    f" {total:g}, beyond the models' +-{MAX_ABS_CROSSFALL:g}"
-                )
-        start = (float(geometry.crossfall[0]), float(geometry.curvature_1_m[0]))
+            stored = geometry.geometry if geometry else spec.geometry_file_content()
+            if problem := total_crossfall_problem(stored, road, setup[1]):  # or not covering
+                raise UsageError(problem)
+        along = spec.geometry(road, stored)
+        start = (float(along.crossfall[0]), float(along.curvature_1_m[0]))
         runner.check_setup(setup[0], setup[1], dict(setup[2]), start)  # e.g. rolls over
 
 
@@ -99,8 +101,10 @@ def run_specs(
     store: ResultStore,
     results_csv: bool = True,
     vehicle_file: Path | None = None,
+    tally: Tally | None = None,
 ):
-    """execute() with the command's pool options; failed runs reported on stderr."""
+    """execute() with the command's pool options; failed runs reported on stderr. tally: the
+    count of a command of several sweeps (execute)."""
     keys, failures = execute(
         fmu,
         specs,
@@ -110,6 +114,7 @@ def run_specs(
         progress=not args.no_progress,
         results_csv=results_csv,
         vehicle_file=vehicle_file,
+        tally=tally,
     )
     for failure in failures[:10]:
         print(f"run failed: {failure.spec.describe()}: {failure.message}", file=sys.stderr)
@@ -118,11 +123,15 @@ def run_specs(
     return keys, failures
 
 
-def _run(args, specs: list[RunSpec], out: Path) -> tuple[ResultStore, list[str], list]:
+def _run(
+    args, specs: list[RunSpec], out: Path, geometry: GeometryCopy | None = None
+) -> tuple[ResultStore, list[str], list]:
     """Check the output folder, the FMU and every distinct set-up up front (a refusal leaves
-    nothing on disk), then execute into the store in out."""
+    nothing on disk), then write the geometry's copy and execute into the store in out."""
     output_folder(out)
-    check_setups(FmuRunner(existing_fmu(args.fmu), args.vehicle), specs)
+    check_setups(FmuRunner(existing_fmu(args.fmu), args.vehicle), specs, geometry)
+    if geometry is not None:
+        geometry.write()
     store = ResultStore(out)
     return store, *run_specs(args, args.fmu, specs, store, vehicle_file=args.vehicle)
 
@@ -201,7 +210,8 @@ def run_sweep(args: argparse.Namespace) -> int:
         "seeds": number_list(args.seeds, "--seeds", integers=True),
         "curvatures": number_list(args.curvatures, "--curvatures"),
     }
-    geometry_file, geometry_sha256 = stored_geometry(args, output_folder(args.out))
+    geometry = stored_geometry(args, output_folder(args.out))
+    geometry_file, geometry_sha256 = (str(geometry.path), geometry.sha256) if geometry else ("", "")
     try:
         specs = [
             RunSpec(
@@ -226,7 +236,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         ]
     except ValueError as error:
         raise UsageError(str(error)) from error
-    store, keys, failures = _run(args, specs, args.out)
+    store, keys, failures = _run(args, specs, args.out, geometry)
     print(f"{len(keys) - len(failures)} runs in {store.directory / 'results.csv'}")
     return 1 if failures else 0
 

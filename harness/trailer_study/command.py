@@ -29,7 +29,7 @@ from ..cli_common import (
 from ..model_compare.folder import OwnedFolder
 from ..model_compare.models import model_labels
 from ..runs.run import RunSpec
-from ..runs.sweep import ResultStore
+from ..runs.sweep import ResultStore, Tally, combined
 from ..study.commands import check_setups, run_specs
 from ..study.design import CROSSFALLS_PCT, STUDY_IRIS, STUDY_SPEED_KMH
 from ..vehicles.fmu_runner import FmuRunner
@@ -159,18 +159,19 @@ def run(args: argparse.Namespace) -> int:
         print("warning: with one road seed the seed spread is unknown", file=sys.stderr)
     store = ResultStore(out)
     frames, failed = [], 0
+    tally = Tally(len(base + payload) + len(base))
     for runner, label, specs in (
         (vehicle, names["vehicle"], base + payload),
         (baseline, names["baseline"], base),
     ):
         print(f"{label}: {len(specs)} runs", file=sys.stderr, flush=True)
-        keys, failures = run_specs(args, runner.path, specs, store, results_csv=False)
+        keys, failures = run_specs(args, runner.path, specs, store, False, tally=tally)
         failed += len(failures)
         frames.append(store.load(keys).assign(model=label))
     if failed:
         print(f"{failed} runs failed: no report is written; rerun to retry them", file=sys.stderr)
         return 1
-    results = pd.concat(frames, ignore_index=True)
+    results = combined(frames)
     results["payload_h_m"] = _payload_heights(results, args.payload_parameter, vehicle, names)
     texts, answer = report_files(results, names["vehicle"], names["baseline"], out)
     folder.write({"results.csv": results.to_csv(index=False), **texts})
