@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import time
 
 import numpy as np
 import pandas as pd
@@ -14,7 +15,13 @@ from conftest import ROOT
 import build
 from harness import cli
 from harness.road.generator import RoadSpec, generate
-from harness.road.geometry import RoadGeometry, write_geometry_csv
+from harness.road.geometry import (
+    GeometryError,
+    RoadGeometry,
+    read_geometry_csv,
+    write_geometry_csv,
+)
+from harness.road.limits import MAX_GEOMETRY_BYTES
 from harness.road.profile_io import write_profile
 from harness.runs.run import RunSpec, run_one
 from harness.vehicles.fmu_runner import FmuRunner
@@ -90,6 +97,7 @@ def test_drive_takes_a_geometry_csv_beside_a_profile(capsys, truck_fmu, road_csv
         (("--geometry", "short.csv"), "the geometry covers x = 0 to 10 m"),
         (("--geometry", "steep.csv"), "crossfall 0.2 at x = 10 m is beyond"),
         (("--geometry", "road.txt"), "road geometry is read from"),
+        (("--geometry", "wide.csv"), "wide.csv: line 1 is longer than 4096 bytes"),
         (("--lane-offset", "nan"), "--lane-offset must be"),
     ],
 )
@@ -102,7 +110,8 @@ def test_bad_geometry_is_one_line_exit_2(capsys, truck_fmu, road_csv, tmp_path, 
         table = pd.DataFrame({"x": x, "crossfall": crossfall, "curvature": 0.0})
         table.to_csv(tmp_path / name, index=False)
     (tmp_path / "road.txt").write_text("x,crossfall,curvature\n")
-    extra = [str(tmp_path / e) if e in (*files, "road.txt") else e for e in extra]
+    (tmp_path / "wide.csv").write_text("x,crossfall,curvature" + ",c" * 100_000 + "\n0,0,0\n")
+    extra = [str(tmp_path / e) if e in (*files, "road.txt", "wide.csv") else e for e in extra]
     code, _, err = run_cli(capsys, "drive", "--road", road_csv, "--fmu", truck_fmu, *extra)
     assert code == 2
     assert err.count("\n") == 1 and message in err, err
@@ -251,3 +260,68 @@ def test_compare_runs_every_model_on_the_geometry(capsys, vehicle_fmus, tmp_path
     assert set(results["geometry"]) == {str(stored.resolve())}
     assert (results["pd_A4_p95"] < -50).all()  # the curve loads the right (outer) path
     assert f"Every run follows the road geometry of {curve}" in (out / "report.md").read_text()
+
+
+# ----- the geometry CSV reader's bounds (issue 25, items 7 and 16) -------------------------------
+def _timed_refusal(path, *parts: str, seconds: float = 3.0) -> str:
+    """read_geometry_csv refuses path in one line naming it and every part, within seconds."""
+    started = time.monotonic()
+    with pytest.raises(GeometryError) as error:
+        read_geometry_csv(path)
+    elapsed = time.monotonic() - started
+    message = str(error.value)
+    assert "\n" not in message and message.startswith(f"{path}: "), message
+    for part in parts:
+        assert part in message, message
+    assert elapsed < seconds, f"{elapsed:.1f} s"
+    return message
+
+
+@pytest.mark.parametrize(
+    "line, where",
+    [
+        ("x,crossfall,curvature" + ",c" * 100_000, "line 1"),  # 200 KB of columns: was 19 s
+        ("x,crossfall,curvature" + ",c" * 5_000_000, "line 1"),  # 10 MB: was past 300 s
+        ("0,0,0\n10,0,0" + "0" * 10_000_000, "line 3"),  # one 10 MB data line
+        ("# " + "a" * 10_000_000, "line 1"),  # a 10 MB comment line
+    ],
+)
+def test_a_geometry_csv_with_a_huge_line_is_refused_within_seconds(tmp_path, line, where):
+    path = tmp_path / "long.csv"
+    header = "" if line.startswith("x,") or line.startswith("#") else "x,crossfall,curvature\n"
+    path.write_text(header + line + "\n20,0,0\n")
+    _timed_refusal(path, f"{where} is longer than 4096 bytes", "geometry CSV")
+
+
+def test_a_geometry_csv_beyond_the_size_limit_is_refused_before_it_is_read(tmp_path):
+    path = tmp_path / "huge.csv"
+    with path.open("wb") as handle:  # sparse: no disk used
+        handle.truncate(MAX_GEOMETRY_BYTES + 1)
+    _timed_refusal(path, f"{MAX_GEOMETRY_BYTES + 1} bytes is more than a geometry CSV may have")
+
+
+def test_a_binary_geometry_csv_is_refused(tmp_path):
+    path = tmp_path / "binary.csv"
+    path.write_bytes(b"x,crossfall,curvature\n0,0,0\n\0\0\0\n")
+    _timed_refusal(path, "NUL byte", "not a geometry CSV")
+
+
+def test_an_empty_cell_is_a_missing_value_not_nan(tmp_path):
+    """Was "missing or non-numeric value 'nan'"; the cell is empty."""
+    path = tmp_path / "gap.csv"
+    path.write_text("x,crossfall,curvature\n0,0.01,0\n10,,0\n20,0.02,0\n")
+    message = _timed_refusal(path, "missing value in column 'crossfall' at data row 2")
+    assert "nan" not in message
+    path.write_text("x,crossfall,curvature\n0,0.01,0\n10,abc,0\n20,0.02,0\n")
+    _timed_refusal(path, "non-numeric value 'abc' in column 'crossfall' at data row 2")
+
+
+def test_a_long_geometry_csv_reads_in_linear_time(tmp_path):
+    """A million stations (10 km at 10 mm) read within seconds, in chunks."""
+    x = np.arange(1_000_000) * 0.01
+    geometry = RoadGeometry(x, np.full(x.size, 0.02), np.zeros(x.size))
+    path = write_geometry_csv(geometry, tmp_path / "long.csv")
+    started = time.monotonic()
+    read = read_geometry_csv(path)
+    assert time.monotonic() - started < 10
+    np.testing.assert_allclose(read.x_m, x, rtol=0, atol=1e-9)

@@ -22,12 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .iri import expected_iri
+from .limits import MAX_SAMPLES
 from .spectrum import g_n0_from_iri_source, iso8608_psd, isotropic_coherency
 
 N_MIN, N_MAX, DN = 0.01, 10.0, 0.001  # [1/m], source section 2.1.2
-#: Most samples in one generated road: 100 km at 0.01 m, about 2 GB while it is made (a
-#: 10 000 km road once took all 23 GB of a machine and was killed without a word).
-MAX_SAMPLES = 10_000_000
 LEAD_IN_M = 50.0
 RELATIONS = ("calibrated", "source")
 

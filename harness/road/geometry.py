@@ -10,6 +10,7 @@ runs, the road FMU and the studies take one thing.
 from __future__ import annotations
 
 import math
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +18,8 @@ import numpy as np
 import pandas as pd
 
 from ..atomic_file import write_atomically
+from .limits import MAX_GEOMETRY_BYTES, MAX_GEOMETRY_LINE_BYTES, MAX_SAMPLES
+from .profile_io import CSV_CHUNK_ROWS, TextFile
 
 #: The small-angle vehicle models' crossfall range (the FMUs refuse more): 15 %.
 MAX_ABS_CROSSFALL = 0.15
@@ -126,18 +129,63 @@ def check_geometry(geometry: RoadGeometry) -> None:
 
 
 def read_geometry_csv(path: str | Path) -> RoadGeometry:
-    """A plain CSV with the columns x [m], crossfall [1], curvature [1/m]."""
+    """A plain CSV with the columns x [m], crossfall [1], curvature [1/m].
+
+    Bounded like a profile (limits.py): the file's size before it is opened, every line as it is
+    read (a header line of 200 000 columns took pandas minutes), the rows a chunk at a time."""
     path = Path(path)
-    if path.is_dir():
-        raise GeometryError(f"{path}: is a folder, not a geometry CSV")
-    if path.exists() and not path.is_file():
-        raise GeometryError(f"{path}: not a regular file (a FIFO or a device); give a CSV file")
-    if not path.exists():
-        raise GeometryError(f"{path}: no such file")
+    if problem := _file_problem(path):
+        raise GeometryError(f"{path}: {problem}")
+    parts: dict[str, list[np.ndarray]] = {name: [] for name in COLUMNS}
     try:
-        table = pd.read_csv(path, comment="#", skip_blank_lines=True)
+        with (
+            TextFile(path, MAX_GEOMETRY_LINE_BYTES, "geometry CSV", _FORMAT, GeometryError) as text,
+            pd.read_csv(
+                text,
+                comment="#",
+                skip_blank_lines=True,
+                dtype=str,
+                keep_default_na=False,
+                chunksize=CSV_CHUNK_ROWS,
+            ) as chunks,
+        ):
+            offset = 0
+            for table in chunks:
+                _add_chunk(path, table, offset, parts)
+                offset += len(table)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
         raise GeometryError(f"{path}: not a readable CSV ({error})") from error
+    if not parts["x"]:
+        raise GeometryError(f"{path}: the geometry CSV has a header but no data rows")
+    columns = {name: np.concatenate(values) for name, values in parts.items()}
+    return RoadGeometry(columns["x"], columns["crossfall"], columns["curvature"], str(path))
+
+
+_FORMAT = "a geometry CSV (x,crossfall,curvature)"
+
+
+def _file_problem(path: Path) -> str | None:
+    """Why path cannot be a geometry CSV, from its file system entry alone (a FIFO would block
+    the reader, a device or a huge file would be read without end)."""
+    try:
+        info = path.stat()
+    except (OSError, ValueError):
+        return "no such file"
+    if stat.S_ISDIR(info.st_mode):
+        return "is a folder, not a geometry CSV"
+    if not stat.S_ISREG(info.st_mode):
+        return "not a regular file (a FIFO or a device); give a CSV file"
+    if info.st_size > MAX_GEOMETRY_BYTES:
+        return (
+            f"{info.st_size} bytes is more than a geometry CSV may have, {MAX_GEOMETRY_BYTES}"
+            f" bytes (a station per 10 mm over the longest road, {MAX_SAMPLES} stations)"
+        )
+    return None
+
+
+def _add_chunk(path: Path, table: pd.DataFrame, offset: int, parts: dict) -> None:
+    """One chunk of data rows (the first of them row `offset`, from 0) as numbers; a missing or
+    non-numeric value is refused naming its column and data row."""
     table.columns = [str(c).strip().lower() for c in table.columns]
     missing = [c for c in COLUMNS if c not in table.columns]
     if missing:
@@ -145,17 +193,19 @@ def read_geometry_csv(path: str | Path) -> RoadGeometry:
             f"{path}: a geometry CSV needs the columns x,crossfall,curvature; missing"
             f" {', '.join(missing)}"
         )
-    columns = {}
     for name in COLUMNS:
-        values = pd.to_numeric(table[name], errors="coerce")
-        if values.isna().any():
-            row = int(np.argmax(values.isna().to_numpy()))
-            raise GeometryError(
-                f"{path}: missing or non-numeric value '{table[name].iloc[row]}' in column"
-                f" '{name}' at data row {row + 1}"
-            )
-        columns[name] = values.to_numpy(dtype=float)
-    return RoadGeometry(columns["x"], columns["crossfall"], columns["curvature"], str(path))
+        text = table[name].str.strip()
+        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+        empty = (text == "").to_numpy()
+        non_numeric = np.isnan(values) & ~text.str.lower().isin(["", "nan"]).to_numpy()
+        for problem, bad in (("missing value", empty), ("non-numeric value", non_numeric)):
+            if bad.any():
+                row = int(np.argmax(bad))
+                shown = f" {text.iloc[row]!r}" if problem == "non-numeric value" else ""
+                raise GeometryError(
+                    f"{path}: {problem}{shown} in column '{name}' at data row {offset + row + 1}"
+                )
+        parts[name].append(values)
 
 
 def geometry_csv_text(geometry: RoadGeometry) -> str:

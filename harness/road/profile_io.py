@@ -25,24 +25,15 @@ import pandas as pd
 
 from ..atomic_file import write_atomically
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
-from .generator import MAX_SAMPLES, RoadProfile
+from .generator import RoadProfile
+from .limits import (
+    FIRST_BLOCK_BYTES,
+    MAX_LINE_BYTES,
+    MAX_PROFILE_BYTES,
+    MAX_SAMPLE_LINE_BYTES,
+    MAX_SAMPLES,
+)
 
-#: The widest sample line a profile needs [bytes]: the harness writes at most 51 (three numbers
-#: of 9 significant digits with sign and exponent, two commas and a newline; ERD: 36); the rest
-#: is room for CRLF, quotes and blanks.
-MAX_SAMPLE_LINE_BYTES = 64
-#: The largest profile file read [bytes]: the longest road the harness makes (generator.py), in
-#: lines of that width. A larger file is refused before it is read; RoadProfile.fmu's reader
-#: (fmu_src/native/road_profile.c) has the same limit.
-MAX_PROFILE_BYTES = MAX_SAMPLES * MAX_SAMPLE_LINE_BYTES
-#: The longest line a profile may have [bytes], its '\n' not counted: the longest the harness
-#: writes is a metadata line (an ERD COMMENT or TITLE, the older CSV's '# {json}'), a few hundred
-#: bytes and the source's path; the rest is room for any title. A longer line, like a NUL byte,
-#: is no text profile: refused where it is met, before a parser holds it whole. RoadProfile.fmu's
-#: reader has the same limits.
-MAX_LINE_BYTES = 1 << 20
-#: The first bytes of a file, checked for NUL bytes before anything is parsed [bytes].
-FIRST_BLOCK_BYTES = 1 << 16
 #: Data rows of a CSV converted to numbers at a time: the text of a whole file as Python strings
 #: would take ten times the file's size.
 CSV_CHUNK_ROWS = 100_000
@@ -65,7 +56,7 @@ def read_profile(path: str | Path) -> RoadProfile:
     path = Path(path)
     if problem := _file_problem(path):
         raise ProfileFileError(f"{path}: {problem}")
-    with _TextFile(path) as head:
+    with TextFile(path) as head:
         head.read(FIRST_BLOCK_BYTES)  # a binary file is refused before it is parsed
     if path.suffix.lower() == ".erd":
         return _read_erd(path)
@@ -93,12 +84,26 @@ def _file_problem(path: Path) -> str | None:
     return None
 
 
-class _TextFile(io.RawIOBase):
-    """The bytes of a profile file, checked as they are read: the first NUL byte or line longer
-    than MAX_LINE_BYTES is refused there, before a parser takes a binary file whole."""
+class TextFile(io.RawIOBase):
+    """The bytes of a text file, checked as they are read: the first NUL byte or line longer
+    than max_line_bytes is refused there, before a parser takes a binary file whole. `what` is
+    what the file should be, for the message (a profile's words are RoadProfile.fmu's too)."""
 
-    def __init__(self, path: Path):
+    def __init__(
+        self,
+        path: Path,
+        max_line_bytes: int = MAX_LINE_BYTES,
+        what: str = "profile",
+        formats: str = "a CSV or ERD text profile",
+        error: type[ValueError] = ProfileFileError,
+    ):
         self.path, self._file = path, path.open("rb", buffering=0)
+        self._max_line, self._what, self._formats, self._error = (
+            max_line_bytes,
+            what,
+            formats,
+            error,
+        )
         self._offset = 0  # of the next byte read
         self._line, self._line_start = 1, 0  # the line that byte is in, and its first byte
 
@@ -108,21 +113,21 @@ class _TextFile(io.RawIOBase):
     def readinto(self, buffer) -> int:
         # a block no longer than the limit: only the line it begins in can exceed it there
         with memoryview(buffer) as view:
-            size = self._file.readinto(view[:MAX_LINE_BYTES])
+            size = self._file.readinto(view[: self._max_line])
             block = bytes(view[:size])
         nul, newline = block.find(b"\0"), block.find(b"\n")
-        too_long = self._line_start + MAX_LINE_BYTES - self._offset  # the first byte too many
+        too_long = self._line_start + self._max_line - self._offset  # the first byte too many
         if too_long >= size or 0 <= newline <= too_long:
             too_long = -1
         if nul >= 0 and (too_long < 0 or nul <= too_long):
-            raise ProfileFileError(
-                f"{self.path}: byte {self._offset + nul} is a NUL byte: a binary file, not a CSV"
-                " or ERD text profile"
+            raise self._error(
+                f"{self.path}: byte {self._offset + nul} is a NUL byte: a binary file, not"
+                f" {self._formats}"
             )
         if too_long >= 0:
-            raise ProfileFileError(
-                f"{self.path}: line {self._line} is longer than {MAX_LINE_BYTES} bytes, the"
-                " longest line a profile may have; not a CSV or ERD text profile"
+            raise self._error(
+                f"{self.path}: line {self._line} is longer than {self._max_line} bytes, the"
+                f" longest line a {self._what} may have; not {self._formats}"
             )
         if newline >= 0:
             self._line += block.count(b"\n")
@@ -190,7 +195,7 @@ def _read_csv(path: Path) -> RoadProfile:
     parts: dict[str, list[np.ndarray]] = {"x": [], "left": [], "right": []}
     try:
         with (
-            _TextFile(path) as text,
+            TextFile(path) as text,
             pd.read_csv(
                 text,
                 skiprows=header_lines - 1,
@@ -270,7 +275,7 @@ def _read_erd(path: Path) -> RoadProfile:
     samples' memory, not the file's."""
     try:
         with io.TextIOWrapper(
-            io.BufferedReader(_TextFile(path), FIRST_BLOCK_BYTES), encoding="ascii"
+            io.BufferedReader(TextFile(path), FIRST_BLOCK_BYTES), encoding="ascii"
         ) as handle:
             head = list(itertools.islice(handle, 3))
             if len(head) < 3 or not head[0].strip().upper().startswith("ERDFILEV"):
