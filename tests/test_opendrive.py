@@ -9,6 +9,7 @@ element (OpenDRIVE 1.4 crossfall, poly3, a lane border) the test adds it to the 
 from __future__ import annotations
 
 import math
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -18,7 +19,9 @@ from scenariogeneration import xodr
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
+from harness.road import opendrive
 from harness.road.geometry import GeometryError
+from harness.road.limits import MAX_OPENDRIVE_BYTES
 from harness.road.opendrive import read_opendrive
 
 WIDTH = 3.5
@@ -540,3 +543,108 @@ def test_a_bend_too_sharp_for_the_models_is_refused(tmp_path):
     with pytest.raises(GeometryError) as error:
         read_opendrive(path)
     assert_one_line(error, path, "curvature", "beyond")
+
+
+# --- bounds (issue 25, items 8 and 14): refused in one line within seconds, or linear -------
+
+_LANES = (
+    '<lanes><laneSection s="0"><center><lane id="0" type="none"/></center><right>'
+    '<lane id="-1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" d="0"/></lane>'
+    "</right></laneSection></lanes>"
+)
+
+
+def raw_road(path: Path, geometries: list[str], extra: str = "") -> Path:
+    """An .xodr written as text: road 1 of these <geometry> elements, one right lane."""
+    path.write_text(
+        '<?xml version="1.0"?>\n<OpenDRIVE><header revMajor="1" revMinor="6"/>'
+        f'<road id="1" junction="-1" length="0"><planView>{"".join(geometries)}</planView>'
+        f"{_LANES}{extra}</road></OpenDRIVE>\n"
+    )
+    return path
+
+
+def geometry(shape: str, length: str = "10", s: str = "0") -> str:
+    return f'<geometry s="{s}" x="0" y="0" hdg="0" length="{length}">{shape}</geometry>'
+
+
+def refused_quickly(path: Path, *parts: str, seconds: float = 2.0, **options) -> None:
+    started = time.monotonic()
+    with pytest.raises(GeometryError) as error:
+        read_opendrive(path, **options)
+    assert time.monotonic() - started < seconds
+    assert_one_line(error, path, *parts)
+
+
+@pytest.mark.parametrize(
+    "shape, length, parts",
+    [
+        ("<line/>", "1e12", ("length='1e12'", "beyond +-100000 m")),  # was MemoryError 14.6 TiB
+        ("<line/>", "1e7", ("length='1e7'", "beyond +-100000 m")),  # allocated for 12 s
+        ('<arc curvature="1e300"/>', "10", ("curvature='1e300'", "beyond +-1 1/m")),
+        ('<spiral curvStart="0" curvEnd="1e308"/>', "10", ("curvEnd='1e308'", "1/m")),
+        (
+            '<paramPoly3 aU="0" bU="1e300" cU="0" dU="1e300" aV="0" bV="0" cV="1e300" dV="0"/>',
+            "10",
+            ("bU='1e300'", "beyond +-1e+06"),
+        ),
+        ('<poly3 a="0" b="0" c="1e200" d="0"/>', "10", ("c='1e200'", "beyond +-1e+06")),
+        (
+            '<paramPoly3 aU="0" bU="1" cU="0" dU="0" aV="0" bV="0" cV="0" dV="0"'
+            ' pRange="arcLength"/>',
+            "1e9",
+            ("length='1e9'",),
+        ),
+    ],
+)
+def test_implausible_lengths_and_coefficients_are_refused(tmp_path, shape, length, parts):
+    path = raw_road(tmp_path / "huge.xodr", [geometry(shape, length)])
+    refused_quickly(path, *parts)
+
+
+def test_implausible_lane_records_are_refused(tmp_path):
+    """A lane width of 1e300 m and a superelevation cubic of 1e300 rad/m^3."""
+    path = raw_road(tmp_path / "wide.xodr", [geometry("<line/>", "100")])
+    path.write_text(path.read_text().replace('a="3.5"', 'a="1e300"'))
+    refused_quickly(path, "a='1e300'", "beyond +-1e+06")
+    record = '<lateralProfile><superelevation s="0" a="0" b="0" c="0" d="1e300"/></lateralProfile>'
+    path = raw_road(tmp_path / "banked.xodr", [geometry("<line/>", "100")], record)
+    refused_quickly(path, "d='1e300'")
+
+
+def test_too_many_stations_are_refused_before_they_are_made(tmp_path):
+    path = raw_road(tmp_path / "long.xodr", [geometry("<line/>", "100000")])
+    refused_quickly(path, "1e+07 stations", "larger spacing", spacing_m=0.01)
+    assert read_opendrive(path, spacing_m=1).x_m[-1] == pytest.approx(100_000.0)  # 1 m: read
+
+
+def test_a_file_beyond_the_size_limit_is_refused_before_it_is_parsed(tmp_path):
+    path = tmp_path / "huge.xodr"
+    with path.open("wb") as handle:  # sparse: no disk used
+        handle.truncate(MAX_OPENDRIVE_BYTES + 1)
+    refused_quickly(path, f"{MAX_OPENDRIVE_BYTES + 1} bytes is more than an OpenDRIVE file")
+
+
+def test_element_and_record_counts_are_bounded(tmp_path, monkeypatch):
+    """The limits themselves (2 million elements, 200 000 records) take a large file to reach;
+    the test lowers them to see what meets them."""
+    path = raw_road(tmp_path / "many.xodr", [geometry("<line/>", "1", str(s)) for s in range(50)])
+    monkeypatch.setattr(opendrive, "MAX_OPENDRIVE_RECORDS", 40)
+    refused_quickly(path, "50 <geometry> records, more than the 40")
+    monkeypatch.setattr(opendrive, "MAX_OPENDRIVE_ELEMENTS", 30)
+    refused_quickly(path, "more than 30 XML elements")
+
+
+def read_seconds(tmp_path: Path, count: int) -> float:
+    """Seconds to read a road of `count` line elements of 1 m each."""
+    lines = [geometry("<line/>", "1", str(s)) for s in range(count)]
+    path = raw_road(tmp_path / f"lines_{count}.xodr", lines)
+    started = time.monotonic()
+    assert read_opendrive(path).x_m[-1] == pytest.approx(count)
+    return time.monotonic() - started
+
+
+def test_100_000_line_elements_are_read_in_linear_time(tmp_path):
+    """Were 61.5 s, 3.5 times longer per doubling (a pass over all stations per element)."""
+    small, large = read_seconds(tmp_path, 25_000), read_seconds(tmp_path, 100_000)
+    assert large < 20.0 and large < 8 * small + 1.0, (small, large)

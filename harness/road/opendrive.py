@@ -31,6 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import GeometryError, RoadGeometry
+from .limits import (
+    MAX_OPENDRIVE_BYTES,
+    MAX_OPENDRIVE_COEFFICIENT,
+    MAX_OPENDRIVE_ELEMENTS,
+    MAX_OPENDRIVE_RECORDS,
+    MAX_OPENDRIVE_STATIONS,
+    MAX_REFERENCE_CURVATURE_1_M,
+    MAX_ROAD_LENGTH_M,
+)
 
 #: Gap or overlap between consecutive plan-view geometries that is taken for rounding [m].
 JOIN_TOLERANCE_M = 1e-3
@@ -47,8 +56,26 @@ _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
 # --- small helpers -------------------------------------------------------------------------
 
 
-def _number(element: ET.Element, name: str, where: str, default: float | None = None) -> float:
-    """A finite float attribute; a missing or bad one is a one-line error naming the element."""
+#: Bounds of _number (limits.py): positions and lengths, curvatures, cubic coefficients.
+LENGTH = (MAX_ROAD_LENGTH_M, " m")
+CURVATURE = (MAX_REFERENCE_CURVATURE_1_M, " 1/m")
+COEFFICIENT = (MAX_OPENDRIVE_COEFFICIENT, "")
+_MEANING = {
+    LENGTH: "the longest road read",
+    CURVATURE: "a reference line of 1 m radius, sharper than any road's",
+    COEFFICIENT: "larger than any road's cubic in m and rad",
+}
+
+
+def _number(
+    element: ET.Element,
+    name: str,
+    where: str,
+    default: float | None = None,
+    bound: tuple[float, str] = COEFFICIENT,
+) -> float:
+    """A finite float attribute within +-bound (the limit and its unit, limits.py); a missing,
+    bad or implausible one is a one-line error naming the element."""
     text = element.get(name)
     if text is None:
         if default is not None:
@@ -62,7 +89,24 @@ def _number(element: ET.Element, name: str, where: str, default: float | None = 
         ) from None
     if not math.isfinite(value):
         raise GeometryError(f"{where}: <{element.tag}> attribute {name}={text!r} is not finite")
+    limit, unit = bound
+    if abs(value) > limit:
+        raise GeometryError(
+            f"{where}: <{element.tag}> attribute {name}={text!r} is beyond +-{limit:g}{unit},"
+            f" {_MEANING[bound]}"
+        )
     return value
+
+
+def _records(parent: ET.Element | None, path: str, where: str) -> list[ET.Element]:
+    """The elements at path under parent, at most MAX_OPENDRIVE_RECORDS of them (limits.py)."""
+    found = [] if parent is None else parent.findall(path)
+    if len(found) > MAX_OPENDRIVE_RECORDS:
+        raise GeometryError(
+            f"{where}: {len(found)} <{path.rsplit('/', 1)[-1]}> records, more than the"
+            f" {MAX_OPENDRIVE_RECORDS} one road may have here (one every 0.5 m of the longest)"
+        )
+    return found
 
 
 def _ahead_index(starts: np.ndarray, s: np.ndarray, along_s: bool) -> np.ndarray:
@@ -86,7 +130,7 @@ class Cubic:
     def read(cls, records: list[ET.Element], where: str, offset: float = 0.0, key: str = "s"):
         """Records sorted by start; `offset` + their `key` attribute is where each starts."""
         rows = sorted(
-            (offset + _number(r, key, where), *(_number(r, c, where) for c in "abcd"))
+            (offset + _number(r, key, where, bound=LENGTH), *(_number(r, c, where) for c in "abcd"))
             for r in records
         )
         table = np.array(rows, dtype=float).reshape(-1, 5)
@@ -117,15 +161,6 @@ class Segment:
     curvature_start: float = 0.0
     curvature_end: float = 0.0
     curve: ParametricCubic | None = None
-
-    def curvature(self, ds: np.ndarray) -> np.ndarray:
-        """Line 0, arc constant, spiral linear in ds (a clothoid), cubics from their shape."""
-        if self.curve is not None:
-            return self.curve.curvature_at_arc(ds)
-        if self.kind == "spiral" and self.length > 0:
-            rate = (self.curvature_end - self.curvature_start) / self.length
-            return self.curvature_start + rate * ds
-        return np.full(np.shape(ds), self.curvature_start)
 
 
 @dataclass(frozen=True)
@@ -197,7 +232,8 @@ def _arc_between(u: np.ndarray, v: np.ndarray, p0, p1) -> np.ndarray:
 
 def _segment(element: ET.Element, where: str) -> Segment:
     """One <geometry> with its one child of a known type."""
-    s0, length = _number(element, "s", where), _number(element, "length", where)
+    s0 = _number(element, "s", where, bound=LENGTH)
+    length = _number(element, "length", where, bound=LENGTH)
     where = f"{where} (s = {s0:g} m)"
     if length < 0:
         raise GeometryError(f"{where}: negative length {length:g} m")
@@ -210,9 +246,10 @@ def _segment(element: ET.Element, where: str) -> Segment:
     if kind == "line":
         return Segment(s0, length, kind)
     if kind == "arc":
-        return Segment(s0, length, kind, _number(shape, "curvature", where))
+        return Segment(s0, length, kind, _number(shape, "curvature", where, bound=CURVATURE))
     if kind == "spiral":
-        k0, k1 = _number(shape, "curvStart", where), _number(shape, "curvEnd", where)
+        k0 = _number(shape, "curvStart", where, bound=CURVATURE)
+        k1 = _number(shape, "curvEnd", where, bound=CURVATURE)
         return Segment(s0, length, kind, k0, k1)
     if kind == "poly3":  # v(u) with u = p: s runs along the curve, no rescaling
         v = [_number(shape, c, where) for c in "abcd"]
@@ -237,7 +274,7 @@ def _plan_view(road: ET.Element, where: str) -> list[Segment]:
     plan = road.find("planView")
     if plan is None:
         raise GeometryError(f"{where}: no <planView> (the reference line)")
-    elements = plan.findall("geometry")
+    elements = _records(plan, "geometry", where)
     if not elements:
         raise GeometryError(f"{where}: <planView> has no <geometry>")
     segments = sorted(
@@ -254,17 +291,68 @@ def _plan_view(road: ET.Element, where: str) -> list[Segment]:
     return [g for g in segments if g.length > 0]
 
 
-def _curvature(segments: list[Segment], s: np.ndarray, along_s: bool) -> np.ndarray:
-    """Reference-line curvature at s, from the geometry ahead in travel at a joint."""
-    starts = np.array([g.s0 for g in segments])
-    index = np.clip(_ahead_index(starts, s, along_s), 0, len(segments) - 1)
-    kappa = np.zeros(s.shape)
-    for i, segment in enumerate(segments):
-        here = index == i
-        if here.any():
-            ds = np.clip(s[here] - segment.s0, 0.0, segment.length)
-            kappa[here] = segment.curvature(ds)
-    return kappa
+@dataclass(frozen=True)
+class PlanView:
+    """The reference line's geometries, joined and of length > 0, as arrays: curvature at any
+    number of stations in one pass over them (a pass per geometry made 100 000 geometries take
+    minutes, growing 3.5 times per doubling)."""
+
+    segments: list[Segment]
+    starts: np.ndarray
+    lengths: np.ndarray
+    curvature_start: np.ndarray
+    rate: np.ndarray  # d kappa / ds [1/m^2]: a spiral's, 0 for lines and arcs
+    has_curve: np.ndarray  # a poly3 or paramPoly3, evaluated from its cubic
+
+    @classmethod
+    def of(cls, segments: list[Segment]) -> PlanView:
+        lengths = np.array([g.length for g in segments])
+        k0 = np.array([g.curvature_start for g in segments])
+        k1 = np.array([g.curvature_end for g in segments])
+        spiral = np.array([g.kind == "spiral" for g in segments])
+        return cls(
+            segments,
+            np.array([g.s0 for g in segments]),
+            lengths,
+            k0,
+            np.where(spiral, (k1 - k0) / lengths, 0.0),
+            np.array([g.curve is not None for g in segments]),
+        )
+
+    @property
+    def start(self) -> float:
+        return float(self.starts[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.starts[-1] + self.lengths[-1])
+
+    def curvature(self, s: np.ndarray, along_s: bool) -> np.ndarray:
+        """Reference-line curvature at s, from the geometry ahead in travel at a joint: line 0,
+        arc constant, spiral linear in ds (a clothoid), cubics from their shape."""
+        index = np.clip(_ahead_index(self.starts, s, along_s), 0, self.starts.size - 1)
+        ds = np.clip(s - self.starts[index], 0.0, self.lengths[index])
+        kappa = self.curvature_start[index] + self.rate[index] * ds
+        on_curve = np.flatnonzero(self.has_curve[index])
+        for piece, where in _grouped(index[on_curve]):
+            at = on_curve[where]
+            kappa[at] = self.segments[piece].curve.curvature_at_arc(ds[at])
+        return kappa
+
+
+def _grouped(index: np.ndarray):
+    """(piece, positions in index) for each piece index holds, in one sort: a loop over the
+    pieces that masks the whole array each time is quadratic."""
+    if not index.size:
+        return
+    if index.min() == index.max():  # one piece: the usual lane section, no sort needed
+        yield int(index[0]), np.arange(index.size)
+        return
+    order = np.argsort(index, kind="stable")
+    pieces, first = np.unique(index[order], return_index=True)
+    bounds = np.append(first, index.size)
+    for k, piece in enumerate(pieces):
+        yield int(piece), order[bounds[k] : bounds[k + 1]]
 
 
 # --- lanes ---------------------------------------------------------------------------------
@@ -285,11 +373,9 @@ class LanePath:
         side = 1.0 if self.lane_id > 0 else -1.0
         index = np.maximum(_ahead_index(self.section_starts, s, along_s), 0)
         inside = np.zeros(s.shape)
-        for k, widths in enumerate(self.widths):
-            here = index == k
-            if here.any():
-                w = [width(s[here], along_s) for width in widths]
-                inside[here] = sum(w[:-1], np.zeros(here.sum())) + w[-1] / 2
+        for k, here in _grouped(index):
+            w = [width(s[here], along_s) for width in self.widths[k]]
+            inside[here] = sum(w[:-1], np.zeros(here.size)) + w[-1] / 2
         return self.offset(s, along_s) + side * inside
 
     def is_level(self, s: np.ndarray, along_s: bool = True) -> np.ndarray:
@@ -310,10 +396,10 @@ def _lane_ids(section: ET.Element) -> dict[int, ET.Element]:
 def _lane_path(road: ET.Element, lane_id: int, where: str) -> LanePath:
     """The chosen lane in every lane section; it must run the whole road."""
     lanes = road.find("lanes")
-    sections = [] if lanes is None else lanes.findall("laneSection")
+    sections = _records(lanes, "laneSection", where)
     if not sections:
         raise GeometryError(f"{where}: no <lanes>/<laneSection>")
-    section_s = [_number(sec, "s", f"{where}: laneSection") for sec in sections]
+    section_s = [_number(sec, "s", f"{where}: laneSection", bound=LENGTH) for sec in sections]
     order = np.argsort(section_s, kind="stable")
     by_section = [(section_s[i], _lane_ids(sections[i])) for i in order]
     present = sorted({i for _, ids in by_section for i in ids if i != 0})
@@ -335,14 +421,14 @@ def _lane_path(road: ET.Element, lane_id: int, where: str) -> LanePath:
         chain = [ids[side * k] for k in range(1, abs(lane_id) + 1)]
         widths.append([_width(lane, s0, f"{where}: lane {lane.get('id')}") for lane in chain])
         level.append(chain[-1].get("level", "false").strip().lower() in ("true", "1"))
-    offset = Cubic.read(lanes.findall("laneOffset"), f"{where}: laneOffset")
+    offset = Cubic.read(_records(lanes, "laneOffset", where), f"{where}: laneOffset")
     starts = np.array([s0 for s0, _ in by_section])
     return LanePath(lane_id, offset, starts, widths, np.array(level))
 
 
 def _width(lane: ET.Element, section_s: float, where: str) -> Cubic:
     """A lane's width records (sOffset from its section's start)."""
-    records = lane.findall("width")
+    records = _records(lane, "width", where)
     if not records and lane.findall("border"):
         raise GeometryError(f"{where}: gives <border> instead of <width>, which is not read")
     return Cubic.read(records, where, offset=section_s, key="sOffset")
@@ -353,18 +439,18 @@ class LaneLength:
     """Distance along the lane's centre from the road's start, x(s) = integral of (1 - t kappa)
     ds (the lane's own width changes do not lengthen it: the reading takes t, not t')."""
 
-    segments: list[Segment]
+    plan: PlanView
     lane: LanePath
     nodes: np.ndarray
     along: np.ndarray  # x at the nodes
 
     @classmethod
-    def build(cls, segments: list[Segment], lane: LanePath, step: float, where: str):
+    def build(cls, plan: PlanView, lane: LanePath, step: float, where: str):
         """Gauss-Legendre between nodes that hold every joint, so no step falls inside one."""
         breaks = [*lane.section_starts, *lane.offset.starts]
         breaks += [start for section in lane.widths for width in section for start in width.starts]
-        nodes = _integration_nodes(segments, breaks, step)
-        table = cls(segments, lane, nodes, np.zeros(nodes.size))
+        nodes = _integration_nodes(plan, breaks, step)
+        table = cls(plan, lane, nodes, np.zeros(nodes.size))
         half, mid = np.diff(nodes) / 2, (nodes[1:] + nodes[:-1]) / 2
         gauss = (mid[:, None] + half[:, None] * _GAUSS_X).ravel()
         stretch = table.stretch(gauss)
@@ -376,7 +462,7 @@ class LaneLength:
                 f" s = {gauss[k]:.6g} m"
             )
         along = np.concatenate([[0.0], np.cumsum(half * (stretch.reshape(-1, 5) @ _GAUSS_W))])
-        return cls(segments, lane, nodes, along)
+        return cls(plan, lane, nodes, along)
 
     @property
     def total(self) -> float:
@@ -384,7 +470,7 @@ class LaneLength:
 
     def stretch(self, s: np.ndarray) -> np.ndarray:
         """dx/ds = 1 - t kappa: the lane's length per metre of reference line."""
-        return 1.0 - self.lane.t(s) * _curvature(self.segments, s, True)
+        return 1.0 - self.lane.t(s) * self.plan.curvature(s, True)
 
     def x_at(self, s: np.ndarray) -> np.ndarray:
         """x(s): the table to the node below, Gauss-Legendre from there."""
@@ -426,8 +512,10 @@ def _roll(road: ET.Element, lane_id: int, where: str) -> Roll:
     profile = road.find("lateralProfile")
     if profile is None:
         return Roll(Cubic.read([], where), Cubic.read([], where))
-    superelevation = Cubic.read(profile.findall("superelevation"), f"{where}: superelevation")
-    records = profile.findall("crossfall")
+    superelevation = Cubic.read(
+        _records(profile, "superelevation", where), f"{where}: superelevation"
+    )
+    records = _records(profile, "crossfall", where)
     for record in records:
         if record.get("side", "both") not in ("left", "right", "both"):
             raise GeometryError(
@@ -443,18 +531,31 @@ def _roll(road: ET.Element, lane_id: int, where: str) -> Roll:
 
 
 def _load(path: Path) -> ET.Element:
-    """The <OpenDRIVE> root, namespace prefixes dropped (1.8 files may carry one)."""
+    """The <OpenDRIVE> root, namespace prefixes dropped (1.8 files may carry one); the file's
+    size and its number of elements bounded (limits.py) before the tree outgrows the memory."""
     if not path.is_file():
         raise GeometryError(f"{path}: no such file")
+    size = path.stat().st_size
+    if size > MAX_OPENDRIVE_BYTES:
+        raise GeometryError(
+            f"{path}: {size} bytes is more than an OpenDRIVE file may have here,"
+            f" {MAX_OPENDRIVE_BYTES} bytes (the tree takes about ten times that); cut the network"
+        )
+    root = None
     try:
-        root = ET.parse(path).getroot()
+        for count, (_, element) in enumerate(ET.iterparse(path, events=("start",)), 1):
+            if count > MAX_OPENDRIVE_ELEMENTS:
+                raise GeometryError(
+                    f"{path}: more than {MAX_OPENDRIVE_ELEMENTS} XML elements, the most an"
+                    " OpenDRIVE file may have here; cut the network"
+                )
+            if isinstance(element.tag, str) and "}" in element.tag:
+                element.tag = element.tag.split("}", 1)[1]
+            root = element if root is None else root
     except ET.ParseError as error:
         raise GeometryError(f"{path}: not an OpenDRIVE file (not XML: {error})") from None
     except OSError as error:
         raise GeometryError(f"{path}: cannot be read ({error.strerror or error})") from None
-    for element in root.iter():
-        if isinstance(element.tag, str) and "}" in element.tag:
-            element.tag = element.tag.split("}", 1)[1]
     if root.tag != "OpenDRIVE":
         raise GeometryError(f"{path}: not an OpenDRIVE file (its root is <{root.tag}>)")
     return root
@@ -492,17 +593,29 @@ def _travels_along_s(road: ET.Element, lane_id: int, where: str) -> bool:
     return (lane_id < 0) if rule == "RHT" else (lane_id > 0)
 
 
-def _integration_nodes(segments: list[Segment], breaks: list[float], step: float) -> np.ndarray:
+def _integration_nodes(plan: PlanView, breaks: list[float], step: float) -> np.ndarray:
     """s nodes from the road's start to its end with every joint and record start among them, so
-    that Gauss points never straddle a step in curvature or width."""
-    start, end = segments[0].s0, segments[-1].s0 + segments[-1].length
-    joints = [g.s0 for g in segments] + [end] + [b for b in breaks if start < b < end]
-    joints = np.unique(np.array(joints))
-    pieces = [
-        np.linspace(a, b, max(1, math.ceil((b - a) / step)) + 1)[:-1]
-        for a, b in zip(joints[:-1], joints[1:])
-    ]
-    return np.concatenate(pieces + [[end]])
+    that Gauss points never straddle a step in curvature or width; at most `step` apart."""
+    start, end = plan.start, plan.end
+    inner = np.array([b for b in breaks if start < b < end], dtype=float)
+    joints = np.unique(np.concatenate([plan.starts, [end], inner]))
+    widths = np.diff(joints)
+    counts = np.maximum(1, np.ceil(widths / step)).astype(int)
+    piece = np.repeat(np.arange(widths.size), counts)
+    within = np.arange(piece.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    nodes = joints[piece] + within * (widths[piece] / counts[piece])  # as np.linspace
+    return np.append(nodes, end)
+
+
+def _check_stations(length_m: float, spacing_m: float, where: str, what: str) -> None:
+    """Refuse more stations than MAX_OPENDRIVE_STATIONS before any is made: along the reference
+    line (the integration nodes, at half the spacing) and along the lane (its stations)."""
+    stations = length_m / spacing_m
+    if stations > MAX_OPENDRIVE_STATIONS:
+        raise GeometryError(
+            f"{where}: {what} of {length_m:g} m at {spacing_m:g} m is {stations:.3g} stations,"
+            f" more than the {MAX_OPENDRIVE_STATIONS} read from one lane; take a larger spacing"
+        )
 
 
 def _stations(length: float, spacing: float) -> np.ndarray:
@@ -525,6 +638,7 @@ def read_opendrive(
     path = Path(path)
     if not (isinstance(spacing_m, int | float) and math.isfinite(spacing_m) and spacing_m > 0):
         raise GeometryError(f"{path}: spacing_m must be a positive number of metres")
+    spacing_m = float(spacing_m)  # an int would make the stations integers
     if isinstance(lane_id, bool) or not isinstance(lane_id, int | np.integer):
         raise GeometryError(f"{path}: lane_id must be an integer, got {lane_id!r}")
     root = _load(path)
@@ -533,18 +647,21 @@ def read_opendrive(
     segments = _plan_view(road, where)
     if not segments:
         raise GeometryError(f"{where}: the reference line has zero length")
+    plan = PlanView.of(segments)
+    _check_stations(plan.end - plan.start, spacing_m, where, "a reference line")
     lane = _lane_path(road, int(lane_id), where)
     roll = _roll(road, int(lane_id), where)
-    elevation_records = road.findall("elevationProfile/elevation")
+    elevation_records = _records(road, "elevationProfile/elevation", where)
     elevation = Cubic.read(elevation_records, f"{where}: elevation")
     along_s = _travels_along_s(road, int(lane_id), where)
 
-    lane_length = LaneLength.build(segments, lane, min(MAX_STEP_M, spacing_m / 2), where)
+    lane_length = LaneLength.build(plan, lane, min(MAX_STEP_M, spacing_m / 2), where)
     length = lane_length.total
+    _check_stations(length, spacing_m, where, f"lane {lane_id}")
     x = _stations(length, spacing_m)
     s = lane_length.s_at(x if along_s else length - x)
     t = lane.t(s, along_s)
-    kappa = _curvature(segments, s, along_s)
+    kappa = plan.curvature(s, along_s)
     kappa_lane = kappa / (1.0 - t * kappa)
     angle = np.where(lane.is_level(s, along_s), 0.0, roll(s, along_s))
     direction = 1.0 if along_s else -1.0
