@@ -8,15 +8,18 @@ pycrg, and from physics; pyopencrg, a pure-Python reader, cross-checks what pycr
 from __future__ import annotations
 
 import math
+import struct
 from pathlib import Path
 
 import numpy as np
 import pycrg
 import pyopencrg
 import pytest
+from helpers import run_harness
 
 from harness.road.generator import RoadProfile
 from harness.road.geometry import GeometryError, RoadGeometry
+from harness.road.limits import MAX_CRG_HEADER_BYTES
 from harness.road.opencrg import (
     CURVATURE_CHORD_M,
     DEMO_PLAN,
@@ -497,6 +500,98 @@ def test_zero_increment_in_the_header(tmp_path):
     )
     with pytest.raises(ProfileFileError, match=r"REFERENCE_LINE_INCREMENT = 0\.0 must be"):
         read_crg(path)
+
+
+# ----- one header reading, and the library's noise (issue 25, items 9 and 16) ---------------------
+INCREMENT = "REFERENCE_LINE_INCREMENT = 1.0\n"
+
+
+def with_header_line(tmp_path: Path, line: str, name: str = "split.crg") -> tuple[Path, int]:
+    """handmade_straight (u increment 1.0) with one more header line after its increment;
+    (the file, that line's number)."""
+    text = sample("handmade_straight").read_text(encoding="latin-1")
+    number = text[: text.index(INCREMENT)].count("\n") + 2
+    path = tmp_path / name
+    path.write_bytes(text.replace(INCREMENT, INCREMENT + line, 1).encode("latin-1"))
+    return path, number
+
+
+def test_a_header_line_the_loader_would_split_is_refused(tmp_path):
+    """The C loader reads header lines in pieces of 1023 bytes: a '*' comment padded to 1023
+    characters and an increment of 0.5 on the same line were a comment to the checks and an
+    increment to the loader (drive exited 0 with dlc_fl 0.297 against 0.118)."""
+    padded = "*" + "-" * 1022
+    path, number = with_header_line(tmp_path, padded + "REFERENCE_LINE_INCREMENT = 0.5\n")
+    with pytest.raises(ProfileFileError) as error:
+        read_crg(path)
+    message = str(error.value)
+    assert "\n" not in message and message.startswith(f"{path}: line {number} "), message
+    assert "1023" in message and "OpenCRG" in message, message
+    done = run_harness("drive", "--road", str(path), "--out", str(tmp_path / "row.csv"))
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [f"error: {message}"], done.stderr
+    assert not (tmp_path / "row.csv").exists()
+
+
+def test_a_header_line_of_1023_bytes_is_read(tmp_path):
+    """What the loader reads whole is read: the boundary, its line end not counted."""
+    path, _ = with_header_line(tmp_path, "*" + "-" * 1022 + "\r\n")
+    assert read_crg(path).reference_line.increment_m == 1.0
+
+
+def test_a_carriage_return_inside_a_header_line_is_refused(tmp_path):
+    """The loader ends a line at a CR too, pycrg's read_header does not."""
+    path, number = with_header_line(tmp_path, "* a remark\rREFERENCE_LINE_INCREMENT = 0.5\n")
+    with pytest.raises(ProfileFileError, match=rf"split\.crg: line {number} .*carriage return"):
+        read_crg(path)
+
+
+def test_a_header_beyond_the_limit_names_the_limit(tmp_path):
+    """A valid file with a 23 MB $CT comment was "not an OpenCRG file"."""
+    text = sample("handmade_straight").read_text(encoding="latin-1")
+    comment = ("a comment line of the road's survey, " * 2 + "\n") * 310_000  # 23 MB
+    path = tmp_path / "long_comment.crg"
+    path.write_text(text.replace("$CT", "$CT\n" + comment, 1), encoding="latin-1")
+    assert path.stat().st_size > 23_000_000
+    with pytest.raises(ProfileFileError) as error:
+        read_crg(path)
+    message = str(error.value)
+    assert "not an OpenCRG file" not in message, message
+    assert f"longer than {MAX_CRG_HEADER_BYTES} bytes" in message, message
+
+
+def test_an_infinite_grid_height_is_named_as_such(tmp_path):
+    """An infinite height (KDBI) at the surface's left edge, clear of the wheel paths, reached
+    them through the library's interpolation as "height is nan"."""
+    v = np.linspace(-1.5, 1.5, 7)
+    z = np.zeros((31, 7))
+    z[5, 6] = 1234.5
+    path = tmp_path / "infinite.crg"
+    pycrg.write(path, z, 1.0, v, fmt="KDBI")  # pycrg refuses to write inf: patched in
+    marker = struct.pack(">d", 1234.5)
+    path.write_bytes(path.read_bytes().replace(marker, struct.pack(">d", math.inf)))
+    with pytest.raises(ProfileFileError) as error:
+        read_crg(path)
+    message = str(error.value)
+    assert "infinite" in message and "u = 5 m, v = 1.5 m" in message, message
+    assert "height is nan" not in message, message
+
+
+def test_the_librarys_messages_stay_off_stderr(tmp_path, capfd):
+    """A header whose end point disagrees with its headings and an unknown entry: OpenCRG warns
+    (7-196 lines a run went to stderr); the warnings go into the metadata."""
+    path, _ = with_header_line(tmp_path, "NO_SUCH_ENTRY = 3\n", "noisy.crg")
+    text = path.read_text(encoding="latin-1").replace(
+        "REFERENCE_LINE_END_X     = 22.0", "REFERENCE_LINE_END_X     = 22.5"
+    )
+    path.write_text(text, encoding="latin-1")
+    capfd.readouterr()
+    road = read_crg(path)
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == ""
+    assert any("NO_SUCH_ENTRY" in m for m in road.metadata["opencrg_messages"])
+    done = run_harness("drive", "--road", str(path), "--out", str(tmp_path / "row.csv"))
+    assert done.returncode == 0 and done.stderr == "", done.stderr
 
 
 @pytest.mark.parametrize(

@@ -29,17 +29,11 @@ import numpy as np
 import pycrg
 
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
-from .generator import MAX_SAMPLES, RoadProfile, RoadSpec, generate
+from .generator import RoadProfile, RoadSpec, generate
 from .geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M, GeometryError, RoadGeometry
+from .limits import MAX_CRG_BYTES, MAX_CRG_HEADER_BYTES, MAX_CRG_HEADER_LINE_BYTES, MAX_SAMPLES
 from .profile_io import ProfileFileError
 
-#: The largest CRG file read [bytes], as for profile files (profile_io.MAX_PROFILE_BYTES): the
-#: library holds the grid in memory and pycrg hands it out once more as float64, so reading takes
-#: about three times a binary file's size.
-MAX_CRG_BYTES = 640_000_000
-#: The header (everything before the '$$$$' line) must end within this many bytes; the samples'
-#: headers are 4-10 kB. A file without such a line early on is no CRG file.
-MAX_HEADER_BYTES = 1 << 20
 #: Binary CRG data is stored in records of this many bytes, the last padded with NaN (spec 3.4.7).
 RECORD_BYTES = 80
 #: Bytes per value of the binary encodings; the text ones are LRFI and LDFI.
@@ -54,6 +48,8 @@ CURVATURE_CHORD_M = 0.5
 SURFACE_SAMPLES_MIN, SURFACE_SAMPLES_MAX = 9, 41
 #: Stations evaluated at once for the cross slope (41 samples each: 16 MB of float64).
 STATIONS_PER_CHUNK = 50_000
+#: The OpenCRG library's messages kept in a road's metadata at most (a run may give hundreds).
+MESSAGES_KEPT = 20
 CROSSFALL_SOURCES = ("auto", "banking", "surface")
 _V_TOLERANCE_M = 1e-9
 
@@ -144,7 +140,7 @@ def read_crg(
     track_m, lane_offset_m = _checked_arguments(track_m, lane_offset_m, crossfall_from)
     window_m = _checked_window(crossfall_window_m)
     header, encoding = _checked_header(path)
-    with _loaded(path) as (dataset, stored):
+    with _loaded(path) as (dataset, stored, messages):
         grid = dataset.grid()
         line = _reference_line(path, header, dataset, grid)
         v = np.asarray(grid.v, dtype=float)
@@ -166,6 +162,8 @@ def read_crg(
         "crossfall_samples": surface.samples,
         "max_path_stretch": stretch,
         "grid_grade": _grade(x, (surface.left + surface.right) / 2),
+        "opencrg_messages": messages[:MESSAGES_KEPT],
+        "opencrg_message_count": len(messages),
     }
     profile = RoadProfile(x, surface.left, surface.right, _profile_metadata(path, metadata, x))
     geometry = RoadGeometry(
@@ -179,7 +177,7 @@ def reference_line(path: str | Path) -> ReferenceLine:
     applied: for a file whose curvature read_crg refuses, and for inspection."""
     path = Path(path)
     header, _ = _checked_header(path)
-    with _loaded(path) as (dataset, _stored):
+    with _loaded(path) as (dataset, _stored, _messages):
         return _reference_line(path, header, dataset, dataset.grid())
 
 
@@ -266,24 +264,62 @@ def _file_problem(path: Path) -> str | None:
 
 
 def _data_offset(path: Path) -> int:
-    """The byte offset of the data section: after the '$$$$' line that ends the header."""
+    """The byte offset of the data section: after the '$$$$' line that ends the header, whose
+    lines must be read as the C loader reads them (_check_header_lines)."""
     try:
         with path.open("rb") as handle:
-            head = handle.read(MAX_HEADER_BYTES)
+            head = handle.read(MAX_CRG_HEADER_BYTES)
     except OSError as error:
         raise ProfileFileError(f"{path}: cannot read ({error.strerror or error})") from error
     separator = re.search(rb"(?m)^ *\$\$\$\$[^\n]*(\n|$)", head)
     if separator is None or b"\0" in head[: separator.start()]:
-        what = "binary bytes before any" if b"\0" in head[:4096] else "no"
-        raise ProfileFileError(
-            f"{path}: not an OpenCRG file: {what} '$$$$' line (the start of the data section) in"
-            f" its first {MAX_HEADER_BYTES} bytes"
-        )
+        raise ProfileFileError(f"{path}: {_no_header_end(head)}")
     if not re.search(rb"(?mi)^ *\$KD_DEFINITION", head[: separator.start()]):
         raise ProfileFileError(
             f"{path}: not an OpenCRG file: no $KD_DEFINITION section defines its data channels"
         )
+    _check_header_lines(path, head[: separator.end()])
     return separator.end()
+
+
+def _no_header_end(head: bytes) -> str:
+    """Why the first MAX_CRG_HEADER_BYTES hold no '$$$$' line: a binary file, no CRG file, or a
+    CRG header longer than is read here."""
+    if b"\0" in head[:4096]:
+        what = "binary bytes before any"
+    elif len(head) == MAX_CRG_HEADER_BYTES and re.search(rb"(?mi)^ *\$(CT|ROAD_CRG)", head):
+        return (
+            f"its header (the text before the '$$$$' line) is longer than {MAX_CRG_HEADER_BYTES}"
+            " bytes, the longest CRG header read here (the OpenCRG samples' are 4-10 kB);"
+            " shorten its comments"
+        )
+    else:
+        what = "no"
+    return (
+        f"not an OpenCRG file: {what} '$$$$' line (the start of the data section) in its first"
+        f" {MAX_CRG_HEADER_BYTES} bytes"
+    )
+
+
+def _check_header_lines(path: Path, header: bytes) -> None:
+    """Refuse a header line the C loader would read otherwise than pycrg's read_header, whose
+    reading the checks here use: the loader reads at most MAX_CRG_HEADER_LINE_BYTES of a line
+    at a time and takes the rest for a line of its own, and it ends a line at a CR as at a LF
+    (crgLoader.c, getLineFromData), where read_header splits at LF only."""
+    for number, line in enumerate(header.split(b"\n"), 1):
+        content = line[:-1] if line.endswith(b"\r") else line
+        if len(content) > MAX_CRG_HEADER_LINE_BYTES:
+            raise ProfileFileError(
+                f"{path}: line {number} of the header is {len(content)} bytes long, more than"
+                f" the {MAX_CRG_HEADER_LINE_BYTES} the OpenCRG loader reads as one line (it"
+                " would read the rest as a line of its own); wrap it"
+            )
+        if b"\r" in content:
+            raise ProfileFileError(
+                f"{path}: line {number} of the header holds a carriage return (CR) inside it,"
+                " which the OpenCRG loader reads as a line end and pycrg's header reader does"
+                " not; remove it"
+            )
 
 
 def _encoding(path: Path, header: pycrg.CrgHeader) -> str:
@@ -397,28 +433,68 @@ class _StoredGrid:
 
 
 @contextlib.contextmanager
-def _loaded(path: Path) -> Iterator[tuple[pycrg.DataSet, _StoredGrid]]:
-    """The data set with the file's modifiers applied (or OpenCRG's defaults), and the stored
-    grid's holes: they must be seen where they are, before OpenCRG fills them."""
+def _library_messages() -> Iterator[list[str]]:
+    """The OpenCRG library's messages while it works, collected: pycrg hands them to the logging
+    module, which printed its warnings on stderr, 7-196 lines a run. read_crg keeps them in the
+    road's metadata; a failure's own are in pycrg's exception, and so in the one error line."""
+    messages: list[str] = []
+
+    def collect(level: int, text: str) -> None:
+        if level <= pycrg.MSG_LEVEL_WARN and text.strip():
+            messages.append(" ".join(text.split()))
+
+    pycrg.set_message_callback(collect)
     try:
-        dataset = pycrg.DataSet.open(path, apply_modifiers=False)
-    except pycrg.OpenCRGError as error:
-        raise ProfileFileError(f"{path}: OpenCRG cannot load it: {error}") from None
-    except OSError as error:
-        raise ProfileFileError(f"{path}: cannot read ({error.strerror or error})") from error
-    try:
-        raw = dataset.grid()
-        stored = _StoredGrid(
-            np.asarray(raw.u, dtype=float), np.isnan(raw.z), np.abs(raw.z) > MAX_ROAD_HEIGHT_M
-        )
-        del raw
-        try:
-            dataset.modifiers_apply()
-        except pycrg.OpenCRGError as error:
-            raise ProfileFileError(f"{path}: its modifiers cannot be applied: {error}") from None
-        yield dataset, stored
+        yield messages
     finally:
-        dataset.close()
+        pycrg.clear_message_callback()
+
+
+@contextlib.contextmanager
+def _loaded(path: Path) -> Iterator[tuple[pycrg.DataSet, _StoredGrid, list[str]]]:
+    """The data set with the file's modifiers applied (or OpenCRG's defaults), the stored
+    grid's holes (they must be seen where they are, before OpenCRG fills them) and the
+    library's messages."""
+    with _library_messages() as messages:
+        try:
+            dataset = pycrg.DataSet.open(path, apply_modifiers=False)
+        except pycrg.OpenCRGError as error:
+            raise ProfileFileError(f"{path}: OpenCRG cannot load it: {_one_line(error)}") from None
+        except OSError as error:
+            raise ProfileFileError(f"{path}: cannot read ({error.strerror or error})") from error
+        try:
+            stored = _stored_grid(path, dataset.grid())
+            try:
+                dataset.modifiers_apply()
+            except pycrg.OpenCRGError as error:
+                raise ProfileFileError(
+                    f"{path}: its modifiers cannot be applied: {_one_line(error)}"
+                ) from None
+            yield dataset, stored, messages
+        finally:
+            dataset.close()
+
+
+def _one_line(error: Exception) -> str:
+    """A library message on one line: OpenCRG's run over several."""
+    return " ".join(str(error).split())
+
+
+def _stored_grid(path: Path, raw: pycrg.CrgGrid) -> _StoredGrid:
+    """Where the stored grid has no height and an absurd one; an infinite height anywhere is
+    refused: CRG marks a missing height with NaN, and OpenCRG's interpolation carries an
+    infinite one into the heights beside it as NaN."""
+    infinite = np.isinf(raw.z)
+    if infinite.any():
+        row, column = (int(k) for k in np.argwhere(infinite)[0])
+        raise ProfileFileError(
+            f"{path}: the grid height at u = {raw.u[row]:g} m, v = {raw.v[column]:g} m is"
+            f" infinite ({raw.z[row, column]}), {int(infinite.sum())} such value(s): not a road"
+            " height (CRG marks a missing one with NaN); a damaged file?"
+        )
+    return _StoredGrid(
+        np.asarray(raw.u, dtype=float), np.isnan(raw.z), np.abs(raw.z) > MAX_ROAD_HEIGHT_M
+    )
 
 
 def _reference_line(
@@ -760,18 +836,19 @@ def write_crg(
     lines = _comment_lines(profile, track_m, comment)
 
     def write(target: Path) -> None:
-        pycrg.write(
-            target,
-            z,
-            du,
-            v,
-            headings,
-            u0=float(x[0]),
-            banking=-crossfall + 0.0,
-            fmt=encoding,
-            comment=lines,
-            mods={},
-        )
+        with _library_messages():
+            pycrg.write(
+                target,
+                z,
+                du,
+                v,
+                headings,
+                u0=float(x[0]),
+                banking=-crossfall + 0.0,
+                fmt=encoding,
+                comment=lines,
+                mods={},
+            )
 
     _write_atomically(path, write)
     return path
