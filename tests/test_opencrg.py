@@ -516,6 +516,24 @@ def with_header_line(tmp_path: Path, line: str, name: str = "split.crg") -> tupl
     return path, number
 
 
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ("END_U     = 22.0", "END_U     = 1e400", "REFERENCE_LINE_END_U = inf is not a finite"),
+        ("END_U     = 22.0", "END_U     = 1e300", "beyond 100000 m"),
+        ("INCREMENT = 1.0", "INCREMENT = 1e-9", "more than the 10000000 cross sections"),
+    ],
+)
+def test_an_implausible_u_range_is_refused(tmp_path, old, new, message):
+    """An end of 1e400 (inf) or an increment that makes the range uncountable was an internal
+    error (OverflowError); 1e300 m printed a 300-digit number of cross sections."""
+    path = edited(tmp_path, "handmade_straight", old, new)
+    with pytest.raises(ProfileFileError) as error:
+        read_crg(path)
+    assert "\n" not in str(error.value) and len(str(error.value)) < 400, str(error.value)
+    assert message in str(error.value)
+
+
 def test_a_header_line_the_loader_would_split_is_refused(tmp_path):
     """The C loader reads header lines in pieces of 1023 bytes: a '*' comment padded to 1023
     characters and an increment of 0.5 on the same line were a comment to the checks and an

@@ -31,7 +31,13 @@ import pycrg
 from ..vehicles.contract import MAX_ROAD_HEIGHT_M
 from .generator import RoadProfile, RoadSpec, generate
 from .geometry import MAX_ABS_CROSSFALL, MAX_ABS_CURVATURE_1_M, GeometryError, RoadGeometry
-from .limits import MAX_CRG_BYTES, MAX_CRG_HEADER_BYTES, MAX_CRG_HEADER_LINE_BYTES, MAX_SAMPLES
+from .limits import (
+    MAX_CRG_BYTES,
+    MAX_CRG_HEADER_BYTES,
+    MAX_CRG_HEADER_LINE_BYTES,
+    MAX_ROAD_LENGTH_M,
+    MAX_SAMPLES,
+)
 from .profile_io import ProfileFileError
 
 #: Binary CRG data is stored in records of this many bytes, the last padded with NaN (spec 3.4.7).
@@ -336,6 +342,9 @@ def _encoding(path: Path, header: pycrg.CrgHeader) -> str:
 def _check_header_values(path: Path, header: pycrg.CrgHeader) -> None:
     """The header entries the loader takes on trust: an increment of 0 gives heights of inf."""
     road = header.road
+    for key, value in road.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ProfileFileError(f"{path}: {key.upper()} = {value} is not a finite number")
     increment = road.get("reference_line_increment")
     if increment is None:
         raise ProfileFileError(
@@ -351,6 +360,8 @@ def _check_header_values(path: Path, header: pycrg.CrgHeader) -> None:
         raise ProfileFileError(
             f"{path}: REFERENCE_LINE_END_U = {end_u:g} m must be beyond START_U = {start_u:g} m"
         )
+    if isinstance(end_u, float):
+        _check_u_range_size(path, end_u - start_u, road["reference_line_increment"])
     right, left = road.get("long_section_v_right"), road.get("long_section_v_left")
     if isinstance(right, float) and isinstance(left, float) and not right < left:
         raise ProfileFileError(
@@ -361,6 +372,22 @@ def _check_header_values(path: Path, header: pycrg.CrgHeader) -> None:
         raise ProfileFileError(
             f"{path}: {header.long_section_count} long section(s) in $KD_DEFINITION; a surface"
             " needs at least 2"
+        )
+
+
+def _check_u_range_size(path: Path, length_m: float, increment_m: float) -> None:
+    """The header's u range within the longest road and its cross sections within the most
+    samples a road may have (limits.py), before any count is made from them."""
+    if length_m > MAX_ROAD_LENGTH_M:
+        raise ProfileFileError(
+            f"{path}: the header's u range of {length_m:g} m is beyond {MAX_ROAD_LENGTH_M:g} m,"
+            " the longest road read"
+        )
+    if length_m / increment_m + 1 > MAX_SAMPLES:
+        raise ProfileFileError(
+            f"{path}: the header's u range of {length_m:g} m at REFERENCE_LINE_INCREMENT ="
+            f" {increment_m:g} m is {length_m / increment_m + 1:.3g} cross sections, more than"
+            f" the {MAX_SAMPLES} cross sections a road may have"
         )
 
 
