@@ -184,6 +184,21 @@ def test_every_uri_form_of_a_source_is_refused(base_system, tmp_path, source, wh
     one_line_refusal(done, repr(source), why)
 
 
+def test_a_source_with_a_control_character_is_refused(base_system, tmp_path):
+    """XML cannot hold a NUL, but a character reference gives a source a tab (&#9;); a C host
+    would read such a name its own way."""
+    clean = entries_of(base_system)[VEHICLE]
+    package = repacked(
+        base_system,
+        tmp_path / "tab.ssp",
+        ssd=((VEHICLE_SOURCE, b'source="resources/evil.zip&#9;.fmu"'),),
+        add={"resources/evil.zip\t.fmu": clean, "resources/evil.zip": clean},
+        drop=(VEHICLE,),
+    )
+    done = run_harness("ssp-check", package, "--host", "ecos", timeout=300)
+    one_line_refusal(done, repr("resources/evil.zip\t.fmu"), "control character")
+
+
 @pytest.mark.parametrize(
     ("source", "why"),
     [
@@ -209,6 +224,36 @@ def test_a_binding_to_another_parameter_set_in_the_package_is_refused(base_syste
     package = repacked(base_system, tmp_path / "other.ssp", ((BINDING, new),), {other: slow})
     done = run_harness("ssp-check", package, "--host", "libcosim", timeout=300)
     one_line_refusal(done, repr(other), PARAMETERS)
+
+
+@pytest.mark.parametrize(
+    ("binding", "words"),
+    [
+        (
+            f'<ssd:ParameterBinding source="{PARAMETERS}" prefix="truck."/>',
+            ("parameter bindings", "prefix or a mapping"),
+        ),
+        (
+            f'<ssd:ParameterBinding source="{PARAMETERS}"><ssd:ParameterMapping'
+            f' source="{PARAMETERS}"/></ssd:ParameterBinding>',
+            ("ParameterMapping source", "nothing but FMUs and parameter sets"),
+        ),
+        (
+            f'<ssd:ParameterBinding source="{PARAMETERS}"><ssd:ParameterMapping>'
+            "<ssm:ParameterMapping xmlns:ssm="
+            '"http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">'
+            '<ssm:MappingEntry source="speed" target="crossfall"/></ssm:ParameterMapping>'
+            "</ssd:ParameterMapping></ssd:ParameterBinding>",
+            ("parameter bindings", "prefix or a mapping"),
+        ),
+    ],
+    ids=["prefix", "mapping file", "inline mapping"],
+)
+def test_a_binding_that_renames_the_parameters_is_refused(base_system, tmp_path, binding, words):
+    """A prefix or a mapping would give a host other names than drive's; ssp writes neither."""
+    package = repacked(base_system, tmp_path / "renamed.ssp", ((BINDING, binding.encode()),))
+    done = run_harness("ssp-check", package, "--host", "libcosim", timeout=300)
+    one_line_refusal(done, str(package), *words)
 
 
 # ----- the hosts get only what the SSD names --------------------------------------------------

@@ -91,6 +91,7 @@ SSD = "SystemStructure.ssd"
 ROAD_SOURCE = f"resources/{MODEL_IDENTIFIER}.fmu"
 #: The SSP 1.0 schemas fmpy's simulate_ssp holds the package to.
 SCHEMAS = Path(fmpy.ssp.__file__).parent / "schema"
+_SSD_TAG = f"{{{NS['ssd']}}}"
 SSD_SCHEMA, SSV_SCHEMA = "SystemStructureDescription.xsd", "SystemStructureParameterValues.xsd"
 #: What a source must not hold, and why: libcosim reads it as a URI relative to the SSD and
 #: percent-decodes it (%00 ends its C string, %2e%2e is ..), so it would name another entry.
@@ -491,18 +492,23 @@ def _vehicle_source(path: Path, ssd: Element, names: set[str]) -> str:
 
 
 def check_sources(path: Path, ssd: Element, names: set[str]) -> set[str]:
-    """Every source in the SSD (its components', ParameterBindings', and any other element's),
-    refused unless each host reads it as the entry of that literal name (source_problem), and
-    the package holds that entry; the set of them."""
+    """Every source in the SSD (its components', ParameterBindings', and any other SSD element's),
+    refused unless each host reads it as the entry of that literal name (source_problem), the
+    package holds that entry, and it is an FMU's or a parameter set's; the set of them."""
     sources = set()
-    for element in ssd.iter():
-        if (source := element.get("source")) is None:
+    for element in ssd.iter():  # (an ssm:MappingEntry's source is a parameter's name)
+        if (source := element.get("source")) is None or not element.tag.startswith(_SSD_TAG):
             continue
-        what = f"{path}: {SSD}: {element.tag.rsplit('}', 1)[-1]} source {source!r}"
+        tag = element.tag.rsplit("}", 1)[-1]
+        what = f"{path}: {SSD}: {tag} source {source!r}"
         if problem := source_problem(source):
             raise UsageError(f"{what} {problem}")
         if source not in names:
             raise UsageError(f"{what} is not an entry of the package")
+        if tag not in ("Component", "ParameterBinding"):
+            raise UsageError(
+                f"{what}: 'harness ssp' references nothing but FMUs and parameter sets"
+            )
         sources.add(source)
     return sources
 
@@ -512,12 +518,15 @@ def _check_bindings(path: Path, ssd: Element) -> None:
     its values, so every host must too."""
     binding = f"{{{NS['ssd']}}}ParameterBinding"
     components = list(ssd.iter(f"{{{NS['ssd']}}}Component"))
-    bound = [[b.get("source") for b in c.iter(binding)] for c in components]
-    if bound != [[PARAMETERS]] * len(components) or len(list(ssd.iter(binding))) != len(bound):
+    # a prefix, inline values or a mapping would give the hosts other names or values
+    bound = [[(b.attrib, len(b)) for b in c.iter(binding)] for c in components]
+    plain = [[({"source": PARAMETERS}, 0)]] * len(components)
+    if bound != plain or len(list(ssd.iter(binding))) != len(bound):
         found = ", ".join(repr(b.get("source")) for b in ssd.iter(binding))
         raise UsageError(
             f"{path}: its parameter bindings ({found or 'none'}) are not the ones 'harness ssp'"
-            f" writes: each component bound to {PARAMETERS} alone, whose values drive runs with"
+            f" writes: each component bound to {PARAMETERS} alone, without a prefix or a"
+            " mapping (drive runs with its values)"
         )
 
 
