@@ -305,7 +305,7 @@ def run_cli(capsys):
         (("--superelevations", "20"), "20 % is beyond the +-15 %"),
         (("--superelevations=-16,0",), "-16 % is beyond the +-15 %"),
         (("--speeds", "300"), "at most 250 km/h"),
-        (("--iris", "0"), "not an IRI > 0"),
+        (("--iris", "0"), "--iris: an IRI must be within 0.001..100 m/km"),
         (("--seeds", "0,x"), "'x' is not a number"),
         (("--length", "0"), "--length must be > 0 m"),
         (("--fmu", "nowhere/Truck.fmu"), "no FMU at nowhere/Truck.fmu"),

@@ -335,7 +335,7 @@ def test_road_fmu_ships_a_measured_file(road_fmu, profile, tmp_path):
         (["--out", "x.fmu"], "give either --road FILE or --iri"),
         (["--iri", "2", "--road", "r.csv", "--out", "x.fmu"], "give either --road FILE or --iri"),
         (["--iri", "2", "--out", "x.ssp"], "ends in .fmu"),
-        (["--iri", "-1", "--out", "x.fmu"], "IRI must be > 0"),
+        (["--iri", "-1", "--out", "x.fmu"], "IRI must be within"),
         (["--iri", "2", "--length", "0", "--out", "x.fmu"], "length must be > 0"),
         (["--road", "nowhere.csv", "--out", "x.fmu"], "nowhere.csv: no such file"),
         (["--iri", "2", "--road-fmu", "README.md", "--out", "x.fmu"], "not a zip archive"),

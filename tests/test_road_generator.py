@@ -151,9 +151,9 @@ def test_analytic_iri_relation_recovers_eq7_without_the_moving_average():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"iri": 0}, "IRI must be > 0"),
-        ({"iri": -2}, "IRI must be > 0"),
-        ({"iri": float("nan")}, "IRI must be > 0"),
+        ({"iri": 0}, "IRI must be within 0.001..100 m/km"),
+        ({"iri": -2}, "IRI must be within 0.001..100 m/km"),
+        ({"iri": float("nan")}, "IRI must be within 0.001..100 m/km"),
         ({"iri": 2, "length_m": 0}, "length must be > 0"),
         ({"iri": 2, "spacing_m": 0.07}, "spacing must be in"),
         ({"iri": 2, "spacing_m": 0.03}, "does not divide"),

@@ -177,7 +177,7 @@ def test_hosts_that_are_not_installed_are_skipped_by_name(native_system, monkeyp
     "command, message",
     [
         (["ssp", "--iri", "2", "--speed", "0"], "--speed must be > 0"),
-        (["ssp", "--iri", "2", "--crossfall", "20"], "--crossfall must be within +-15 %"),
+        (["ssp", "--iri", "2", "--crossfall", "20"], "--crossfall 20 %: 20 % is beyond the +-15 %"),
         (["ssp", "--iri", "2", "--fmu", "ROAD"], "road_left"),
         (["ssp", "--iri", "2", "--fmu", "nowhere.fmu"], "no FMU at"),
         (["ssp", "--out", "x.ssp"], "give either --road FILE or --iri"),

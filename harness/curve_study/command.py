@@ -33,6 +33,7 @@ from ..cli_common import (
 )
 from ..model_compare.folder import OwnedFolder
 from ..model_compare.models import model_labels
+from ..road.generator import iri_problem
 from ..road.geometry import MAX_ABS_CURVATURE_1_M
 from ..runs.run import RunFailure, RunSpec
 from ..runs.sweep import ResultStore, Tally, combined
@@ -168,8 +169,8 @@ def grid_of(args: argparse.Namespace) -> dict[str, list]:
                 f"--superelevations: {e:g} % is beyond the +-{limit:g} % a vehicle FMU takes"
             )
     for iri in grid["iris"]:
-        if iri <= 0:
-            raise UsageError(f"--iris: {iri:g} is not an IRI > 0 m/km")
+        if problem := iri_problem(iri):
+            raise UsageError(f"--iris: an IRI {problem}")
     if not (math.isfinite(args.length) and args.length > 0):
         raise UsageError(f"--length must be > 0 m, got {args.length}")
     return grid

@@ -22,12 +22,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .iri import expected_iri
-from .limits import MAX_SAMPLES
+from .limits import MAX_IRI_M_PER_KM, MAX_SAMPLES, MIN_IRI_M_PER_KM
 from .spectrum import g_n0_from_iri_source, iso8608_psd, isotropic_coherency
 
 N_MIN, N_MAX, DN = 0.01, 10.0, 0.001  # [1/m], source section 2.1.2
 LEAD_IN_M = 50.0
 RELATIONS = ("calibrated", "source")
+
+
+def iri_problem(iri: float) -> str | None:
+    """Why the generator makes no road of this design IRI [m/km], or None."""
+    if math.isfinite(iri) and MIN_IRI_M_PER_KM <= iri <= MAX_IRI_M_PER_KM:
+        return None
+    return f"must be within {MIN_IRI_M_PER_KM:g}..{MAX_IRI_M_PER_KM:g} m/km, got {iri:g}"
 
 
 class RoadSpecError(ValueError):
@@ -49,8 +56,8 @@ class RoadSpec:
     run_out_m: float = 0.0  # road past the test section (periodic continuation) [m]
 
     def check(self) -> None:
-        if not (math.isfinite(self.iri) and self.iri > 0):
-            raise RoadSpecError(f"IRI must be > 0 m/km, got {self.iri}")
+        if problem := iri_problem(self.iri):
+            raise RoadSpecError(f"IRI {problem}")
         if not (math.isfinite(self.length_m) and self.length_m > 0):
             raise RoadSpecError(f"length must be > 0 m, got {self.length_m}")
         if not (math.isfinite(self.spacing_m) and 0 < self.spacing_m <= 1 / (2 * N_MAX)):

@@ -18,11 +18,10 @@ import numpy as np
 import pandas as pd
 
 from ..atomic_file import write_atomically
+from ..vehicles.contract import MAX_ABS_CROSSFALL
 from .limits import MAX_GEOMETRY_BYTES, MAX_GEOMETRY_LINE_BYTES, MAX_SAMPLES
 from .profile_io import CSV_CHUNK_ROWS, TextFile
 
-#: The small-angle vehicle models' crossfall range (the FMUs refuse more): 15 %.
-MAX_ABS_CROSSFALL = 0.15
 #: Sharpest path the models are meant for: a 10 m radius (a hairpin); beyond it the vehicle's
 #: own length and steering geometry, which the models do not have, decide the loads.
 MAX_ABS_CURVATURE_1_M = 0.1

@@ -16,6 +16,12 @@ MAX_SAMPLES = 10_000_000
 #: any one road of an OpenDRIVE network or a CRG survey (a few km). OpenDRIVE positions,
 #: lengths and offsets beyond it are refused before anything is sampled along them.
 MAX_ROAD_LENGTH_M = 100_000.0
+#: The design IRIs the generator makes [m/km]. The IRI scale's roughest roads (eroded unpaved
+#: tracks) are about 20 m/km and the smoothest new pavements about 0.5; below 0.001 m/km the
+#: heights are nanometres and the spectrum underflows, and at 1e300 m/km the generator's
+#: calibration overflowed (issue 25): both bounds lie far outside any road.
+MIN_IRI_M_PER_KM = 1e-3
+MAX_IRI_M_PER_KM = 100.0
 
 # ----- profile files (profile_io.py; RoadProfile.fmu's C reader has the same) ------------------
 #: The widest sample line a profile needs [bytes]: the harness writes at most 51 (three numbers

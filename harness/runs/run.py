@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..road.generator import RoadSpec, generate
+from ..road.generator import RoadSpec, generate, iri_problem
 from ..road.geometry import MAX_ABS_CURVATURE_1_M, GeometryError, RoadGeometry, read_geometry_csv
 from ..vehicles.contract import MAX_ABS_CROSSFALL, crossfall_problem, speed_problem
 from ..vehicles.fmu_runner import FmuRunner, communication_step
@@ -96,7 +96,9 @@ class RunSpec:
         object.__setattr__(self, "overrides", tuple((k, float(v)) for k, v in self.overrides))
         if problem := speed_problem(self.speed_kmh):
             raise ValueError(f"speed {problem}")
-        for name in ("iri", "length_m", "spacing_m"):
+        if problem := iri_problem(self.iri):
+            raise ValueError(f"IRI {problem}")
+        for name in ("length_m", "spacing_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value}")

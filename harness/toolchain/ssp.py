@@ -48,12 +48,18 @@ from ..cli_common import (
     output_file,
 )
 from ..road.generator import RoadProfile
-from ..road.geometry import MAX_ABS_CROSSFALL, RoadGeometry
+from ..road.geometry import RoadGeometry
 from ..runs.criteria import TYRES
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of
 from ..vehicles.archive import ArchiveError, check_archive, check_nested, checked_bytes
-from ..vehicles.contract import ROAD_INPUTS, TYRE_FORCES, speed_problem
+from ..vehicles.contract import (
+    MAX_ABS_CROSSFALL,
+    ROAD_INPUTS,
+    TYRE_FORCES,
+    crossfall_problem,
+    speed_problem,
+)
 from ..vehicles.fmu_archive import write_fixed_zip
 from ..vehicles.fmu_runner import FmuRunner
 from ..vehicles.layout import geometry_inputs_of
@@ -561,8 +567,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if problem := speed_problem(args.speed):
         raise UsageError(f"--speed {problem}")
-    if not (math.isfinite(args.crossfall) and abs(args.crossfall) <= 15):
-        raise UsageError(f"--crossfall must be within +-15 %, got {args.crossfall}")
+    if problem := crossfall_problem(args.crossfall / 100.0):
+        raise UsageError(f"--crossfall {args.crossfall:g} %: {problem}")
     vehicle = existing_fmu(args.fmu)
     runner = FmuRunner(vehicle, args.vehicle)  # refuses an FMU that breaks the contract
     if runner.vehicle_file is not None:
