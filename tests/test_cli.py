@@ -75,6 +75,9 @@ BAD = [
     (["drive", "--road", "{f}/road.csv", "--set", "h_s=1", "--set", "h_s=2"], "given twice"),
     (["drive", "--road", "{f}/road.csv", "--crossfall", "20"], "--crossfall 20 % is beyond"),
     (["drive", "--road", "{f}/road.csv", "--crossfall", "nan"], "--crossfall nan % is beyond"),
+    # just beyond the limit: as many digits as show it is beyond (`:g` said "15 % is beyond")
+    (["drive", "--road", "{f}/road.csv", "--crossfall", "15.0000001"], "15.0000001 % is beyond"),
+    (["drive", "--road", "{f}/road.csv", "--crossfall", "-15.00001"], "-15.00001 % is beyond"),
     (["drive", "--road", "{f}/road.csv", "--set", "h_s=5", "--set", "k_f=1e3"], "roll-unstable"),
     (["drive", "--road", "{f}/road.csv", "--set", "eccentricity=0.9"], "cannot stand"),
     (["drive", "--road", "{f}/road.csv", "--set", "eccentricity=300"], "cannot stand"),

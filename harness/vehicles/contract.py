@@ -62,10 +62,21 @@ def crossfall_problem(crossfall: float) -> str | None:
     """Why no vehicle model takes this crossfall [1, + = left side lower], or None."""
     if math.isfinite(crossfall) and abs(crossfall) <= MAX_ABS_CROSSFALL:
         return None
+    limit = 100.0 * MAX_ABS_CROSSFALL
     return (
-        f"{100.0 * crossfall:g} % is beyond the +-{100.0 * MAX_ABS_CROSSFALL:g} % the vehicle"
+        f"{_beyond(100.0 * crossfall, limit)} % is beyond the +-{limit:g} % the vehicle"
         " models take (their small-angle range)"
     )
+
+
+def _beyond(value: float, limit: float) -> str:
+    """value in the fewest significant digits (3 at least) that still differ from +-limit:
+    `:g` wrote 15.0000001 % as "15 % is beyond the +-15 %"."""
+    for digits in range(3, 17):
+        text = f"{value:.{digits}g}"
+        if abs(float(text)) != limit:
+            return text
+    return repr(value)
 
 
 def unreadable_fmu(fmu: Path, model_description: Path, error: Exception) -> str:
