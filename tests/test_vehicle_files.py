@@ -1231,7 +1231,6 @@ def test_the_unit_of_a_declared_type_is_the_variable_s_unit(tmp_path):
     [
         (dict(road="kN"), False, ["z1l", "kN"]),
         (dict(road="furlong"), False, ["z1l", "furlong"]),  # no UnitDefinition
-        (dict(road="ft", units=_unit("ft", 0.3048, 0.1, m=1)), False, ["z1l", "ft"]),  # offset
         (dict(road="m2", units=_unit("m2", 1.0, m=2)), False, ["z1l", "m2"]),  # not a length
         (dict(force="mm"), False, ["f1l", "mm"]),
         (dict(force="kg"), False, ["f1l", "kg"]),
@@ -1243,7 +1242,6 @@ def test_the_unit_of_a_declared_type_is_the_variable_s_unit(tmp_path):
     ids=[
         "road in kN",
         "road in an undefined unit",
-        "road unit with an offset",
         "road unit of area",
         "force in mm",
         "force in kg",
@@ -1263,6 +1261,15 @@ def test_a_unit_the_harness_cannot_convert_is_refused_naming_it(
     assert str(tmp_path / "hand.toml") in message
     for word in words:
         assert word in message, message
+
+
+def test_a_unit_with_an_offset_is_refused_naming_the_model_description(tmp_path):
+    md = _md(tmp_path, road="ft", units=_unit("ft", 0.3048, 0.1, m=1))
+    with pytest.raises(VehicleFileError) as error:
+        _layout(tmp_path, md)
+    message = str(error.value)
+    assert "modelDescription.xml" in message and "hand.toml" not in message, message
+    assert "'z1l'" in message and "'ft'" in message and "offset 0.1" in message, message
 
 
 @pytest.mark.parametrize("element", ["Integer", "Boolean"])
@@ -1364,12 +1371,12 @@ HOSTILE_UNITS = [
     pytest.param(_road_factor("nan"), ["zr_FL", "nan"], id="road factor nan"),
     pytest.param(
         (('"km/h"', '"kph"'), ('factor="0.2777777777777778"', 'factor="0"')),
-        ["[vehicle] speed", "'kph'", "factor 0"],
+        ["'vx'", "'kph'", "factor 0"],
         id="speed factor 0",
     ),
     pytest.param(
         (('"km/h"', '"kph"'), ('factor="0.2777777777777778"', 'factor="inf"')),
-        ["[vehicle] speed", "inf"],
+        ["'vx'", "inf"],
         id="speed factor inf",
     ),
     pytest.param(
@@ -1385,16 +1392,86 @@ def test_a_unit_factor_that_is_not_positive_finite_and_plausible_is_refused(
     run_cli, foreign_fmu, road_csv, tmp_path, edits, words
 ):
     """Issue 25, item 11: a road factor of -0.001 drove an inverted road (exit 0), 1e300 a flat
-    one (pd_A4 0), a speed factor of 0 was `internal error: ZeroDivisionError`."""
+    one (pd_A4 0), a speed factor of 0 was `internal error: ZeroDivisionError`. The factor is
+    the FMU's: the line names the FMU's modelDescription, not the vehicle file (review: it said
+    "ForeignTruck.toml: road input zr_FL: ...")."""
     fmu = _edited_fmu(foreign_fmu, tmp_path / "hostile" / "ForeignTruck.fmu", *edits)
     out = tmp_path / "out" / "row.csv"
     code, stdout, err = run_cli("drive", "--fmu", fmu, "--road", road_csv, "--out", out)
     line = one_line_error(code, err)
-    assert str(fmu.with_suffix(".toml")) in line, line
+    assert line.startswith(f"error: {fmu}: modelDescription.xml: "), line
+    assert str(fmu.with_suffix(".toml")) not in line, line
     for word in words:
         assert word in line, f"{word!r} not in {line!r}"
     assert "1e-06 to 1000" in line or "0.001 to 1e+06" in line or "0.001 to 1000" in line, line
     assert not stdout and not out.parent.exists()
+
+
+#: ForeignTruck's own unit names (which the harness knows) with a BaseUnit that says otherwise.
+KNOWN_NAME_UNITS = [
+    pytest.param(
+        ('m="1" factor="0.001"', 'm="1" factor="-0.001"'),
+        ["'zr_FL'", "'mm'", "-0.001", "1e-06 to 1000"],
+        id="mm factor -0.001",
+    ),
+    pytest.param(
+        ('m="1" factor="0.001"', 'm="1" factor="0.01"'),
+        ["'zr_FL'", "'mm'", "0.01", "0.001"],
+        id="mm factor 0.01",
+    ),
+    pytest.param(
+        ('m="1" factor="0.001"', 'm="1" factor="0.001" offset="5"'),
+        ["'zr_FL'", "'mm'", "offset 5"],
+        id="mm offset 5",
+    ),
+    pytest.param(
+        ('m="1" factor="0.001"', 'kg="1" factor="0.001"'),
+        ["'zr_FL'", "'mm'", "not a length"],
+        id="mm in kg",
+    ),
+    pytest.param(
+        ('factor="0.2777777777777778"', 'factor="1"'),
+        ["'vx'", "'km/h'", "factor 1 ", "0.277778"],
+        id="km/h factor 1",
+    ),
+    pytest.param(
+        ('factor="1000.0"', 'factor="1e-300"'),
+        ["'Ftz_", "'kN'", "1e-300"],
+        id="kN factor 1e-300",
+    ),
+]
+
+
+@pytest.mark.parametrize("edit_, words", KNOWN_NAME_UNITS)
+def test_a_known_unit_name_does_not_hide_its_base_unit(
+    run_cli, foreign_fmu, road_csv, tmp_path, edit_, words
+):
+    """Review of issue 25, item 11: `<Unit name="mm"><BaseUnit m="1" factor="-0.001"/>` drove
+    with the harness's own 0.001 for "mm" (exit 0, no word). The BaseUnit is the unit's
+    definition (FMI 2.0/3.0); a name that says otherwise is refused naming both."""
+    fmu = _edited_fmu(foreign_fmu, tmp_path / "hostile" / "ForeignTruck.fmu", edit_)
+    out = tmp_path / "out" / "row.csv"
+    code, stdout, err = run_cli("drive", "--fmu", fmu, "--road", road_csv, "--out", out)
+    line = one_line_error(code, err)
+    assert line.startswith(f"error: {fmu}: modelDescription.xml: "), line
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert not stdout and not out.parent.exists()
+
+
+@pytest.mark.parametrize(
+    "unit, units, to_si",
+    [
+        ("mm", _unit("mm", 0.001, m=1), 0.001),
+        ("mm", _unit("mm", 0.0010000001, m=1), 0.0010000001),  # rounded: the declared one
+        ("mm", '<Unit name="mm"/>', 0.001),  # no BaseUnit: the name is all there is
+        ("m", _unit("m", 1.0, m=1), 1.0),
+    ],
+    ids=["mm 0.001", "mm rounded", "mm without BaseUnit", "m"],
+)
+def test_a_known_unit_name_takes_its_declared_factor(tmp_path, unit, units, to_si):
+    layout = _layout(tmp_path, _md(tmp_path, road=unit, units=units))
+    assert layout.road_to_si == to_si
 
 
 @pytest.mark.parametrize(

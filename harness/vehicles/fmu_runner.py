@@ -215,7 +215,7 @@ class FmuRunner:
             vehicle_file = near  # whatever it is: a folder or a dangling link is named, not passed
         self.vehicle_file = Path(vehicle_file) if vehicle_file is not None else None
         self.layout: VehicleLayout = (
-            read_vehicle_file(self.vehicle_file, self.md)
+            read_vehicle_file(self.vehicle_file, self.md, str(path))
             if self.vehicle_file is not None
             else layout_from_model(self.md, str(path))
         )

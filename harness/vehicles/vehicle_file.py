@@ -53,6 +53,11 @@ VEHICLE_KEYS |= {"unused_inputs", "crossfall_sign", "road_crossfall", "road_curv
 GEOMETRY_UNITS = {"road_crossfall": ("", "1"), "road_curvature": ("", "1/m")}
 AXLE_KEYS = {"x", "track", "left", "right"}
 WHEEL_KEYS = {"road", "force"}
+#: The SI base units of a BaseUnit (and rad), as fmpy names its attributes.
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+#: How far a BaseUnit's factor may be from the factor of its name where the harness knows the
+#: name: room for a factor written in a few digits (0.27778 for km/h), none for a slip.
+NAME_TOLERANCE = 1e-3
 #: Largest file the harness reads as a vehicle file: a few axles take a few hundred bytes.
 MAX_BYTES = 1 << 20
 
@@ -62,9 +67,10 @@ def beside(fmu: Path) -> Path:
     return fmu.with_suffix(".toml")
 
 
-def read_vehicle_file(path: Path, md: ModelDescription) -> VehicleLayout:
-    """The layout a vehicle file gives its FMU, or VehicleFileError saying what is wrong."""
-    return _Checker(str(path), md).layout(_parsed(path))
+def read_vehicle_file(path: Path, md: ModelDescription, fmu: str = "the FMU") -> VehicleLayout:
+    """The layout a vehicle file gives its FMU (md, read from fmu), or VehicleFileError saying
+    what is wrong and where: in the file, or in the FMU's modelDescription."""
+    return _Checker(str(path), md, str(fmu)).layout(_parsed(path))
 
 
 def vehicle_file_bytes(path: Path) -> bytes:
@@ -102,8 +108,9 @@ def _parsed(path: Path) -> dict:
 class _Checker:
     """Reads the parsed file against the FMU's variables, one check per key."""
 
-    def __init__(self, where: str, md: ModelDescription) -> None:
+    def __init__(self, where: str, md: ModelDescription, fmu: str) -> None:
         self.where = where
+        self.fmu = fmu
         self.md = md
         self.variables = {v.name: v for v in md.modelVariables}
         self.units = {u.name: u for u in md.unitDefinitions}
@@ -112,6 +119,11 @@ class _Checker:
 
     def fail(self, key: str, message: str) -> VehicleFileError:
         return VehicleFileError(f"{self.where}: {key}: {message}")
+
+    def fmu_fail(self, message: str) -> VehicleFileError:
+        """A fault of the FMU's own modelDescription (a unit it defines), named as such: the
+        vehicle file only maps the FMU's variables, it gives no unit."""
+        return VehicleFileError(f"{self.fmu}: modelDescription.xml: {message}")
 
     def layout(self, data: dict) -> VehicleLayout:
         self._only(data, TOP_KEYS, "the file")
@@ -360,42 +372,69 @@ class _Checker:
         )
 
     def _scale(self, variable, quantity: str, key: str) -> float:
-        """Factor from the variable's unit (or its declared type's) to SI; no unit means SI."""
+        """Factor from the variable's unit (or its declared type's) to SI; no unit means SI.
+        A UnitDefinition's BaseUnit is the unit's definition (FMI 2.0 and 3.0: the name only
+        identifies it), so it is what is used; the harness's own factor of a name serves only
+        a unit without one."""
         declared = getattr(variable.declaredType, "unit", None) if variable.declaredType else None
         unit = variable.unit or declared or ""
         if unit == "":
             return 1.0
-        if unit in KNOWN_UNITS[quantity]:
-            return KNOWN_UNITS[quantity][unit]
+        known = KNOWN_UNITS[quantity].get(unit)
         definition = self.units.get(unit)
         base = definition.baseUnit if definition is not None else None
-        if base is not None and not base.offset:
-            exponents = {
-                k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-            }
-            wanted = {k: DIMENSIONS[quantity].get(k, 0) for k in exponents}
-            if exponents == wanted:
-                return self._factor(variable, unit, float(base.factor), quantity, key)
-        known = ", ".join(KNOWN_UNITS[quantity])
+        if base is None and known is not None:
+            return known
+        exponents = {k: getattr(base, k) for k in BASE_UNITS} if base is not None else None
+        if exponents == {k: DIMENSIONS[quantity].get(k, 0) for k in BASE_UNITS}:
+            return self._factor(variable, unit, base, quantity, known)
+        if known is not None:  # a name the harness knows, defined as another quantity
+            given = " ".join(f"{k}={v}" for k, v in exponents.items() if v) or "no exponent"
+            raise self.fmu_fail(
+                f"'{variable.name}' is in unit '{unit}', whose BaseUnit ({given}) is not a"
+                f" {quantity} ({_exponents(quantity)})"
+            )
+        names = ", ".join(KNOWN_UNITS[quantity])
         raise self.fail(
             key,
             f"'{variable.name}' has unit '{unit}', which is not a {quantity} the harness knows"
-            f" ({known}, or a UnitDefinition with the {quantity}'s base units)",
+            f" ({names}, or a UnitDefinition with the {quantity}'s base units)",
         )
 
-    def _factor(self, variable, unit: str, factor: float, quantity: str, key: str) -> float:
-        """A UnitDefinition's factor to SI, refused unless it is one a unit of the quantity can
-        have (UNIT_FACTORS): a negative one inverts the road, 0 has no inverse, 1e300 makes a
-        road of metres a flat one."""
+    def _factor(self, variable, unit: str, base, quantity: str, known: float | None) -> float:
+        """The BaseUnit's factor to SI, refused (naming the FMU, where it is written) with an
+        offset, unless it is one a unit of the quantity can have (UNIT_FACTORS: a negative one
+        inverts the road, 0 has no inverse, 1e300 makes a road of metres a flat one), or where
+        it disagrees with the factor of a name the harness knows (mm at 0.01 m: one is a slip,
+        and the harness cannot tell which)."""
+        factor, offset, si = float(base.factor), float(base.offset), SI_UNITS[quantity]
+        what = f"'{variable.name}' is in unit '{unit}', whose BaseUnit"
+        if offset != 0.0:
+            raise self.fmu_fail(
+                f"{what} has offset {_shortest(offset)} to {si}; the harness converts a"
+                f" {quantity} by a factor alone"
+            )
         low, high = UNIT_FACTORS[quantity]
-        if low <= factor <= high:  # NaN fails too
-            return factor
-        raise self.fail(
-            key,
-            f"'{variable.name}' has unit '{unit}' with factor {factor:g} to {SI_UNITS[quantity]}"
-            f" (its UnitDefinition); a {quantity} unit's factor must be {low:g} to {high:g}"
-            f" ({UNIT_FACTOR_WORDS[quantity]})",
-        )
+        if not low <= factor <= high:  # NaN fails too
+            raise self.fmu_fail(
+                f"{what} has factor {_shortest(factor)} to {si}; a {quantity} unit's factor must be"
+                f" {low:g} to {high:g} ({UNIT_FACTOR_WORDS[quantity]})"
+            )
+        if known is not None and not math.isclose(factor, known, rel_tol=NAME_TOLERANCE):
+            raise self.fmu_fail(
+                f"{what} has factor {_shortest(factor)} to {si}, but '{unit}' is {known:.6g}"
+                f" {si}: the unit's name and its definition disagree; correct one of them"
+            )
+        return factor
+
+
+def _shortest(number: float) -> str:
+    """A number as it round-trips, without a trailing '.0' (1, 0.001, 1e+300, nan)."""
+    return repr(number).removesuffix(".0")
+
+
+def _exponents(quantity: str) -> str:
+    return " ".join(f"{k}={v}" for k, v in DIMENSIONS[quantity].items())
 
 
 def _a(word: str) -> str:
