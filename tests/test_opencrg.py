@@ -551,6 +551,67 @@ def test_a_header_line_the_loader_would_split_is_refused(tmp_path):
     assert not (tmp_path / "row.csv").exists()
 
 
+def reordered_with_a_section_ended_by_dollars(tmp_path: Path, padded: str) -> Path:
+    """handmade_straight with $KD_Definition first, then $ROAD_CRG closed by a '$$$$' line (which
+    ends only that section for the C loader and pycrg alike), then a second $ROAD_CRG holding
+    the line `padded`: the outside reviewer's file."""
+    text = sample("handmade_straight").read_text(encoding="latin-1")
+    kd = text[text.index("$KD_Definition") : text.index("$!****", text.index("$KD_Definition"))]
+    road = text[text.index("$ROAD_CRG") : text.index("$!****", text.index("$ROAD_CRG"))]
+    head, rest = text[: text.index("$ROAD_CRG")], text[text.index("$!****", text.index(kd)) :]
+    path = tmp_path / "fake_separator.crg"
+    second = f"$$$$\n$ROAD_CRG\n{padded}\n$\n"
+    path.write_text(head + kd + "$\n" + road + second + rest, encoding="latin-1")
+    return path
+
+
+def line_number(path: Path, start: str) -> int:
+    lines = path.read_text(encoding="latin-1").split("\n")
+    return next(number for number, line in enumerate(lines, 1) if line.startswith(start))
+
+
+def test_a_dollar_line_inside_a_section_is_not_the_end_of_the_header(tmp_path):
+    """The checks stopped at the first '$$$$' line; the loader's data starts at the first one
+    outside a section, so a padded increment after a '$$$$' that closed $ROAD_CRG read 1.0 m
+    and 22 m to the checks and 0.5 m and 11 m to the loader (real-road exited 0)."""
+    padded = "*" * 1023 + "REFERENCE_LINE_INCREMENT = 0.5"
+    path = reordered_with_a_section_ended_by_dollars(tmp_path, padded)
+    number = line_number(path, "$$$$")
+    out = tmp_path / "rr"
+    done = run_harness("real-road", "--road", str(path), "--out", str(out), "--speed", "30")
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}: line {number} "), lines
+    assert "$ROAD_CRG" in lines[0] and "'$$$$'" in lines[0], lines
+    assert not (out / "traces.csv").exists()
+
+
+def test_every_line_up_to_the_loaders_data_is_checked(tmp_path):
+    """An indented '$$$$' inside $CT is comment text to the loader and pycrg (only a '$' in
+    column 1 ends it there); the header goes on, and a padded line after it is refused."""
+    padded = "*" * 1023 + "REFERENCE_LINE_INCREMENT = 0.5\n"
+    path, number = with_header_line(tmp_path, padded)
+    text = path.read_text(encoding="latin-1").replace("$CT", "$CT\n  $$$$ a remark", 1)
+    path.write_text(text, encoding="latin-1")
+    with pytest.raises(ProfileFileError) as error:
+        read_crg(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: line {number + 1} "), message
+    assert "1023" in message, message
+
+
+def test_binary_data_is_read_from_where_the_loader_starts_it(tmp_path):
+    """The loader takes every CR and LF after the '$$$$' line for its line end: a first data
+    byte of 0x0A (a first height of 1.8e-32 m) made it read every record a byte late, and the
+    checks, counting from one LF on, saw whole records."""
+    data = sample("belgian_block").read_bytes()
+    start = data.index(b"\n", data.index(b"$$$$")) + 1
+    path = tmp_path / "shifted.crg"
+    path.write_bytes(data[:start] + b"\n" + data[start + 1 :])
+    with pytest.raises(ProfileFileError, match=r"shifted\.crg: its KRBI data section is 1369439"):
+        read_crg(path)
+
+
 def test_a_header_line_of_1023_bytes_is_read(tmp_path):
     """What the loader reads whole is read: the boundary, its line end not counted."""
     path, _ = with_header_line(tmp_path, "*" + "-" * 1022 + "\r\n")

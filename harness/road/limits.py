@@ -76,8 +76,8 @@ MAX_OPENDRIVE_COEFFICIENT = 1e6
 #: and pycrg hands it out once more as float64, so reading takes about three times a binary
 #: file's size.
 MAX_CRG_BYTES = 640_000_000
-#: The header (everything before the '$$$$' line) must end within this many bytes; the samples'
-#: headers are 4-10 kB, a long $CT comment a few more.
+#: The header (everything before the data: the first '$$$$' line outside any section) must end
+#: within this many bytes; the samples' headers are 4-10 kB, a long $CT comment a few more.
 MAX_CRG_HEADER_BYTES = 1 << 20
 #: The longest header line [bytes], its line end not counted: the OpenCRG C loader reads the
 #: header in pieces of at most 1023 bytes (crgLoader.c: `char buffer[dCrgLoaderBufferLen]` with

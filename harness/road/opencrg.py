@@ -57,6 +57,20 @@ STATIONS_PER_CHUNK = 50_000
 #: The OpenCRG library's messages kept in a road's metadata at most (a run may give hundreds).
 MESSAGES_KEPT = 20
 CROSSFALL_SOURCES = ("auto", "banking", "surface")
+#: A header line as the C loader cuts it: to its first CR or LF and every CR and LF after it.
+_LOADER_LINE = re.compile(rb"[^\r\n]*[\r\n]*")
+#: The sections a top-level '$' line opens, matched as the C loader matches them: by prefix,
+#: case-insensitively, in this order (crgLoader.c, sLoaderCallbacksCommon); any other '$' line
+#: (a '$!***' rule) opens none.
+_LOADER_SECTIONS = (
+    "$ROAD_CRG_MODS",
+    "$ROAD_CRG_OPTS",
+    "$ROAD_CRG_FILE",
+    "$ROAD_CRG_MPRO",
+    "$ROAD_CRG",
+    "$CT",
+    "$KD_DEFINITION",
+)
 _V_TOLERANCE_M = 1e-9
 
 
@@ -270,22 +284,24 @@ def _file_problem(path: Path) -> str | None:
 
 
 def _data_offset(path: Path) -> int:
-    """The byte offset of the data section: after the '$$$$' line that ends the header, whose
-    lines must be read as the C loader reads them (_check_header_lines)."""
+    """The byte offset of the data section, where the C loader starts it (_loader_data_start);
+    every header line before it must be read as the loader reads it."""
     try:
         with path.open("rb") as handle:
             head = handle.read(MAX_CRG_HEADER_BYTES)
     except OSError as error:
         raise ProfileFileError(f"{path}: cannot read ({error.strerror or error})") from error
-    separator = re.search(rb"(?m)^ *\$\$\$\$[^\n]*(\n|$)", head)
+    separator = re.search(rb"(?m)^ *\$\$\$\$", head)
     if separator is None or b"\0" in head[: separator.start()]:
         raise ProfileFileError(f"{path}: {_no_header_end(head)}")
-    if not re.search(rb"(?mi)^ *\$KD_DEFINITION", head[: separator.start()]):
+    offset = _loader_data_start(path, head)
+    if offset is None:
+        raise ProfileFileError(f"{path}: {_no_header_end(head)}")
+    if not re.search(rb"(?mi)^ *\$KD_DEFINITION", head[:offset]):
         raise ProfileFileError(
             f"{path}: not an OpenCRG file: no $KD_DEFINITION section defines its data channels"
         )
-    _check_header_lines(path, head[: separator.end()])
-    return separator.end()
+    return offset
 
 
 def _no_header_end(head: bytes) -> str:
@@ -307,25 +323,90 @@ def _no_header_end(head: bytes) -> str:
     )
 
 
-def _check_header_lines(path: Path, header: bytes) -> None:
+def _loader_data_start(path: Path, head: bytes) -> int | None:
+    """Where the C loader starts the data: after the first '$$$$' line outside any section
+    (crgLoader.c parseFileHeader: the data starts only when setSection enters
+    dFileSectionDataContent, which it does from dFileSectionNone alone; inside a section the
+    section's table matches '$$$$' by its "$" entry, which only ends the section, as pycrg's
+    read_header does). Each line is checked (_check_header_line) before it is interpreted, so
+    the lines walked here are the loader's own; a '$$$$' line that ends a section is refused
+    (a reader stopping at the first '$$$$' would take the header for shorter). None: the head
+    holds no such line."""
+    section, start, number = None, 0, 0
+    while start < len(head):
+        end = head.find(b"\n", start)
+        end = len(head) if end < 0 else end + 1
+        line, number = head[start:end], number + 1
+        _check_header_line(path, number, line.rstrip(b"\n"))
+        if section is None and _is_data_line(line):
+            return _loader_line_end(head, start)
+        section = _next_section(path, number, section, line)
+        start = end
+    return None
+
+
+def _is_data_line(line: bytes) -> bool:
+    """A line the loader's top-level table (sLoaderCallbacksCommon) takes for '$$$$'."""
+    return line.lstrip(b" ").startswith(b"$$$$")
+
+
+def _next_section(path: Path, number: int, section: str | None, line: bytes) -> str | None:
+    """The section after this header line, as crgLoader.c parseFileHeader reads it: blank and
+    '*' lines are comments (isComment), except in $CT; a '$' ends $CT and $ROAD_CRG_FILE only in
+    column 1 (tagIsEndOfSection), any other section after leading blanks (scanTagsForCallback);
+    at the top level a '$' line opens the section whose name it begins with."""
+    text = line.rstrip(b"\r\n")
+    tag = text.lstrip(b" ")
+    if section != "$CT" and (not tag or tag.startswith(b"*")):
+        return section
+    if section is None:
+        upper = tag.upper()
+        return next((name for name in _LOADER_SECTIONS if upper.startswith(name.encode())), None)
+    if not (text if section in ("$CT", "$ROAD_CRG_FILE") else tag).startswith(b"$"):
+        return section
+    if tag.startswith(b"$$$$"):
+        raise ProfileFileError(
+            f"{path}: line {number} of the header is a '$$$$' line inside its {section}"
+            " section, which ends only that section for the OpenCRG loader (its data starts"
+            " at a later '$$$$' line); end the section with a '$' line"
+        )
+    return None
+
+
+def _loader_line_end(head: bytes, start: int) -> int:
+    """The end of the loader's line from start: up to the first line end and every CR and LF
+    byte after it, at most MAX_CRG_HEADER_LINE_BYTES (crgLoader.c getLineFromData). After the
+    '$$$$' line this is the data's first byte: the CR and LF bytes the loader takes with it
+    are not data to it."""
+    end = _LOADER_LINE.match(head, start).end()
+    return min(end, start + MAX_CRG_HEADER_LINE_BYTES)
+
+
+def _check_header_line(path: Path, number: int, line: bytes) -> None:
     """Refuse a header line the C loader would read otherwise than pycrg's read_header, whose
     reading the checks here use: the loader reads at most MAX_CRG_HEADER_LINE_BYTES of a line
-    at a time and takes the rest for a line of its own, and it ends a line at a CR as at a LF
-    (crgLoader.c, getLineFromData), where read_header splits at LF only."""
-    for number, line in enumerate(header.split(b"\n"), 1):
-        content = line[:-1] if line.endswith(b"\r") else line
-        if len(content) > MAX_CRG_HEADER_LINE_BYTES:
-            raise ProfileFileError(
-                f"{path}: line {number} of the header is {len(content)} bytes long, more than"
-                f" the {MAX_CRG_HEADER_LINE_BYTES} the OpenCRG loader reads as one line (it"
-                " would read the rest as a line of its own); wrap it"
-            )
-        if b"\r" in content:
-            raise ProfileFileError(
-                f"{path}: line {number} of the header holds a carriage return (CR) inside it,"
-                " which the OpenCRG loader reads as a line end and pycrg's header reader does"
-                " not; remove it"
-            )
+    at a time and takes the rest for a line of its own, it ends a line at a CR as at a LF, and
+    its search for the line end stops at a NUL byte (crgLoader.c getLineFromData, strchr),
+    where read_header splits at LF only."""
+    content = line[:-1] if line.endswith(b"\r") else line
+    if len(content) > MAX_CRG_HEADER_LINE_BYTES:
+        raise ProfileFileError(
+            f"{path}: line {number} of the header is {len(content)} bytes long, more than"
+            f" the {MAX_CRG_HEADER_LINE_BYTES} the OpenCRG loader reads as one line (it"
+            " would read the rest as a line of its own); wrap it"
+        )
+    if b"\r" in content:
+        raise ProfileFileError(
+            f"{path}: line {number} of the header holds a carriage return (CR) inside it,"
+            " which the OpenCRG loader reads as a line end and pycrg's header reader does"
+            " not; remove it"
+        )
+    if b"\0" in content:
+        raise ProfileFileError(
+            f"{path}: line {number} of the header holds a NUL byte, after which the OpenCRG"
+            f" loader reads {MAX_CRG_HEADER_LINE_BYTES} bytes as one line whatever their line"
+            " ends; remove it"
+        )
 
 
 def _encoding(path: Path, header: pycrg.CrgHeader) -> str:
