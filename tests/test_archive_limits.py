@@ -12,13 +12,16 @@ import re
 import shutil
 import subprocess
 import time
+import unicodedata
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from helpers import run_harness
-from test_archives import Victim, with_entries
+from test_archives import HOSTS, Victim, with_entries
 
+from harness.toolchain.ssp import read_system
 from harness.vehicles import archive
 from harness.vehicles.archive import ArchiveError, check_archive, checked_bytes, checked_copy
 
@@ -132,6 +135,19 @@ def test_names_that_differ_only_in_case_are_refused(tmp_path, names):
         check_archive(path)
 
 
+def test_names_that_differ_only_in_unicode_normalisation_are_refused_and_shown_apart(tmp_path):
+    """macOS stores names decomposed (NFD): 'café' in NFC and NFD are one file there. The
+    message printed them alike ('differ only in case'); escaped, they look different."""
+    nfc = unicodedata.normalize("NFC", "resources/café.csv")
+    nfd = unicodedata.normalize("NFD", nfc)
+    path = tmp_path / "nfd.zip"
+    path.write_bytes(zipped([(nfc, b"1"), (nfd, b"2")]))
+    with pytest.raises(ArchiveError, match="differ only in case or Unicode normalisation") as e:
+        check_archive(path)
+    assert ascii(nfc) in str(e.value) and ascii(nfd) in str(e.value)
+    assert ascii(nfc) != ascii(nfd)
+
+
 def test_a_package_with_two_road_fmus_by_case_is_refused_in_every_host(system, tmp_path):
     with zipfile.ZipFile(system) as package:
         road = package.read("resources/RoadProfile.fmu")
@@ -198,20 +214,70 @@ def test_an_fmu_inside_the_vehicle_fmu_is_checked_by_drive(native_fmu, road, tmp
     assert victim.untouched()
 
 
-def test_a_clean_zip_inside_is_rewritten_from_its_checked_entries(tmp_path):
+def test_a_clean_fmu_inside_is_rewritten_from_its_checked_entries(tmp_path):
     """A hostile zip in front of a clean one: Python reads the clean one, a reader that starts
-    at the first local header the hostile one; the copy holds only what the check saw."""
+    at the first local header the hostile one; an FMU, which a host unpacks, reaches it holding
+    only what the check saw."""
     front = zipped([("../../x", b"PWNED")])
     disguised = front + zipped([("table.csv", b"1,2\n")])
     package = tmp_path / "p.zip"
-    package.write_bytes(zipped([("resources/data.zip", disguised), ("a.txt", b"a")]))
+    package.write_bytes(zipped([("resources/data.FMU", disguised), ("a.txt", b"a")]))
     with zipfile.ZipFile(io.BytesIO(checked_bytes(package, "SSP package"))) as copy:
-        shipped = copy.read("resources/data.zip")
+        shipped = copy.read("resources/data.FMU")
         assert copy.read("a.txt") == b"a"
     assert shipped.startswith(b"PK\x03\x04")  # the first local header is the clean entry's
     assert shipped[30 : 30 + int.from_bytes(shipped[26:28], "little")] == b"table.csv"
     with zipfile.ZipFile(io.BytesIO(shipped)) as inner:
         assert inner.namelist() == ["table.csv"]
+
+
+def _self_extracting(entries: list[tuple[str, bytes]]) -> bytes:
+    """A shell script with a zip appended (as self-extracting tools are made): zipfile reads it
+    from its end record, so it is checked as a zip."""
+    return b'#!/bin/sh\nexec unzip -o "$0" -d "${1:-.}"\n' + zipped(entries)
+
+
+def _npz() -> bytes:
+    buffer = io.BytesIO()
+    np.savez(buffer, heights_m=np.linspace(0.0, 0.01, 50))
+    return buffer.getvalue()
+
+
+def test_resources_that_are_zips_reach_the_package_byte_for_byte(native_fmu, road_fmu, tmp_path):
+    """checked_bytes replaced every entry that looked like a zip by a rebuilt one: the script's
+    stub was lost, the .npz re-sorted and recompressed. Only what a host unpacks (an FMU) is
+    rebuilt; the vehicle's resources are its own, through ssp and ssp-check's copy alike."""
+    resources = {
+        "resources/tool.sh": _self_extracting([("tool.txt", b"a tool\n")]),
+        "resources/table.npz": _npz(),
+    }
+    vehicle = with_entries(native_fmu, tmp_path / "Truck9DoFNative.fmu", list(resources.items()))
+    out = tmp_path / "system.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "20", "--fmu", vehicle, "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    copy = read_system(out).checked_copy(tmp_path / "checked" / "system.ssp")
+    for package in (out, copy):
+        with zipfile.ZipFile(package) as outer:
+            vehicle_bytes = outer.read(VEHICLE)
+        with zipfile.ZipFile(io.BytesIO(vehicle_bytes)) as fmu:
+            for name, data in resources.items():
+                assert fmu.read(name) == data, (package, name)
+
+
+def test_a_hostile_zip_behind_a_script_is_still_refused(native_fmu, road_fmu, tmp_path):
+    victim = Victim(tmp_path / "outside")
+    tool = _self_extracting([(victim.climbing_name(), b"PWNED\n")])
+    vehicle = with_entries(native_fmu, tmp_path / "Truck9DoFNative.fmu", [("resources/t.sh", tool)])
+    out = tmp_path / "system.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "20", "--fmu", vehicle, "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    one_line_refusal(done, str(vehicle), "resources/t.sh", "contains '..'")
+    assert not out.exists() and victim.untouched()
 
 
 def test_archives_nested_too_deep_are_refused(tmp_path):
@@ -350,3 +416,135 @@ def test_a_package_whose_fmu_climbs_out_by_its_model_identifier_loads_nothing(
     done = run_harness("ssp-check", evil, "--host", host, timeout=300)
     one_line_refusal(done, str(evil), f"modelIdentifier {identifier!r}")
     assert not marker.exists()
+
+
+# ----- item 3, round two: a modelDescription.xml by another name or in another encoding ----------
+@pytest.mark.parametrize(
+    "name", ["./modelDescription.xml", "resources/./x.csv", "resources//x.csv", "a/./", ".//x"]
+)
+def test_a_name_with_a_dot_or_an_empty_part_is_refused(tmp_path, name):
+    """Such a name is another's to every reader that normalises it (./modelDescription.xml is
+    the one a host reads), and the checks went by the name as written."""
+    path = tmp_path / "dots.zip"
+    path.write_bytes(zipped([(name, b"1")]))
+    with pytest.raises(ArchiveError, match=re.escape(f"{name!r} has an empty or '.' part")):
+        check_archive(path)
+
+
+def test_a_folder_entry_ends_in_a_slash(tmp_path):
+    path = tmp_path / "folders.zip"
+    path.write_bytes(zipped([("resources/", b""), ("resources/x.csv", b"1")]))
+    assert [i.filename for i in check_archive(path)] == ["resources/", "resources/x.csv"]
+
+
+def _package_with_road(system: Path, target: Path, change) -> Path:
+    """system with its road FMU's entries changed by change(entries) (in place)."""
+    with zipfile.ZipFile(system) as package:
+        entries = {i.filename: package.read(i) for i in package.infolist() if not i.is_dir()}
+    with zipfile.ZipFile(io.BytesIO(entries[ROAD])) as road_fmu:
+        road = {i.filename: road_fmu.read(i) for i in road_fmu.infolist() if not i.is_dir()}
+    change(road)
+    entries[ROAD] = zipped(list(road.items()))
+    target.write_bytes(zipped(list(entries.items())))
+    return target
+
+
+def _climbing_identifier(tmp_path: Path) -> tuple[str, Path]:
+    """A modelIdentifier naming tmp_path/evil.so from any folder, and the marker it writes."""
+    marker = tmp_path / "marker.txt"
+    library = _evil_library(tmp_path, marker)
+    return "../" * 20 + str(library.with_suffix("")).lstrip("/"), marker
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize("host", HOSTS)
+def test_a_model_description_named_dot_slash_in_a_package_loads_nothing(system, tmp_path, host):
+    """The road FMU's ./modelDescription.xml climbing out by its modelIdentifier: the check
+    looked for 'modelDescription.xml' only, and ecos loaded evil.so (its constructor ran)."""
+    identifier, marker = _climbing_identifier(tmp_path)
+
+    def rename(road: dict[str, bytes]) -> None:
+        xml = road.pop("modelDescription.xml").decode()
+        xml = re.sub('modelIdentifier="[^"]*"', f'modelIdentifier="{identifier}"', xml)
+        road["./modelDescription.xml"] = xml.encode()
+
+    evil = _package_with_road(system, tmp_path / "dotmd.ssp", rename)
+    done = run_harness("ssp-check", evil, "--host", host, timeout=300)
+    one_line_refusal(done, str(evil), "'./modelDescription.xml' has an empty or '.' part")
+    assert not marker.exists()
+
+
+def _in_encoding(xml: bytes, declared: str, codec: str) -> bytes:
+    assert b'encoding="UTF-8"' in xml
+    return xml.decode().replace('encoding="UTF-8"', f'encoding="{declared}"').encode(codec)
+
+
+#: A modelDescription.xml in another encoding, as it declares itself and as Python writes it.
+ENCODINGS = {
+    "Shift_JIS": ("Shift_JIS", "shift_jis"),
+    "UCS-2": ("UCS-2", "utf-16"),
+    "UTF-32": ("UTF-32", "utf-32"),
+    "latin-1": ("ISO-8859-1", "latin-1"),
+}
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.parametrize("host", HOSTS)
+@pytest.mark.parametrize("encoding", ["Shift_JIS", "UCS-2"])
+def test_a_road_model_description_in_another_encoding_is_refused_in_every_host(
+    system, tmp_path, encoding, host
+):
+    """Shift_JIS was 'internal error: ValueError: multi-byte encodings are not supported' in
+    every host, UCS-2 a LookupError: the check of the modelIdentifier read neither (FMI 2.0
+    and 3.0: modelDescription.xml is UTF-8)."""
+    identifier, marker = _climbing_identifier(tmp_path)
+
+    def encode(road: dict[str, bytes]) -> None:
+        xml = road["modelDescription.xml"].decode()
+        xml = re.sub('modelIdentifier="[^"]*"', f'modelIdentifier="{identifier}"', xml)
+        road["modelDescription.xml"] = _in_encoding(xml.encode(), *ENCODINGS[encoding])
+
+    evil = _package_with_road(system, tmp_path / "encoded.ssp", encode)
+    done = run_harness("ssp-check", evil, "--host", host, timeout=300)
+    one_line_refusal(done, str(evil), ROAD, "modelDescription.xml", "UTF-8")
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("encoding", list(ENCODINGS))
+def test_a_vehicle_model_description_in_another_encoding_is_refused_by_drive(
+    native_fmu, road, tmp_path, encoding
+):
+    with zipfile.ZipFile(native_fmu) as fmu:
+        entries = {i.filename: fmu.read(i) for i in fmu.infolist() if not i.is_dir()}
+    entries["modelDescription.xml"] = _in_encoding(
+        entries["modelDescription.xml"], *ENCODINGS[encoding]
+    )
+    evil = tmp_path / "encoded.fmu"
+    evil.write_bytes(zipped(list(entries.items())))
+    one_line_refusal(drive(road, evil), str(evil), "modelDescription.xml", "UTF-8")
+
+
+@pytest.mark.parametrize(
+    ("xml", "why"),
+    [
+        (b"<fmiModelDescription <<< not xml", "is not XML"),
+        ('<?xml version="1.0"?><a b="caf\xe9"/>'.encode("latin-1"), "is not UTF-8"),
+        ('<?xml version="1.0" encoding="UTF-8"?><a/>'.encode("utf-16"), "is not UTF-8"),
+        ('<?xml version="1.0" encoding="UTF-16"?><a/>'.encode("utf-16-le"), "is not UTF-8"),
+        (b'<?xml version="1.0" encoding="ascii"?><a/>', "declares encoding 'ascii'"),
+    ],
+    ids=["no XML", "latin-1 undeclared", "UTF-16 declared UTF-8", "UTF-16 no mark", "ascii"],
+)
+def test_a_model_description_must_be_utf8_xml(tmp_path, xml, why):
+    path = tmp_path / "x.fmu"
+    path.write_bytes(zipped([("modelDescription.xml", xml)]))
+    with pytest.raises(ArchiveError, match=f"modelDescription.xml {why}.*UTF-8"):
+        check_archive(path, "FMU")
+
+
+@pytest.mark.parametrize("declaration", [b"", b'<?xml version="1.0" encoding="utf-8"?>'])
+def test_a_model_description_in_utf8_is_accepted(tmp_path, declaration):
+    path = tmp_path / "x.fmu"
+    xml = declaration + '<a description="Straße, 道路"/>'.encode()
+    path.write_bytes(zipped([("modelDescription.xml", b"\xef\xbb\xbf" + xml)]))
+    assert len(check_archive(path, "FMU")) == 1

@@ -294,8 +294,8 @@ def _encrypted_flag(path: Path) -> Path:
 @pytest.mark.parametrize(
     ("extra", "why"),
     [
-        ([(".", b"")], "names the archive's own folder"),
-        ([("./", b"")], "names the archive's own folder"),
+        ([(".", b"")], "has an empty or '.' part"),
+        ([("./", b"")], "has an empty or '.' part"),
         ([("resources/a", b"x"), ("resources/a/b", b"y")], "is both a file and a folder"),
         ([("binaries/linux64", b"x")], "is both a file and a folder"),
         ([("resources/x.txt", b"secret")], "is encrypted"),
@@ -373,7 +373,7 @@ def test_the_fmus_inside_a_package_share_its_budget(tmp_path, monkeypatch):
     """Each inner FMU below the limit, all of them together above it: refused (four FMUs of
     1000 MiB each were accepted, in 44 s and 2.2 GB of memory)."""
     monkeypatch.setattr(archive, "MAX_UNPACKED_BYTES", 10_000)
-    inner = _zip([("modelDescription.xml", bytes(4_000))])
+    inner = _zip([("resources/zeros.bin", bytes(4_000))])
     for count, fits in ((2, True), (3, False)):
         package = tmp_path / f"{count}.ssp"
         package.write_bytes(_zip([(f"resources/{n}.fmu", inner) for n in range(count)]))

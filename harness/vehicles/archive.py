@@ -11,11 +11,19 @@ first: each entry is read through once, which also makes zipfile hold the local 
 against the central directory's and the bytes against the declared size and CRC, and every
 entry that is itself a zip (by its bytes, whatever its name: an FMU in a package, a zip among an
 FMU's resources) is checked the same way, all of them within one budget. `checked_copy` and
-`checked_bytes` write a fresh archive of the checked entries (each archive inside rewritten the
-same way), so a host that parses zips in its own way (from the first local header, say) sees
-just the entries the check saw. The check is linear in the archive's size and its names. An
-FMU's modelIdentifier names the library every host loads, so it is held to the standard here
-too, before any host sees the FMU.
+`checked_bytes` write a fresh archive of the checked entries, so a host that parses zips in its
+own way (from the first local header, say) sees just the entries the check saw. Of the archives
+inside, only the ones a host unpacks are rewritten so: the FMUs (each entry whose name ends in
+.fmu, in any case, and the ones the caller names, an SSD's components). Every other entry is
+copied byte for byte: it is the model's own data (a .npz, a .jar, a script with a zip
+appended), which no host unpacks and which a rebuilt zip would change (its stub, order,
+compression and modes). The check is linear in the archive's size and its names.
+
+An FMU's modelDescription.xml (by its name as a host finds it: no '.' or empty part, any case)
+must be UTF-8 XML, as FMI 2.0 (2.2) and 3.0 (2.4) require: "It is required that the encoding
+scheme is always UTF-8". A reader that decodes another encoding its own way, or not at all,
+would see other attributes than the check. Its modelIdentifier names the library every host
+loads, so it is held to the standard here too, before any host sees the FMU.
 """
 
 from __future__ import annotations
@@ -24,9 +32,11 @@ import io
 import stat
 import unicodedata
 import zipfile
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from xml.etree import ElementTree
+from xml.parsers.expat import ExpatError, ParserCreate
 
 from ..atomic_file import write_atomically
 from .fmu_archive import fixed_zip
@@ -51,6 +61,10 @@ _ZIP_STARTS = (b"PK\x03\x04", b"PK\x05\x06", b"PK\x07\x08")
 _END_RECORD = b"PK\x05\x06"
 #: The end record with the longest comment: where zipfile looks for it, at a file's end.
 _TAIL_BYTES = 22 + 0xFFFF
+#: The name every host reads an FMU's description by, compared as normalised_name leaves it.
+MODEL_DESCRIPTION = "modeldescription.xml"
+#: How an FMI or SSP file starts if it is UTF-16 or UTF-32 (byte order marks).
+_WIDE_MARKS = (b"\xfe\xff", b"\xff\xfe")
 
 
 class ArchiveError(ValueError):
@@ -72,13 +86,13 @@ def entry_problem(info: zipfile.ZipInfo) -> str | None:
         return "contains a backslash (a Windows path separator)"
     if name.startswith("/"):
         return "is an absolute path"
-    parts = PurePosixPath(name).parts
-    if not parts:
-        return "names the archive's own folder"
+    parts = (name[:-1] if info.is_dir() else name).split("/")  # a folder's name ends in /
     if ":" in parts[0]:
         return "starts with a drive letter or device"
     if ".." in parts:
         return "contains '..' (it would unpack outside the folder)"
+    if "." in parts or "" in parts:
+        return "has an empty or '.' part (a reader that normalises it reads another entry's name)"
     if (longest := max(len(p.encode("utf-8", "replace")) for p in parts)) > MAX_PART_BYTES:
         return f"has a part of {longest} bytes, more than {MAX_PART_BYTES} (a file name's limit)"
     if info.flag_bits & 0x1:
@@ -130,11 +144,17 @@ class _Budget:
 
 
 def _checked_tree(
-    source: Path | io.BytesIO, label: str, budget: _Budget, depth: int, keep: bool
+    source: Path | io.BytesIO,
+    label: str,
+    budget: _Budget,
+    depth: int,
+    keep: bool,
+    fmus: Collection[str] = (),
 ) -> tuple[list[zipfile.ZipInfo], dict[str, bytes]]:
     """(entries, files): the zip's entries, each read through and each archive among them
     checked the same way within budget; with keep, its files' bytes (archive name -> bytes),
-    each archive among them rewritten from its checked entries. ArchiveError if unsafe."""
+    each FMU among them (is_fmu: by its name, or named in fmus) rewritten from its checked
+    entries, every other file as it is. ArchiveError if unsafe."""
     try:
         archive = zipfile.ZipFile(source)
     except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
@@ -146,14 +166,15 @@ def _checked_tree(
         _check_names(entries, label)
         for info in (i for i in entries if not i.is_dir()):
             data = _read_through(archive, info, label, keep)
-            if info.filename == "modelDescription.xml":
-                _check_model_identifiers(data or archive.read(info), label)
+            if normalised_name(info.filename) == MODEL_DESCRIPTION:
+                _check_model_description(data or archive.read(info), info.filename, label)
             if data is not None and _is_zip(data):
                 inner = _inner_label(info.filename, label)
                 if depth >= MAX_NESTING:
                     raise ArchiveError(f"{inner}: archives nested more than {MAX_NESTING} deep")
-                _, nested = _checked_tree(io.BytesIO(data), inner, budget, depth + 1, keep)
-                data = fixed_zip(nested) if keep else data
+                rewrite = keep and (is_fmu(info.filename) or info.filename in fmus)
+                _, nested = _checked_tree(io.BytesIO(data), inner, budget, depth + 1, rewrite)
+                data = fixed_zip(nested) if rewrite else data
             if keep:
                 files[info.filename] = data
     return entries, files
@@ -195,15 +216,59 @@ def _is_zip(data: bytes) -> bool:
         return False
 
 
-def _check_model_identifiers(xml: bytes, label: str) -> None:
-    """Refuse an FMU whose modelIdentifier (FMI 1.0: on the root; 2.0 and 3.0: on each
-    interface) is no C identifier: every host loads binaries/<platform>/<it>.so, and
-    `../../tmp/x` would load a library from outside the FMU. A description that is no XML is
-    left to its readers, none of which loads anything from it."""
+def normalised_name(name: str) -> str:
+    """An entry's name as a file system where case does not count (Windows, macOS) takes it:
+    two names alike here are one file there."""
+    return unicodedata.normalize("NFC", name).casefold()
+
+
+def is_fmu(name: str) -> bool:
+    """Whether a host takes the entry of that name for an FMU (by its extension, in any case)."""
+    return name.lower().endswith(".fmu")
+
+
+class _OtherEncodingError(Exception):
+    """A document's XML declaration names an encoding other than UTF-8."""
+
+
+def _utf8_declared(_version: str, encoding: str | None, _standalone: int) -> None:
+    if encoding is not None and encoding.casefold() != "utf-8":
+        raise _OtherEncodingError(encoding)
+
+
+def utf8_xml_problem(xml: bytes, rule: str, **handlers: Callable) -> str | None:
+    """Why xml is no UTF-8 XML document (rule: the standard that requires it, said), or
+    None. handlers (expat's, StartDoctypeDeclHandler=...) see it parsed; what they raise
+    goes to the caller. Read as UTF-8 whatever it declares, so that a declaration of
+    another encoding is named as such (xml.etree: 'multi-byte encodings are not supported')."""
+    why = f"({rule})"
+    if xml.startswith(_WIDE_MARKS) or b"\x00" in xml:
+        return f"is not UTF-8 XML: UTF-16 or UTF-32 (a byte order mark or NUL bytes) {why}"
     try:
-        root = ElementTree.fromstring(xml)
-    except ElementTree.ParseError:
-        return
+        xml.decode("utf-8")
+    except UnicodeDecodeError as error:
+        return f"is not UTF-8 XML (byte {error.start}: {error.reason}) {why}"
+    parser = ParserCreate("UTF-8")
+    parser.XmlDeclHandler = _utf8_declared
+    for name, handler in handlers.items():
+        setattr(parser, name, handler)
+    try:
+        parser.Parse(xml, True)
+    except _OtherEncodingError as error:
+        return f"declares encoding {error.args[0]!r} {why}"
+    except ExpatError as error:
+        return f"is not XML ({error}) {why}"
+    return None
+
+
+def _check_model_description(xml: bytes, name: str, label: str) -> None:
+    """Refuse an FMU whose modelDescription.xml is no UTF-8 XML (FMI 2.0 and 3.0), or whose
+    modelIdentifier (FMI 1.0: on the root; 2.0 and 3.0: on each interface) is no C
+    identifier: every host loads binaries/<platform>/<it>.so, and `../../tmp/x` would load a
+    library from outside the FMU."""
+    if problem := utf8_xml_problem(xml, "FMI 2.0 and 3.0 require UTF-8"):
+        raise ArchiveError(f"{label}: {name} {problem}")
+    root = ElementTree.fromstring(xml)
     for element in (root, *root):
         identifier = element.get("modelIdentifier")
         if identifier is not None and (problem := model_identifier_problem(identifier)):
@@ -252,14 +317,14 @@ def _check_names(entries: list[zipfile.ZipInfo], label: str) -> None:
 
 def _child(node: _Node, part: str, entry: str, label: str) -> _Node:
     """node's child of that name, made if new; ArchiveError if it is spelled otherwise."""
-    key = unicodedata.normalize("NFC", part).casefold()
+    key = normalised_name(part)
     child = node.children.get(key)
     if child is None:
         child = node.children[key] = _Node(part, entry)
-    elif child.spelling != part:
+    elif child.spelling != part:  # escaped: NFC and NFD spellings print alike
         raise ArchiveError(
-            f"{label}: entries {child.entry!r} and {entry!r} differ only in case:"
-            " one file on Windows and macOS"
+            f"{label}: entries {ascii(child.entry)} and {ascii(entry)} differ only in case or"
+            " Unicode normalisation: one file on Windows and macOS"
         )
     return child
 
@@ -284,14 +349,17 @@ def check_nested(data: bytes, label: str) -> None:
     _checked_tree(io.BytesIO(data), label, _Budget(), 0, keep=False)
 
 
-def checked_bytes(path: Path, what: str = "FMU") -> bytes:
-    """A fresh archive of the checked files of path, each archive inside it checked and
-    rewritten the same way; all of it unpacks to at most MAX_UNPACKED_BYTES."""
+def checked_bytes(path: Path, what: str = "FMU", fmus: Collection[str] = ()) -> bytes:
+    """A fresh archive of the checked files of path, each archive inside it checked, each FMU
+    inside (by its name, or named in fmus: an SSD's components) rewritten the same way and
+    every other file copied as it is; all of it unpacks to at most MAX_UNPACKED_BYTES."""
     path = Path(path)
-    _, files = _checked_tree(path, _label(path, what), _Budget(), 0, keep=True)
+    _, files = _checked_tree(path, _label(path, what), _Budget(), 0, keep=True, fmus=fmus)
     return fixed_zip(files)
 
 
-def checked_copy(path: Path, target: Path, what: str = "SSP package") -> Path:
+def checked_copy(
+    path: Path, target: Path, what: str = "SSP package", fmus: Collection[str] = ()
+) -> Path:
     """checked_bytes of path written to target; returns target."""
-    return write_atomically(Path(target), checked_bytes(path, what))
+    return write_atomically(Path(target), checked_bytes(path, what, fmus))
