@@ -183,7 +183,7 @@ def test_hosts_that_are_not_installed_are_skipped_by_name(native_system, monkeyp
         (["ssp", "--out", "x.ssp"], "give either --road FILE or --iri"),
         (["ssp", "--iri", "2", "--out", "x.zip"], "ends in .ssp"),
         (["ssp", "--iri", "2", "--length", "1"], "shorter than the vehicle"),
-        (["ssp", "--iri", "1e9", "--length", "10"], "beyond +-10000 m"),
+        (["ssp", "--iri", "1e9", "--length", "10"], "IRI must be within 0.001..100 m/km"),
         (["ssp", "--road", "README"], "not a readable CSV"),
         (["ssp-check", "nowhere.ssp"], "SSP package nowhere.ssp: no such file"),
         (["ssp-check", "."], "is a folder, not a zip archive"),

@@ -293,7 +293,7 @@ def _with_entity(xml: bytes, before: bytes) -> bytes:
     ("change", "words"),
     [
         ("missing", (f"has no {FMPY_PARAMETERS}",)),
-        ("garbage", (FMPY_PARAMETERS, "not XML")),
+        ("garbage", (FMPY_PARAMETERS, "not UTF-8 XML")),
         ("entity", (FMPY_PARAMETERS, "DOCTYPE")),
         ("other values", (FMPY_PARAMETERS, PARAMETERS)),
         ("ssd entity", (SSD, "DOCTYPE")),
@@ -360,3 +360,56 @@ def test_a_vehicle_whose_name_a_host_would_decode_is_refused_by_ssp(native_fmu, 
     )  # fmt: skip
     one_line_refusal(done, "Truck%2e.fmu", "'%'", "rename it")
     assert not out.exists()
+
+
+# ----- the SSP files' encoding ---------------------------------------------------------------
+@pytest.mark.parametrize("entry", [SSD, PARAMETERS, FMPY_PARAMETERS])
+def test_an_ssp_file_in_another_encoding_is_named_as_such(base_system, tmp_path, entry):
+    """An SSD declared Shift_JIS was 'not an SSP package written by 'harness ssp' (multi-byte
+    encodings are not supported)'; SSP 1.0 requires UTF-8 of the SSD and each parameter set."""
+    entries = entries_of(base_system)
+    assert b'encoding="UTF-8"' in entries[entry]
+    entries[entry] = entries[entry].replace(b'encoding="UTF-8"', b'encoding="Shift_JIS"')
+    package = tmp_path / "sjis.ssp"
+    with zipfile.ZipFile(package, "w", zipfile.ZIP_DEFLATED) as target:
+        for name, data in entries.items():
+            target.writestr(name, data)
+    done = run_harness("ssp-check", package, "--host", "fmpy", timeout=300)
+    line = one_line_refusal(done, str(package), entry, "'Shift_JIS'", "UTF-8")
+    assert "not an SSP package written by" not in line
+
+
+# ----- a vehicle FMU's name in upper case ------------------------------------------------------
+def test_a_vehicle_fmu_named_in_upper_case_makes_a_package_ssp_check_reads(
+    native_fmu, road_fmu, tmp_path
+):
+    """ssp --fmu T9.FMU wrote a package that ssp-check refused: "'resources/T9.FMU', which is
+    not an FMU in the package" (the .fmu tests were case-sensitive); ecos resolves no source
+    that ends in .FMU, so the package names it T9.fmu, and it runs there."""
+    vehicle = tmp_path / "T9.FMU"
+    vehicle.write_bytes(native_fmu.read_bytes())
+    out = tmp_path / "x.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "30", "--fmu", vehicle, "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert read_system(out).vehicle_entry == "resources/T9.fmu"
+    done = run_harness("ssp-check", out, "--host", "ecos", timeout=300)
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_package_whose_vehicle_ends_in_upper_case_fmu_is_read(base_system, tmp_path):
+    """A package made by hand may name its vehicle .FMU: it is an FMU all the same."""
+    vehicle = "resources/T9.FMU"
+    package = repacked(
+        base_system,
+        tmp_path / "upper.ssp",
+        ssd=((VEHICLE_SOURCE, f'source="{vehicle}"'.encode()),),
+        add={vehicle: entries_of(base_system)[VEHICLE]},
+        drop=(VEHICLE,),
+    )
+    system = read_system(package)
+    assert system.vehicle_entry == vehicle
+    with zipfile.ZipFile(system.checked_copy(tmp_path / "checked" / "upper.ssp")) as copy:
+        assert vehicle in copy.namelist()

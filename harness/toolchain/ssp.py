@@ -30,8 +30,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.dom.minidom import parseString
-from xml.etree.ElementTree import Element, ParseError, SubElement, fromstring, tostring
-from xml.parsers.expat import ExpatError, ParserCreate
+from xml.etree.ElementTree import Element, SubElement, fromstring, tostring
 
 import fmpy.ssp
 import numpy as np
@@ -52,7 +51,14 @@ from ..road.geometry import RoadGeometry
 from ..runs.criteria import TYRES
 from ..runs.drive import test_section
 from ..runs.run import axle_positions_of
-from ..vehicles.archive import ArchiveError, check_archive, check_nested, checked_bytes
+from ..vehicles.archive import (
+    ArchiveError,
+    check_archive,
+    check_nested,
+    checked_bytes,
+    is_fmu,
+    utf8_xml_problem,
+)
 from ..vehicles.contract import (
     MAX_ABS_CROSSFALL,
     ROAD_INPUTS,
@@ -292,7 +298,8 @@ def write_ssp(
     """The .ssp of `vehicle_fmu` (a checked copy) on `profile` (in a copy of road_base_fmu,
     with the geometry at the profile's stations); the geometry inputs the vehicle declares are
     connected, whether the road has geometry or not (then 0 and 0)."""
-    vehicle_source = f"resources/{vehicle_fmu.name}"
+    # .fmu in lower case whatever the file's: ecos resolves no other ("T9.FMU": exit 1)
+    vehicle_source = f"resources/{vehicle_fmu.stem}.fmu"
     if vehicle_source.lower() == ROAD_SOURCE.lower():  # one file where case does not count
         raise UsageError(
             f"--fmu {vehicle_fmu}: a vehicle FMU named {vehicle_fmu.name} would replace the road's"
@@ -348,7 +355,8 @@ class SystemPackage:
         """A fresh archive of the checked entries the hosts read, and no other (documentation/,
         extra/, an entry nobody references: a host never meets one by another name); every
         entry of the package is checked all the same (archive.checked_bytes)."""
-        with zipfile.ZipFile(io.BytesIO(checked_bytes(self.path, "SSP package"))) as package:
+        fmus = (ROAD_SOURCE, self.vehicle_entry)  # what the hosts unpack: rebuilt as checked
+        with zipfile.ZipFile(io.BytesIO(checked_bytes(self.path, "SSP package", fmus))) as package:
             return write_fixed_zip(target, {n: package.read(n) for n in self.host_entries})
 
     def extract_vehicle(self, folder: Path) -> Path:
@@ -413,22 +421,19 @@ def _read_package(path: Path, package: zipfile.ZipFile, names: set[str]) -> Syst
 
 def ssp_file(path: Path, package: zipfile.ZipFile, name: str, schema: str) -> Element:
     """The XML entry `name` of the package at path, refused (UsageError) unless every host
-    reads it alike: no document type declaration (its entities would be read three ways: an
-    external one reads a file, which fmpy's lxml leaves undefined and xml.etree skips in an
-    attribute), well-formed, and valid against the SSP 1.0 schema fmpy holds it to."""
+    reads it alike: UTF-8 (SSP 1.0, 5 and 6: "The file MUST use the UTF-8 encoding"), no
+    document type declaration (its entities would be read three ways: an external one reads a
+    file, which fmpy's lxml leaves undefined and xml.etree skips in an attribute), well-formed,
+    and valid against the SSP 1.0 schema fmpy holds it to."""
     if name not in package.namelist():
         raise UsageError(f"{path}: not an SSP package written by 'harness ssp' (it has no {name})")
     data = package.read(name)
     label = f"{path}: {name}"
-    expat = ParserCreate()
-    expat.StartDoctypeDeclHandler = functools.partial(_refuse_doctype, label)
-    try:
-        expat.Parse(data, True)
-        root = fromstring(data)
-    except (ExpatError, ParseError) as error:
-        raise UsageError(f"{label} is not XML ({error})") from None
+    doctype = functools.partial(_refuse_doctype, label)
+    if problem := utf8_xml_problem(data, "SSP 1.0 requires UTF-8", StartDoctypeDeclHandler=doctype):
+        raise UsageError(f"{label} {problem}")
     _check_schema(label, data, schema)
-    return root
+    return fromstring(data)
 
 
 def _refuse_doctype(label: str, *_) -> None:
@@ -485,11 +490,7 @@ def _vehicle_source(path: Path, ssd: Element, names: set[str]) -> str:
             f" {ROAD_SOURCE} and '{VEHICLE}' from the vehicle's .fmu)"
         )
     vehicle = sources[VEHICLE]
-    if (
-        not vehicle.endswith(".fmu")
-        or vehicle not in names
-        or vehicle.lower() == ROAD_SOURCE.lower()
-    ):
+    if not is_fmu(vehicle) or vehicle not in names or vehicle.lower() == ROAD_SOURCE.lower():
         raise UsageError(
             f"{path}: its component '{VEHICLE}' is {vehicle!r}, which is not an FMU in the"
             " package beside the road's"
