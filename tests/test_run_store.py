@@ -116,9 +116,10 @@ def test_the_key_covers_labels_and_the_code_that_makes_the_numbers():
 def test_a_change_to_criteria_is_not_answered_from_old_runs(truck_fmu, tmp_path):
     """A copy of the harness whose DLC is doubled, run into the same folder: recomputed."""
     copy = tmp_path / "code"
-    shutil.copytree(
-        ROOT / "harness", copy / "harness", ignore=shutil.ignore_patterns("__pycache__")
-    )
+    for package in ("harness", "fmu_src"):  # the harness reads the models' limits from fmu_src
+        shutil.copytree(
+            ROOT / package, copy / package, ignore=shutil.ignore_patterns("__pycache__")
+        )
     out = tmp_path / "sweep"
     command = sweep_command(truck_fmu, out)
     first = subprocess.run(command, cwd=copy, capture_output=True, text=True, timeout=300)

@@ -44,7 +44,7 @@ def test_bad_specs_are_refused():
         RunSpec(speed_kmh=0, iri=2, crossfall_pct=0)
     with pytest.raises(ValueError, match="at most 250 km/h, got 800"):  # a digit too many
         RunSpec(speed_kmh=800, iri=2, crossfall_pct=0)
-    with pytest.raises(ValueError, match="iri must be > 0"):
+    with pytest.raises(ValueError, match="IRI must be within 0.001..100 m/km"):
         RunSpec(speed_kmh=80, iri=-1, crossfall_pct=0)
 
 
