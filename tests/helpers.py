@@ -119,6 +119,30 @@ def run_harness(*args: str, timeout: float = 1800):
     )
 
 
+def one_line_refusal(done, *words: str) -> str:
+    """The one error line of a refused command (exit code 2, no internal error), holding each
+    of words."""
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
+    assert "internal error" not in lines[0] and "Traceback" not in done.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+    return lines[0]
+
+
+def small_system(folder: Path, road_fmu: Path, vehicle_fmu: Path) -> Path:
+    """A short SSP package of `harness ssp` (a 20 m road of IRI 2) in folder, the base that
+    hostile packages are made from."""
+    out = folder / "system.ssp"
+    done = run_harness(
+        "ssp", "--iri", "2", "--length", "20", "--fmu", vehicle_fmu, "--road-fmu", road_fmu,
+        "--out", out, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return out
+
+
 class HandDriven:
     """One FMU instance driven call by call through fmpy, its log kept in .log.
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import run_harness
+from helpers import one_line_refusal, run_harness, small_system
 from test_archives import HOSTS, Victim, with_entries
 
 from harness.toolchain.ssp import read_system
@@ -27,17 +27,6 @@ from harness.vehicles.archive import ArchiveError, check_archive, checked_bytes,
 
 VEHICLE = "resources/Truck9DoFNative.fmu"
 ROAD = "resources/RoadProfile.fmu"
-
-
-def one_line_refusal(done, *words: str) -> str:
-    """The one error line of a refused command (exit 2, no internal error), holding words."""
-    assert done.returncode == 2, done.stdout + done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
-    assert "internal error" not in lines[0] and "Traceback" not in done.stderr
-    for word in words:
-        assert word in lines[0], lines[0]
-    return lines[0]
 
 
 def zipped(entries: list[tuple[str, bytes]]) -> bytes:
@@ -58,13 +47,7 @@ def road(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def system(tmp_path_factory, road_fmu, native_fmu) -> Path:
-    out = tmp_path_factory.mktemp("system") / "system.ssp"
-    done = run_harness(
-        "ssp", "--iri", "2", "--length", "20", "--fmu", native_fmu, "--road-fmu", road_fmu,
-        "--out", out, timeout=120,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    return out
+    return small_system(tmp_path_factory.mktemp("system"), road_fmu, native_fmu)
 
 
 def drive(road: Path, fmu: Path):

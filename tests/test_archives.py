@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from helpers import run_harness
+from helpers import one_line_refusal, run_harness, small_system
 
 from harness.vehicles import archive
 from harness.vehicles.archive import ArchiveError, check_archive, checked_copy
@@ -76,13 +76,7 @@ def zip_bomb_entries(target: Path, source: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def good_system(tmp_path_factory, road_fmu, native_fmu) -> Path:
-    out = tmp_path_factory.mktemp("good") / "system.ssp"
-    done = run_harness(
-        "ssp", "--iri", "2", "--length", "20", "--fmu", native_fmu, "--road-fmu", road_fmu,
-        "--out", out, timeout=120,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    return out
+    return small_system(tmp_path_factory.mktemp("good"), road_fmu, native_fmu)
 
 
 def _inner_fmu_with(system: Path, target: Path, extra) -> Path:
@@ -127,13 +121,6 @@ WHY = {
 }
 
 
-def _one_line_refusal(done, why: str) -> None:
-    assert done.returncode == 2, done.stdout + done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
-    assert why in lines[0] and "internal error" not in lines[0]
-
-
 @pytest.mark.parametrize("host", HOSTS)
 @pytest.mark.parametrize("case", list(CRAFTED))
 def test_ssp_check_refuses_a_hostile_package_before_any_host_sees_it(
@@ -142,7 +129,7 @@ def test_ssp_check_refuses_a_hostile_package_before_any_host_sees_it(
     victim = Victim(tmp_path / "outside")
     evil = CRAFTED[case](good_system, tmp_path / "evil.ssp", victim)
     done = run_harness("ssp-check", evil, "--host", host, timeout=300)
-    _one_line_refusal(done, WHY[case])
+    one_line_refusal(done, WHY[case])
     assert victim.untouched()
 
 
@@ -150,7 +137,7 @@ def test_ssp_check_refuses_a_zip_bomb_in_every_host(good_system, tmp_path):
     victim = Victim(tmp_path / "outside")
     bomb = zip_bomb_entries(tmp_path / "bomb.ssp", good_system)
     done = run_harness("ssp-check", bomb, *(f"--host={h}" for h in HOSTS), timeout=300)
-    _one_line_refusal(done, "unpacks to more than 1 GiB")
+    one_line_refusal(done, "unpacks to more than 1 GiB")
     assert victim.untouched()
 
 
@@ -170,7 +157,7 @@ def test_every_command_refuses_a_hostile_vehicle_fmu(native_fmu, tmp_path, case)
     }
     for name, command in commands.items():
         done = run_harness(*command, timeout=300)
-        _one_line_refusal(done, WHY[case])
+        one_line_refusal(done, WHY[case])
         assert victim.untouched(), name
     assert not [p for p in ("x.ssp", "c", "sweep", "validation") if (tmp_path / p).exists()]
 
@@ -186,7 +173,7 @@ def test_a_package_whose_vehicle_is_not_a_zip_is_refused_naming_the_user_s_file(
         for name, data in entries.items():
             copy.writestr(name, data)
     done = run_harness("ssp-check", broken, "--host", "fmpy", timeout=120)
-    _one_line_refusal(done, "not a zip archive")
+    one_line_refusal(done, "not a zip archive")
     assert str(broken) in done.stderr and "/tmp/ssp-check-" not in done.stderr
 
 
@@ -197,7 +184,7 @@ def test_a_package_without_its_vehicle_fmu_is_refused_naming_the_user_s_file(goo
             if info.filename != "resources/Truck9DoFNative.fmu":
                 copy.writestr(info, package.read(info))
     done = run_harness("ssp-check", lacking, "--host", "fmpy", timeout=120)
-    _one_line_refusal(done, "not an FMU in the package")
+    one_line_refusal(done, "not an FMU in the package")
     assert str(lacking) in done.stderr and "ssp-check-" not in done.stderr
 
 
@@ -307,7 +294,7 @@ def test_more_entries_no_fmu_may_have_are_refused_in_one_line(native_fmu, tmp_pa
         _encrypted_flag(evil)
     road = tmp_path / "road.csv"
     assert run_harness("profile", "--iri", "2", "--length", "30", "--out", road).returncode == 0
-    _one_line_refusal(run_harness("drive", "--road", road, "--fmu", evil), why)
+    one_line_refusal(run_harness("drive", "--road", road, "--fmu", evil), why)
 
 
 def test_ssp_ships_a_checked_copy_of_the_vehicle_not_its_bytes(native_fmu, road_fmu, tmp_path):
@@ -341,7 +328,7 @@ def test_a_vehicle_named_like_the_road_is_refused(native_fmu, road_fmu, tmp_path
         "ssp", "--iri", "2", "--length", "30", "--fmu", clash, "--road-fmu", road_fmu,
         "--out", tmp_path / "x.ssp",
     )  # fmt: skip
-    _one_line_refusal(done, "would replace the road's")
+    one_line_refusal(done, "would replace the road's")
     assert not (tmp_path / "x.ssp").exists()
 
 
@@ -366,7 +353,7 @@ def _with_ssd(system: Path, target: Path, old: bytes, new: bytes) -> Path:
 )
 def test_a_package_whose_components_are_not_ssp_s_is_refused(good_system, tmp_path, old, new, why):
     package = _with_ssd(good_system, tmp_path / "odd.ssp", old, new)
-    _one_line_refusal(run_harness("ssp-check", package, "--host", "fmpy", timeout=120), why)
+    one_line_refusal(run_harness("ssp-check", package, "--host", "fmpy", timeout=120), why)
 
 
 def test_the_fmus_inside_a_package_share_its_budget(tmp_path, monkeypatch):

@@ -13,7 +13,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from helpers import run_harness
+from helpers import one_line_refusal, run_harness, small_system
 from test_archives import HOSTS, Victim, with_entries
 
 from harness.toolchain.ssp import FMPY_PARAMETERS, PARAMETERS, read_system
@@ -26,13 +26,7 @@ BINDING = f'<ssd:ParameterBinding source="{PARAMETERS}"/>'.encode()
 
 @pytest.fixture(scope="module")
 def base_system(tmp_path_factory, road_fmu, native_fmu) -> Path:
-    out = tmp_path_factory.mktemp("base") / "system.ssp"
-    done = run_harness(
-        "ssp", "--iri", "2", "--length", "20", "--fmu", native_fmu, "--road-fmu", road_fmu,
-        "--out", out, timeout=120,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    return out
+    return small_system(tmp_path_factory.mktemp("base"), road_fmu, native_fmu)
 
 
 def entries_of(path: Path) -> dict[str, bytes]:
@@ -68,17 +62,6 @@ def hostile_fmu(base: Path, folder: Path, victim: Victim) -> bytes:
     clean.write_bytes(entries_of(base)[VEHICLE])
     evil = with_entries(clean, folder / "evil.fmu", [(victim.climbing_name(), b"PWNED\n")])
     return evil.read_bytes()
-
-
-def one_line_refusal(done, *words: str) -> str:
-    """The one error line of a refusal (exit code 2), which holds each of words."""
-    assert done.returncode == 2, done.stdout + done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
-    assert "internal error" not in lines[0] and "Traceback" not in done.stderr
-    for word in words:
-        assert word in lines[0], lines[0]
-    return lines[0]
 
 
 # ----- item 1: a source libcosim percent-decodes to another entry --------------------------------
