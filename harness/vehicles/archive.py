@@ -22,8 +22,8 @@ compression and modes). The check is linear in the archive's size and its names.
 An FMU's modelDescription.xml (by its name as a host finds it: no '.' or empty part, any case)
 must be UTF-8 XML, as FMI 3.0 (section 2.4) requires: "It is required that the encoding scheme
 is always UTF-8" (FMI 2.0's text was not at hand to quote; its schema files and every FMI 2.0
-exporter we know write UTF-8, and fmpy decodes nothing else alike). A reader that decodes another encoding its own way, or not at all,
-would see other attributes than the check. Its modelIdentifier names the library every host
+exporter we know write UTF-8). A reader that decodes another encoding its own way, or not at
+all, would see other attributes than the check. Its modelIdentifier names the library every host
 loads, so it is held to the standard here too, before any host sees the FMU.
 """
 
