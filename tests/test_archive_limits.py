@@ -235,12 +235,7 @@ def test_resources_that_are_zips_reach_the_package_byte_for_byte(native_fmu, roa
         "resources/table.npz": _npz(),
     }
     vehicle = with_entries(native_fmu, tmp_path / "Truck9DoFNative.fmu", list(resources.items()))
-    out = tmp_path / "system.ssp"
-    done = run_harness(
-        "ssp", "--iri", "2", "--length", "20", "--fmu", vehicle, "--road-fmu", road_fmu,
-        "--out", out, timeout=120,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
+    out = small_system(tmp_path, road_fmu, vehicle)
     copy = read_system(out).checked_copy(tmp_path / "checked" / "system.ssp")
     for package in (out, copy):
         with zipfile.ZipFile(package) as outer:
